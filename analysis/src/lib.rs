@@ -1,0 +1,10 @@
+//! # gi-analysis
+//!
+//! The snapshot schema of gi (HDF5, laid out as SWIFT lays out its snapshots), the material
+//! table both the simulator and the diagnostics need, and the diagnostics and plots. It reads
+//! any snapshot that follows the schema, and SWIFT planetary snapshots; it never depends on the
+//! simulator.
+//!
+//! Units are SI everywhere: m, kg, s, J/kg, Pa, K.
+
+pub mod material;

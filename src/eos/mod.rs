@@ -1,0 +1,49 @@
+//! Equations of state: the [`Eos`] interface, the Tillotson EOS of the paper's Appendix A and a
+//! small ideal gas for tests and hydro validation.
+//!
+//! Everything is SI: ρ in kg/m³, u in J/kg, P in Pa, c in m/s, T in K.
+
+mod cold_curve;
+mod ideal_gas;
+mod tillotson;
+
+pub use cold_curve::{integrate_isentrope, ColdCurve};
+pub use gi_analysis::material::{MaterialTable, Region, Tillotson};
+pub use ideal_gas::IdealGas;
+pub use tillotson::{PressureDerivatives, TillotsonEos, DEFAULT_MIN_SOUND_SPEED_M_S};
+
+/// Pressure and sound speed of one state, with flags saying whether a floor acted, so the
+/// caller can count floor events (they are physics, not errors, but they must be visible).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EosState {
+    /// Pressure (Pa), never negative.
+    pub pressure_pa: f64,
+    /// Adiabatic sound speed (m/s), never below the EOS's minimum sound speed.
+    pub sound_speed_m_s: f64,
+    /// The raw pressure was negative (tension) and was set to zero.
+    pub pressure_floored: bool,
+    /// c² was not positive, or the pressure was floored, and the minimum sound speed was used.
+    pub sound_speed_floored: bool,
+}
+
+/// An equation of state P(ρ, u) with its sound speed, temperature and (where it has them)
+/// regions and cold curve.
+pub trait Eos: Send + Sync {
+    /// Pressure (Pa) and sound speed (m/s) of density ρ (kg/m³) and specific energy u (J/kg).
+    fn state(&self, rho_kg_m3: f64, u_j_kg: f64) -> EosState;
+
+    /// Pressure only (Pa).
+    fn pressure(&self, rho_kg_m3: f64, u_j_kg: f64) -> f64 {
+        self.state(rho_kg_m3, u_j_kg).pressure_pa
+    }
+
+    /// Specific energy of the cold curve u_c(ρ) (J/kg): the isentrope through (ρ0, 0).
+    fn cold_energy(&self, rho_kg_m3: f64) -> f64;
+
+    /// Temperature T = (u − u_c(ρ))/c_v (K). Negative below the cold curve: that state is
+    /// unphysical and is reported, not hidden.
+    fn temperature(&self, rho_kg_m3: f64, u_j_kg: f64) -> f64;
+
+    /// The Tillotson region of the state, where the EOS has regions.
+    fn region(&self, rho_kg_m3: f64, u_j_kg: f64) -> Option<Region>;
+}

@@ -1,0 +1,181 @@
+//! The Tillotson equation of state (Tillotson 1962; the paper's Appendix A, eqs. A1–A3).
+//!
+//! The sound speed is c² = ∂P/∂ρ|_u + (P/ρ²) ∂P/∂u|_ρ (eq. B1) from the analytic partial
+//! derivatives of A1, A2 and of the mixture A3 itself. Eq. B8 as printed swaps the weights of
+//! A3 (`../shared/PHYSICS.md` §9), so region III is differentiated here from A3 directly.
+
+use super::{ColdCurve, Eos, EosState, Region, Tillotson};
+
+/// The default minimum sound speed (m/s), used where the pressure was floored to zero or
+/// c² ≤ 0, so that time steps and viscosity stay defined. It is small against any condensed
+/// sound speed (granite: √(A/ρ0) ≈ 2.6 km/s) so it never limits a resolved flow; change it with
+/// [`TillotsonEos::with_min_sound_speed`].
+pub const DEFAULT_MIN_SOUND_SPEED_M_S: f64 = 1.0;
+
+/// Raw (unfloored) pressure and its partial derivatives at one state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PressureDerivatives {
+    /// Pressure (Pa), possibly negative (tension).
+    pub p: f64,
+    /// ∂P/∂ρ at constant u (m²/s²).
+    pub dp_drho: f64,
+    /// ∂P/∂u at constant ρ (kg/m³).
+    pub dp_du: f64,
+}
+
+impl PressureDerivatives {
+    /// c² = ∂P/∂ρ|_u + (P/ρ²) ∂P/∂u|_ρ (eq. B1), in m²/s².
+    pub fn sound_speed_squared(&self, rho: f64) -> f64 {
+        self.dp_drho + self.p / (rho * rho) * self.dp_du
+    }
+}
+
+/// The Tillotson EOS of one material, with its tabulated cold curve.
+#[derive(Debug, Clone)]
+pub struct TillotsonEos {
+    params: Tillotson,
+    min_sound_speed_m_s: f64,
+    cold: ColdCurve,
+}
+
+impl TillotsonEos {
+    /// Builds the EOS and tabulates its cold curve (a few hundred microseconds).
+    pub fn new(params: Tillotson) -> Self {
+        let mut eos = TillotsonEos {
+            params,
+            min_sound_speed_m_s: DEFAULT_MIN_SOUND_SPEED_M_S,
+            cold: ColdCurve::empty(),
+        };
+        eos.cold = ColdCurve::tabulate(&eos);
+        eos
+    }
+
+    /// Sets the minimum sound speed (m/s) used where the pressure is floored or c² ≤ 0.
+    pub fn with_min_sound_speed(mut self, c_min_m_s: f64) -> Self {
+        self.min_sound_speed_m_s = c_min_m_s;
+        self
+    }
+
+    /// The material constants.
+    pub fn params(&self) -> &Tillotson {
+        &self.params
+    }
+
+    /// The minimum sound speed (m/s).
+    pub fn min_sound_speed(&self) -> f64 {
+        self.min_sound_speed_m_s
+    }
+
+    /// The tabulated cold curve.
+    pub fn cold_curve(&self) -> &ColdCurve {
+        &self.cold
+    }
+
+    /// The condensed form P_c (eq. A1) with its partial derivatives.
+    fn condensed(&self, rho: f64, u: f64) -> PressureDerivatives {
+        let m = &self.params;
+        let eta = rho / m.rho0_kg_m3;
+        let mu = eta - 1.0;
+        let inv_u0_eta2 = 1.0 / (m.u0_j_kg * eta * eta);
+        let omega = u * inv_u0_eta2 + 1.0;
+        let inv_omega = 1.0 / omega;
+        let g = m.a + m.b * inv_omega;
+        // ∂ω/∂ρ|_u = −2(ω − 1)/ρ and ∂ω/∂u|_ρ = 1/(u0 η²).
+        let b_over_omega2 = m.b * inv_omega * inv_omega;
+        let p = g * u * rho + m.a_pa * mu + m.b_pa * mu * mu;
+        let dp_drho = g * u
+            + 2.0 * b_over_omega2 * u * (omega - 1.0)
+            + (m.a_pa + 2.0 * m.b_pa * mu) / m.rho0_kg_m3;
+        let dp_du = g * rho - b_over_omega2 * u * rho * inv_u0_eta2;
+        PressureDerivatives { p, dp_drho, dp_du }
+    }
+
+    /// The expanded (vapour) form P_e (eq. A2) with its partial derivatives.
+    fn expanded(&self, rho: f64, u: f64) -> PressureDerivatives {
+        let m = &self.params;
+        let eta = rho / m.rho0_kg_m3;
+        let mu = eta - 1.0;
+        let z = 1.0 / eta - 1.0;
+        // dz/dρ = −ρ0/ρ².
+        let dz_drho = -m.rho0_kg_m3 / (rho * rho);
+        let inv_u0_eta2 = 1.0 / (m.u0_j_kg * eta * eta);
+        let omega = u * inv_u0_eta2 + 1.0;
+        let inv_omega = 1.0 / omega;
+        let b_over_omega2 = m.b * inv_omega * inv_omega;
+        let e_alpha = (-m.alpha * z).exp();
+        let e_beta = (-m.beta * z * z).exp();
+        let q = m.b * u * rho * inv_omega + m.a_pa * mu * e_alpha;
+        let dq_drho = m.b * u * inv_omega
+            + 2.0 * b_over_omega2 * u * (omega - 1.0)
+            + m.a_pa * e_alpha / m.rho0_kg_m3
+            - m.a_pa * mu * e_alpha * m.alpha * dz_drho;
+        let dq_du = m.b * rho * inv_omega - b_over_omega2 * u * rho * inv_u0_eta2;
+        let p = m.a * u * rho + q * e_beta;
+        let dp_drho = m.a * u + e_beta * (dq_drho - q * 2.0 * m.beta * z * dz_drho);
+        let dp_du = m.a * rho + e_beta * dq_du;
+        PressureDerivatives { p, dp_drho, dp_du }
+    }
+
+    /// The raw pressure of the region the state lies in, with its analytic derivatives; no
+    /// floor applied. Used for the sound speed and for integrating isentropes.
+    pub fn raw(&self, rho: f64, u: f64) -> PressureDerivatives {
+        let m = &self.params;
+        match m.region(rho, u) {
+            Region::I | Region::II => self.condensed(rho, u),
+            Region::IV => self.expanded(rho, u),
+            Region::III => {
+                // eq. A3: P = [P_e (u − u_s) + P_c (u_s' − u)] / (u_s' − u_s).
+                let c = self.condensed(rho, u);
+                let e = self.expanded(rho, u);
+                let inv = 1.0 / (m.us2_j_kg - m.us_j_kg);
+                let we = (u - m.us_j_kg) * inv;
+                let wc = (m.us2_j_kg - u) * inv;
+                PressureDerivatives {
+                    p: e.p * we + c.p * wc,
+                    dp_drho: e.dp_drho * we + c.dp_drho * wc,
+                    dp_du: e.dp_du * we + c.dp_du * wc + (e.p - c.p) * inv,
+                }
+            }
+        }
+    }
+}
+
+impl Eos for TillotsonEos {
+    fn state(&self, rho_kg_m3: f64, u_j_kg: f64) -> EosState {
+        let raw = self.raw(rho_kg_m3, u_j_kg);
+        // Tension is set to zero: the material is treated as fragmented droplets moving under
+        // gravity only (Melosh 1989; the paper's Appendix A).
+        if raw.p < 0.0 {
+            return EosState {
+                pressure_pa: 0.0,
+                sound_speed_m_s: self.min_sound_speed_m_s,
+                pressure_floored: true,
+                sound_speed_floored: true,
+            };
+        }
+        let c2 = raw.sound_speed_squared(rho_kg_m3);
+        let c_min2 = self.min_sound_speed_m_s * self.min_sound_speed_m_s;
+        EosState {
+            pressure_pa: raw.p,
+            sound_speed_m_s: c2.max(c_min2).sqrt(),
+            pressure_floored: false,
+            sound_speed_floored: c2 <= c_min2,
+        }
+    }
+
+    fn pressure(&self, rho_kg_m3: f64, u_j_kg: f64) -> f64 {
+        self.raw(rho_kg_m3, u_j_kg).p.max(0.0)
+    }
+
+    fn cold_energy(&self, rho_kg_m3: f64) -> f64 {
+        self.cold.energy(rho_kg_m3, self)
+    }
+
+    fn temperature(&self, rho_kg_m3: f64, u_j_kg: f64) -> f64 {
+        (u_j_kg - self.cold_energy(rho_kg_m3)) / self.params.cv_j_kg_k
+    }
+
+    fn region(&self, rho_kg_m3: f64, u_j_kg: f64) -> Option<Region> {
+        Some(self.params.region(rho_kg_m3, u_j_kg))
+    }
+}

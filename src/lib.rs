@@ -1,0 +1,13 @@
+//! # gi — giant-impact SPH
+//!
+//! The simulator library behind the `gi` command. Data flows
+//! scene → planet profile → particles → time integration → snapshots → analysis → plots.
+//! This crate holds the physics that evolves particles; the snapshot schema, the material
+//! table and the diagnostics live in the lower crate [`gi_analysis`], which never depends on
+//! this one.
+//!
+//! Units are SI everywhere: m, kg, s, J/kg, Pa, K.
+
+pub mod eos;
+
+pub use gi_analysis;

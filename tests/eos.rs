@@ -1,0 +1,262 @@
+//! Physics tests of the Tillotson EOS for every built-in material: continuity across every
+//! region boundary, analytic sound speed against finite differences, the ideal-gas limit, the
+//! reference state, the cold curve against direct integration, and c² > 0 where P > 0.
+
+use gi::eos::{Eos, MaterialTable, Region, TillotsonEos};
+
+fn all_eos() -> Vec<TillotsonEos> {
+    MaterialTable::builtin()
+        .materials()
+        .iter()
+        .cloned()
+        .map(TillotsonEos::new)
+        .collect()
+}
+
+fn rel(a: f64, b: f64, scale: f64) -> f64 {
+    (a - b).abs() / scale.max(a.abs()).max(b.abs())
+}
+
+/// Log-spaced values from lo to hi, n of them.
+fn logspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| (lo.ln() + (hi / lo).ln() * i as f64 / (n - 1) as f64).exp())
+        .collect()
+}
+
+#[test]
+fn pressure_is_continuous_at_us_and_us_prime() {
+    for eos in all_eos() {
+        let m = eos.params().clone();
+        let p_scale = m.a_pa * 1e-9;
+        for rho in logspace(1e-3 * m.rho0_kg_m3, 0.999 * m.rho0_kg_m3, 40) {
+            for u_b in [m.us_j_kg, m.us2_j_kg] {
+                let eps = u_b * 1e-10;
+                let below = eos.raw(rho, u_b - eps);
+                let above = eos.raw(rho, u_b + eps);
+                // A continuous P changes by at most ε·|∂P/∂u| on each side of the boundary;
+                // any jump beyond that (and round-off) is a discontinuity.
+                let allowed = eps * (below.dp_du.abs() + above.dp_du.abs()) * 1.01;
+                assert_ne!(
+                    m.region(rho, u_b - eps),
+                    m.region(rho, u_b + eps),
+                    "{}: the probe must straddle a boundary",
+                    m.name
+                );
+                let jump = (below.p - above.p).abs();
+                assert!(
+                    jump <= allowed + 1e-12 * below.p.abs().max(p_scale),
+                    "{} ρ={rho} u={u_b}: P jumps by {jump:e} Pa (allowed {allowed:e})",
+                    m.name
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn pressure_is_continuous_at_rho0_in_every_energy_band() {
+    for eos in all_eos() {
+        let m = eos.params().clone();
+        let bands = [
+            0.5 * m.us_j_kg,
+            0.5 * (m.us_j_kg + m.us2_j_kg),
+            3.0 * m.us2_j_kg,
+        ];
+        for u in bands {
+            let eps = m.rho0_kg_m3 * 1e-10;
+            let below = eos.raw(m.rho0_kg_m3 - eps, u);
+            let above = eos.raw(m.rho0_kg_m3 + eps, u);
+            assert_eq!(m.region(m.rho0_kg_m3 + eps, u), Region::I);
+            let allowed = eps * (below.dp_drho.abs() + above.dp_drho.abs()) * 1.01;
+            let jump = (below.p - above.p).abs();
+            assert!(
+                jump <= allowed + 1e-12 * below.p.abs(),
+                "{} u={u}: P jumps across ρ0 by {jump:e} Pa (allowed {allowed:e})",
+                m.name
+            );
+        }
+    }
+}
+
+/// States well inside each region, for finite differences that do not straddle a boundary.
+fn interior_states(m: &gi::eos::Tillotson) -> Vec<(Region, f64, f64)> {
+    let mut out = Vec::new();
+    for f in [1.05, 1.5, 3.0] {
+        for u in [1e3, 0.3 * m.us_j_kg, 5.0 * m.us2_j_kg] {
+            out.push((Region::I, f * m.rho0_kg_m3, u));
+        }
+    }
+    for f in [0.2, 0.6, 0.95] {
+        let rho = f * m.rho0_kg_m3;
+        out.push((Region::II, rho, 0.5 * m.us_j_kg));
+        out.push((Region::II, rho, 0.9 * m.us_j_kg));
+        out.push((Region::III, rho, 0.3 * m.us_j_kg + 0.7 * m.us2_j_kg));
+        out.push((Region::III, rho, 0.7 * m.us_j_kg + 0.3 * m.us2_j_kg));
+        out.push((Region::IV, rho, 1.5 * m.us2_j_kg));
+        out.push((Region::IV, rho, 20.0 * m.us2_j_kg));
+    }
+    out
+}
+
+#[test]
+fn sound_speed_matches_centred_finite_differences_in_every_region() {
+    for eos in all_eos() {
+        let m = eos.params().clone();
+        for (region, rho, u) in interior_states(&m) {
+            assert_eq!(m.region(rho, u), region);
+            // Steps large enough that round-off in P (≈1e-16·|P|) stays far below the
+            // truncation error, small enough not to leave the region.
+            let (hr, hu) = (rho * 1e-5, (u + m.us_j_kg) * 1e-5);
+            let fd_drho = (eos.raw(rho + hr, u).p - eos.raw(rho - hr, u).p) / (2.0 * hr);
+            let fd_du = (eos.raw(rho, u + hu).p - eos.raw(rho, u - hu).p) / (2.0 * hu);
+            let d = eos.raw(rho, u);
+            let c2_fd = fd_drho + d.p / (rho * rho) * fd_du;
+            let c2 = d.sound_speed_squared(rho);
+            // Scale for the comparison: the magnitude of the terms that are summed.
+            let scale = fd_drho.abs() + (d.p / (rho * rho) * fd_du).abs();
+            assert!(
+                (c2 - c2_fd).abs() < 1e-5 * scale,
+                "{} region {region} ρ={rho} u={u}: c² analytic {c2:e} vs FD {c2_fd:e}",
+                m.name
+            );
+            assert!(
+                rel(d.dp_du, fd_du, 1e-12) < 1e-5,
+                "{} region {region}: ∂P/∂u {:e} vs {fd_du:e}",
+                m.name,
+                d.dp_du
+            );
+        }
+    }
+}
+
+#[test]
+fn hot_low_density_limit_is_an_ideal_gas_with_gamma_a_plus_one() {
+    for eos in all_eos() {
+        let m = eos.params().clone();
+        let gamma = m.a + 1.0;
+        let u = 100.0 * m.us2_j_kg;
+        let mut last_err = f64::INFINITY;
+        for f in [0.2, 0.1, 0.05, 0.01] {
+            let rho = f * m.rho0_kg_m3;
+            let s = eos.state(rho, u);
+            let ideal_p = (gamma - 1.0) * rho * u;
+            let err = rel(s.pressure_pa, ideal_p, 0.0);
+            assert!(err <= last_err, "{}: deviation must fall as ρ → 0", m.name);
+            last_err = err;
+        }
+        let rho = 0.01 * m.rho0_kg_m3;
+        let s = eos.state(rho, u);
+        assert!(last_err < 1e-12, "{}: P/P_ideal − 1 = {last_err:e}", m.name);
+        let c_ideal = (gamma * (gamma - 1.0) * u).sqrt();
+        assert!(rel(s.sound_speed_m_s, c_ideal, 0.0) < 1e-12, "{}", m.name);
+    }
+}
+
+#[test]
+fn reference_state_has_zero_pressure() {
+    for eos in all_eos() {
+        let m = eos.params();
+        assert_eq!(eos.raw(m.rho0_kg_m3, 0.0).p, 0.0, "{}", m.name);
+        assert_eq!(eos.cold_energy(m.rho0_kg_m3), 0.0, "{}", m.name);
+    }
+}
+
+#[test]
+fn tension_is_floored_and_flagged() {
+    let eos = &all_eos()[0];
+    let m = eos.params();
+    let s = eos.state(0.8 * m.rho0_kg_m3, 0.0);
+    assert!(eos.raw(0.8 * m.rho0_kg_m3, 0.0).p < 0.0);
+    assert_eq!(s.pressure_pa, 0.0);
+    assert!(s.pressure_floored && s.sound_speed_floored);
+    assert_eq!(s.sound_speed_m_s, eos.min_sound_speed());
+}
+
+#[test]
+fn cold_curve_solves_eq_13_and_matches_direct_integration() {
+    for eos in all_eos() {
+        let m = eos.params().clone();
+        let (lo, hi) = eos.cold_curve().density_range();
+        let mut max_err: f64 = 0.0;
+        // Off-node densities across the table and beyond both ends.
+        for rho in logspace(0.3 * lo, 2.0 * hi, 97) {
+            let u_tab = eos.cold_energy(rho);
+            let u_direct = gi::eos::integrate_isentrope(&eos, m.rho0_kg_m3, 0.0, rho, 20_000);
+            let scale = u_direct.abs().max(m.u0_j_kg.min(m.us2_j_kg));
+            let err = (u_tab - u_direct).abs() / scale;
+            max_err = max_err.max(err);
+            // T = 0 on the cold curve, and T = ΔT a cv·ΔT above it.
+            assert!(eos.temperature(rho, u_tab).abs() < 1e-9);
+            let t = eos.temperature(rho, u_tab + m.cv_j_kg_k * 2000.0);
+            assert!((t - 2000.0).abs() < 1e-6, "{}: T = {t}", m.name);
+        }
+        println!("{}: max |u_c table − direct| / u_c = {max_err:.2e}", m.name);
+        assert!(
+            max_err < 1e-9,
+            "{}: cold-curve interpolation error {max_err:e}",
+            m.name
+        );
+        // du_c/dρ = P(ρ, u_c)/ρ² (eq. 13), by centred differences of the table.
+        // 30 points, so none sits on the kink at ρ0 where the tension floor starts.
+        for rho in logspace(0.01 * m.rho0_kg_m3, 10.0 * m.rho0_kg_m3, 30) {
+            let h = rho * 1e-5;
+            let slope = (eos.cold_energy(rho + h) - eos.cold_energy(rho - h)) / (2.0 * h);
+            let rhs = eos.pressure(rho, eos.cold_energy(rho)) / (rho * rho);
+            assert!(
+                (slope - rhs).abs() < 1e-5 * rhs.abs().max(1e-3),
+                "{} ρ={rho}: du_c/dρ {slope:e} vs P/ρ² {rhs:e}",
+                m.name
+            );
+        }
+    }
+}
+
+/// c² > 0 wherever P > 0 in regions I–III for every material. In region IV the Tillotson
+/// form A2 is not thermodynamically consistent everywhere: for ice and water (large α or
+/// small u0) a thin band just above u_s' and just below ρ0 has P > 0 but ∂P/∂ρ|_s < 0. There
+/// the EOS must flag the state and return the minimum sound speed; the band is reported.
+#[test]
+fn sound_speed_squared_is_positive_wherever_pressure_is() {
+    for eos in all_eos() {
+        let m = eos.params().clone();
+        let (mut checked, mut defects) = (0, 0);
+        for rho in logspace(1e-3 * m.rho0_kg_m3, 20.0 * m.rho0_kg_m3, 150) {
+            for u in logspace(1.0, 1e3 * m.us2_j_kg, 150) {
+                let d = eos.raw(rho, u);
+                if d.p <= 0.0 {
+                    continue;
+                }
+                checked += 1;
+                let c2 = d.sound_speed_squared(rho);
+                let s = eos.state(rho, u);
+                assert!(!s.pressure_floored && s.sound_speed_m_s >= eos.min_sound_speed());
+                if c2 <= 0.0 {
+                    defects += 1;
+                    assert_eq!(
+                        m.region(rho, u),
+                        Region::IV,
+                        "{} ρ={rho} u={u}: c²={c2:e}",
+                        m.name
+                    );
+                    assert!(s.sound_speed_floored, "{}: c² ≤ 0 must be flagged", m.name);
+                    assert!(
+                        rho > 0.5 * m.rho0_kg_m3 && u < 2.0 * m.us2_j_kg,
+                        "{} ρ={rho} u={u}",
+                        m.name
+                    );
+                }
+            }
+        }
+        println!(
+            "{}: {defects} of {checked} positive-pressure states have c² ≤ 0",
+            m.name
+        );
+        assert!(
+            checked > 1000,
+            "{}: too few positive-pressure states",
+            m.name
+        );
+        assert!(defects * 100 < checked, "{}: {defects} defects", m.name);
+    }
+}
