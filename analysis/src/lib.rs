@@ -8,3 +8,4 @@
 //! Units are SI everywhere: m, kg, s, J/kg, Pa, K.
 
 pub mod material;
+pub mod snapshot;

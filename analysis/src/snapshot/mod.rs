@@ -1,0 +1,268 @@
+//! Snapshots: one HDF5 file per output, laid out as SWIFT lays out its snapshots.
+//!
+//! Layout written by gi (SI values throughout):
+//! - `/Header` attributes `Time`, `NumPart_ThisFile`, `NumPart_Total`,
+//!   `NumPart_Total_HighWord`, `BoxSize`, `Dimension`, `Code` = "gi", and the other attributes
+//!   SWIFT writes that readers such as swiftsimio expect.
+//! - `/Units` and `/InternalCodeUnits`: U_M = 1000 g, U_L = 100 cm, U_t = 1 s (i.e. SI).
+//! - `/PartType0/` datasets (see [`schema`]), each with SWIFT's unit attributes and `Unit (SI)`.
+//! - `/Materials/<name>`: every constant of each material present, as attributes named like the
+//!   fields of [`crate::material::Tillotson`] (SI units in the names).
+//! - `/Scene` attribute `TOML`: the scene that produced the file, when there is one.
+//! - `/HydroScheme` attribute `Kernel gamma` = 1: gi's `SmoothingLengths` are kernel support
+//!   radii H.
+//!
+//! gi stores coordinates centred on the origin (so they round-trip bit for bit); SWIFT stores
+//! them box-centred, and the reader subtracts BoxSize/2 for files whose `Code` is SWIFT.
+//! Reading converts any file's units to SI through its `/Units` group.
+
+mod read;
+pub mod schema;
+mod write;
+
+use crate::material::{MaterialError, MaterialTable};
+use std::path::PathBuf;
+
+pub use write::WriteOptions;
+
+/// Per-particle data, structure of arrays, SI units.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Particles {
+    /// Positions (m), centred on the origin.
+    pub positions_m: Vec<[f64; 3]>,
+    /// Velocities (m/s).
+    pub velocities_m_s: Vec<[f64; 3]>,
+    /// Masses (kg).
+    pub masses_kg: Vec<f64>,
+    /// Specific internal energies (J/kg).
+    pub internal_energies_j_kg: Vec<f64>,
+    /// Densities (kg/m³).
+    pub densities_kg_m3: Vec<f64>,
+    /// Pressures (Pa).
+    pub pressures_pa: Vec<f64>,
+    /// Kernel support radii H (m).
+    pub smoothing_lengths_m: Vec<f64>,
+    /// Unique particle IDs.
+    pub ids: Vec<u64>,
+    /// Material IDs (see [`MaterialTable`]).
+    pub material_ids: Vec<i32>,
+    /// Temperatures (K), optional.
+    pub temperatures_k: Option<Vec<f64>>,
+    /// Gravitational potentials (J/kg), optional.
+    pub potentials_j_kg: Option<Vec<f64>>,
+    /// ISPH isentrope labels (J/kg), optional.
+    pub isentrope_labels_j_kg: Option<Vec<f64>>,
+}
+
+impl Particles {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.masses_kg.len()
+    }
+
+    /// True when there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.masses_kg.is_empty()
+    }
+
+    /// Checks that every field has one entry per particle, every float is finite, masses are
+    /// positive and particle IDs are unique. Errors name `path`, the field and the first bad
+    /// particle index.
+    pub fn validate(&self, path: &std::path::Path) -> Result<(), SnapshotError> {
+        let n = self.len();
+        let invalid = |dataset: &str, message: String| SnapshotError::Invalid {
+            path: path.to_path_buf(),
+            dataset: format!("/PartType0/{dataset}"),
+            message,
+        };
+        let floats: [(&str, Option<&[f64]>); 10] = [
+            (
+                schema::COORDINATES.name,
+                Some(self.positions_m.as_flattened()),
+            ),
+            (
+                schema::VELOCITIES.name,
+                Some(self.velocities_m_s.as_flattened()),
+            ),
+            (schema::MASSES.name, Some(&self.masses_kg)),
+            (
+                schema::INTERNAL_ENERGIES.name,
+                Some(&self.internal_energies_j_kg),
+            ),
+            (schema::DENSITIES.name, Some(&self.densities_kg_m3)),
+            (schema::PRESSURES.name, Some(&self.pressures_pa)),
+            (
+                schema::SMOOTHING_LENGTHS.name,
+                Some(&self.smoothing_lengths_m),
+            ),
+            (schema::TEMPERATURES.name, self.temperatures_k.as_deref()),
+            (schema::POTENTIALS.name, self.potentials_j_kg.as_deref()),
+            (
+                schema::ISENTROPE_LABELS.name,
+                self.isentrope_labels_j_kg.as_deref(),
+            ),
+        ];
+        for (name, values) in floats {
+            let Some(values) = values else { continue };
+            let columns = if name == schema::COORDINATES.name || name == schema::VELOCITIES.name {
+                3
+            } else {
+                1
+            };
+            if values.len() != n * columns {
+                return Err(invalid(
+                    name,
+                    format!("{} values for {n} particles", values.len() / columns),
+                ));
+            }
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                return Err(SnapshotError::NonFinite {
+                    path: path.to_path_buf(),
+                    dataset: format!("/PartType0/{name}"),
+                    index: i / columns,
+                    value: values[i],
+                });
+            }
+        }
+        for (name, len) in [
+            (schema::PARTICLE_IDS.name, self.ids.len()),
+            (schema::MATERIAL_IDS.name, self.material_ids.len()),
+        ] {
+            if len != n {
+                return Err(invalid(name, format!("{len} values for {n} particles")));
+            }
+        }
+        if let Some(i) = self.masses_kg.iter().position(|&m| m <= 0.0) {
+            return Err(invalid(
+                schema::MASSES.name,
+                format!(
+                    "particle index {i} has non-positive mass {}",
+                    self.masses_kg[i]
+                ),
+            ));
+        }
+        let mut sorted: Vec<(u64, usize)> = self.ids.iter().copied().zip(0..).collect();
+        sorted.sort_unstable();
+        if let Some(w) = sorted.windows(2).find(|w| w[0].0 == w[1].0) {
+            return Err(invalid(
+                schema::PARTICLE_IDS.name,
+                format!(
+                    "ID {} appears at particle indices {} and {}",
+                    w[0].0, w[0].1, w[1].1
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Which code wrote a snapshot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Origin {
+    Gi,
+    Swift,
+}
+
+/// One snapshot in memory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Edge lengths of the box enclosing the particles (m); for SWIFT compatibility only.
+    pub box_size_m: [f64; 3],
+    pub particles: Particles,
+    /// The materials of the particles, with every EOS constant.
+    pub materials: MaterialTable,
+    /// The scene (TOML) that produced this snapshot, if any.
+    pub scene_toml: Option<String>,
+    /// Which code wrote the file.
+    pub origin: Origin,
+    /// Things the reader had to interpret (e.g. a SWIFT material without a gi counterpart);
+    /// callers print them.
+    pub warnings: Vec<String>,
+}
+
+/// Errors reading or writing snapshots. Every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum SnapshotError {
+    #[error("{path}: {context}: {message}")]
+    Hdf5 {
+        path: PathBuf,
+        context: String,
+        message: String,
+    },
+    #[error("{path}: missing {what}")]
+    Missing { path: PathBuf, what: String },
+    #[error("{path}: dataset {dataset} has shape {found:?}, expected {expected:?}")]
+    Shape {
+        path: PathBuf,
+        dataset: String,
+        expected: Vec<usize>,
+        found: Vec<usize>,
+    },
+    #[error(
+        "{path}: dataset {dataset} holds a non-finite value {value} at particle index {index}"
+    )]
+    NonFinite {
+        path: PathBuf,
+        dataset: String,
+        index: usize,
+        value: f64,
+    },
+    #[error("{path}: {dataset}: {message}")]
+    Invalid {
+        path: PathBuf,
+        dataset: String,
+        message: String,
+    },
+    #[error("{path}: {source}")]
+    Material {
+        path: PathBuf,
+        #[source]
+        source: MaterialError,
+    },
+    #[error("{path}: {message}")]
+    Io { path: PathBuf, message: String },
+}
+
+impl Snapshot {
+    /// A gi snapshot of `particles` at `time_s`, storing the materials it uses from `table`.
+    pub fn new(time_s: f64, particles: Particles, table: &MaterialTable) -> Self {
+        let materials = table.subset(&particles.material_ids);
+        let box_size_m = enclosing_box(&particles.positions_m);
+        Snapshot {
+            time_s,
+            box_size_m,
+            particles,
+            materials,
+            scene_toml: None,
+            origin: Origin::Gi,
+            warnings: Vec::new(),
+        }
+    }
+
+    /// Writes the snapshot atomically: to a temporary name in the same folder, then renamed.
+    pub fn write(
+        &self,
+        path: &std::path::Path,
+        options: &WriteOptions,
+    ) -> Result<(), SnapshotError> {
+        write::write_atomic(self, path, options)
+    }
+
+    /// Reads and validates a snapshot written by gi or by SWIFT.
+    pub fn read(path: &std::path::Path) -> Result<Self, SnapshotError> {
+        read::read(path)
+    }
+}
+
+/// A cube-free box (per axis) that holds every particle with a 10 % margin, at least 1 m.
+pub fn enclosing_box(positions_m: &[[f64; 3]]) -> [f64; 3] {
+    let mut half = [0.5f64; 3];
+    for p in positions_m {
+        for k in 0..3 {
+            half[k] = half[k].max(p[k].abs());
+        }
+    }
+    half.map(|h| 2.2 * h)
+}

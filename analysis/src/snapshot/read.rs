@@ -1,0 +1,389 @@
+//! Reading and validating snapshots written by gi or by SWIFT.
+
+use super::schema::{self, FieldSpec, Kind, UnitSystem};
+use super::{Origin, Particles, Snapshot, SnapshotError};
+use crate::material::{MaterialTable, Tillotson, SWIFT_TILLOTSON_IDS};
+use hdf5::types::{FixedAscii, VarLenUnicode};
+use hdf5::{Group, Location};
+use std::path::Path;
+
+/// What to call HDF5 errors in context.
+struct Ctx<'a> {
+    path: &'a Path,
+}
+
+impl Ctx<'_> {
+    fn hdf5(&self, context: impl Into<String>) -> impl FnOnce(hdf5::Error) -> SnapshotError + '_ {
+        let context = context.into();
+        move |e| SnapshotError::Hdf5 {
+            path: self.path.to_path_buf(),
+            context,
+            message: e.to_string(),
+        }
+    }
+
+    fn missing(&self, what: impl Into<String>) -> SnapshotError {
+        SnapshotError::Missing {
+            path: self.path.to_path_buf(),
+            what: what.into(),
+        }
+    }
+
+    fn invalid(&self, dataset: &str, message: impl Into<String>) -> SnapshotError {
+        SnapshotError::Invalid {
+            path: self.path.to_path_buf(),
+            dataset: dataset.to_string(),
+            message: message.into(),
+        }
+    }
+
+    fn group(&self, parent: &Group, name: &str) -> Result<Group, SnapshotError> {
+        if !parent.link_exists(name) {
+            return Err(self.missing(format!("group /{name}")));
+        }
+        parent
+            .group(name)
+            .map_err(self.hdf5(format!("opening /{name}")))
+    }
+
+    /// A numeric attribute stored as a one-element (or longer) array, as SWIFT does.
+    fn f64_attrs(
+        &self,
+        loc: &Location,
+        where_: &str,
+        name: &str,
+    ) -> Result<Vec<f64>, SnapshotError> {
+        if !loc
+            .attr_names()
+            .map(|n| n.iter().any(|a| a == name))
+            .unwrap_or(false)
+        {
+            return Err(self.missing(format!("attribute {where_}/{name}")));
+        }
+        loc.attr(name)
+            .and_then(|a| a.read_raw::<f64>())
+            .map_err(self.hdf5(format!("reading attribute {where_}/{name}")))
+    }
+
+    fn f64_attr(&self, loc: &Location, where_: &str, name: &str) -> Result<f64, SnapshotError> {
+        self.f64_attrs(loc, where_, name)?
+            .first()
+            .copied()
+            .ok_or_else(|| self.invalid(where_, format!("attribute {name} is empty")))
+    }
+}
+
+/// Reads a string attribute whether it is stored fixed-length (SWIFT) or variable-length (gi).
+fn string_attr(loc: &Location, name: &str) -> Option<String> {
+    let attr = loc.attr(name).ok()?;
+    if let Ok(s) = attr.read_scalar::<VarLenUnicode>() {
+        return Some(s.as_str().to_string());
+    }
+    attr.read_scalar::<FixedAscii<1024>>()
+        .ok()
+        .map(|s| s.as_str().trim_end_matches('\0').to_string())
+}
+
+pub(super) fn read(path: &Path) -> Result<Snapshot, SnapshotError> {
+    let ctx = Ctx { path };
+    if !path.exists() {
+        return Err(SnapshotError::Io {
+            path: path.to_path_buf(),
+            message: "no such file".into(),
+        });
+    }
+    let file = hdf5::File::open(path)
+        .map_err(ctx.hdf5("not a readable HDF5 file (truncated or corrupted?)"))?;
+    let header = ctx.group(&file, "Header")?;
+    let origin = match string_attr(&header, "Code").as_deref() {
+        Some("SWIFT") => Origin::Swift,
+        _ => Origin::Gi,
+    };
+    let time_s_raw = ctx.f64_attr(&header, "/Header", "Time")?;
+    let counts = ctx.f64_attrs(&header, "/Header", "NumPart_ThisFile")?;
+    let n = counts.first().copied().unwrap_or(0.0) as usize;
+    if counts.iter().skip(1).any(|&c| c != 0.0) {
+        return Err(ctx.invalid(
+            "/Header/NumPart_ThisFile",
+            format!("only gas particles (PartType0) are supported, counts are {counts:?}"),
+        ));
+    }
+    let box_raw = ctx.f64_attrs(&header, "/Header", "BoxSize")?;
+    let units = read_units(&ctx, &file)?;
+    let length_to_si = units.to_si(schema::COORDINATES.dimension);
+    let box_size_m = match box_raw.as_slice() {
+        [b] => [*b * length_to_si; 3],
+        [x, y, z] => [x * length_to_si, y * length_to_si, z * length_to_si],
+        other => {
+            return Err(ctx.invalid(
+                "/Header/BoxSize",
+                format!("expected 1 or 3 values, got {other:?}"),
+            ))
+        }
+    };
+    let time_s = time_s_raw * units.time_s;
+    let part = ctx.group(&file, "PartType0")?;
+    let mut warnings = Vec::new();
+    let mut particles = read_particles(&ctx, &part, n, &units)?;
+    let kernel_gamma = match file.group("HydroScheme") {
+        Ok(h) if h.attr("Kernel gamma").is_ok() => {
+            ctx.f64_attr(&h, "/HydroScheme", "Kernel gamma")?
+        }
+        _ => {
+            warnings.push(
+                "no /HydroScheme/Kernel gamma: SmoothingLengths taken as support radii".into(),
+            );
+            1.0
+        }
+    };
+    if kernel_gamma != 1.0 {
+        particles
+            .smoothing_lengths_m
+            .iter_mut()
+            .for_each(|h| *h *= kernel_gamma);
+    }
+    let materials = match origin {
+        Origin::Swift => {
+            for p in &mut particles.positions_m {
+                for k in 0..3 {
+                    p[k] -= 0.5 * box_size_m[k];
+                }
+            }
+            swift_materials(&mut particles, &mut warnings)
+        }
+        Origin::Gi => read_materials(&ctx, &file)?,
+    };
+    check_materials_known(&ctx, &particles, &materials, origin)?;
+    let scene_toml = file
+        .group("Scene")
+        .ok()
+        .and_then(|g| string_attr(&g, "TOML"));
+    Ok(Snapshot {
+        time_s,
+        box_size_m,
+        particles,
+        materials,
+        scene_toml,
+        origin,
+        warnings,
+    })
+}
+
+fn read_units(ctx: &Ctx, file: &hdf5::File) -> Result<UnitSystem, SnapshotError> {
+    let g = ctx.group(file, "Units")?;
+    Ok(UnitSystem {
+        mass_g: ctx.f64_attr(&g, "/Units", "Unit mass in cgs (U_M)")?,
+        length_cm: ctx.f64_attr(&g, "/Units", "Unit length in cgs (U_L)")?,
+        time_s: ctx.f64_attr(&g, "/Units", "Unit time in cgs (U_t)")?,
+        temperature_k: ctx.f64_attr(&g, "/Units", "Unit temperature in cgs (U_T)")?,
+    })
+}
+
+/// Opens a dataset and checks its shape is (n) or (n, columns).
+fn open_checked(
+    ctx: &Ctx,
+    g: &Group,
+    spec: &FieldSpec,
+    n: usize,
+) -> Result<hdf5::Dataset, SnapshotError> {
+    let name = format!("/PartType0/{}", spec.name);
+    if !g.link_exists(spec.name) {
+        return Err(ctx.missing(format!("dataset {name}")));
+    }
+    let ds = g
+        .dataset(spec.name)
+        .map_err(ctx.hdf5(format!("opening {name}")))?;
+    let expected = match spec.kind {
+        Kind::Float { columns } if columns > 1 => vec![n, columns],
+        _ => vec![n],
+    };
+    let found = ds.shape();
+    if found != expected {
+        return Err(SnapshotError::Shape {
+            path: ctx.path.to_path_buf(),
+            dataset: name,
+            expected,
+            found,
+        });
+    }
+    // Where the file states the dimension, it must be the one this field has.
+    for (attr, want) in [
+        ("U_M exponent", spec.dimension.mass),
+        ("U_L exponent", spec.dimension.length),
+        ("U_t exponent", spec.dimension.time),
+        ("U_T exponent", spec.dimension.temperature),
+    ] {
+        if let Ok(v) = ds.attr(attr).and_then(|a| a.read_raw::<f32>()) {
+            if v.first().is_some_and(|&e| e != want) {
+                return Err(ctx.invalid(&name, format!("{attr} is {v:?}, expected {want}")));
+            }
+        }
+    }
+    Ok(ds)
+}
+
+fn read_floats(
+    ctx: &Ctx,
+    g: &Group,
+    spec: &FieldSpec,
+    n: usize,
+    units: &UnitSystem,
+) -> Result<Vec<f64>, SnapshotError> {
+    let name = format!("/PartType0/{}", spec.name);
+    let ds = open_checked(ctx, g, spec, n)?;
+    let mut values: Vec<f64> = ds
+        .read_raw::<f64>()
+        .map_err(ctx.hdf5(format!("reading {name}")))?;
+    let factor = units.to_si(spec.dimension);
+    if factor != 1.0 {
+        values.iter_mut().for_each(|v| *v *= factor);
+    }
+    let columns = values.len() / n.max(1);
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        return Err(SnapshotError::NonFinite {
+            path: ctx.path.to_path_buf(),
+            dataset: name,
+            index: i / columns.max(1),
+            value: values[i],
+        });
+    }
+    Ok(values)
+}
+
+fn optional_floats(
+    ctx: &Ctx,
+    g: &Group,
+    spec: &FieldSpec,
+    n: usize,
+    units: &UnitSystem,
+) -> Result<Option<Vec<f64>>, SnapshotError> {
+    if g.link_exists(spec.name) {
+        read_floats(ctx, g, spec, n, units).map(Some)
+    } else {
+        Ok(None)
+    }
+}
+
+fn triples(flat: Vec<f64>) -> Vec<[f64; 3]> {
+    flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+}
+
+fn read_particles(
+    ctx: &Ctx,
+    g: &Group,
+    n: usize,
+    units: &UnitSystem,
+) -> Result<Particles, SnapshotError> {
+    let floats = |spec: &FieldSpec| read_floats(ctx, g, spec, n, units);
+    let ids = open_checked(ctx, g, &schema::PARTICLE_IDS, n)?
+        .read_raw::<u64>()
+        .map_err(ctx.hdf5("reading /PartType0/ParticleIDs"))?;
+    let material_ids = open_checked(ctx, g, &schema::MATERIAL_IDS, n)?
+        .read_raw::<i32>()
+        .map_err(ctx.hdf5("reading /PartType0/MaterialIDs"))?;
+    let particles = Particles {
+        positions_m: triples(floats(&schema::COORDINATES)?),
+        velocities_m_s: triples(floats(&schema::VELOCITIES)?),
+        masses_kg: floats(&schema::MASSES)?,
+        internal_energies_j_kg: floats(&schema::INTERNAL_ENERGIES)?,
+        densities_kg_m3: floats(&schema::DENSITIES)?,
+        pressures_pa: floats(&schema::PRESSURES)?,
+        smoothing_lengths_m: floats(&schema::SMOOTHING_LENGTHS)?,
+        ids,
+        material_ids,
+        temperatures_k: optional_floats(ctx, g, &schema::TEMPERATURES, n, units)?,
+        potentials_j_kg: optional_floats(ctx, g, &schema::POTENTIALS, n, units)?,
+        isentrope_labels_j_kg: optional_floats(ctx, g, &schema::ISENTROPE_LABELS, n, units)?,
+    };
+    particles.validate(ctx.path)?;
+    Ok(particles)
+}
+
+/// gi's materials for a SWIFT file: SWIFT's Tillotson IDs map to the same-named gi material
+/// (see [`SWIFT_TILLOTSON_IDS`]); with gi's IDs equal to SWIFT's, the IDs stay as they are.
+fn swift_materials(particles: &mut Particles, warnings: &mut Vec<String>) -> MaterialTable {
+    let builtin = MaterialTable::builtin();
+    for id in particles.material_ids.iter_mut() {
+        if let Some(gi_id) = builtin.id_from_swift(*id) {
+            *id = gi_id;
+        }
+    }
+    let table = builtin.subset(&particles.material_ids);
+    let names: Vec<String> = table
+        .materials()
+        .iter()
+        .map(|m| format!("{} ({})", m.name, m.id))
+        .collect();
+    warnings.push(format!(
+        "SWIFT snapshot: materials interpreted with gi's Table A1 constants: {}",
+        names.join(", ")
+    ));
+    table
+}
+
+fn read_materials(ctx: &Ctx, file: &hdf5::File) -> Result<MaterialTable, SnapshotError> {
+    let g = ctx.group(file, "Materials")?;
+    let mut materials = Vec::new();
+    for name in g.member_names().map_err(ctx.hdf5("listing /Materials"))? {
+        let mg = g
+            .group(&name)
+            .map_err(ctx.hdf5(format!("opening /Materials/{name}")))?;
+        let mut record = serde_json::Map::new();
+        for attr in mg
+            .attr_names()
+            .map_err(ctx.hdf5(format!("listing /Materials/{name}")))?
+        {
+            let value = if let Some(s) = string_attr(&mg, &attr) {
+                serde_json::Value::String(s)
+            } else if attr == "id" {
+                let v = mg
+                    .attr(&attr)
+                    .and_then(|a| a.read_raw::<i64>())
+                    .map_err(ctx.hdf5(format!("reading /Materials/{name}/{attr}")))?;
+                serde_json::Value::from(v.first().copied().unwrap_or_default())
+            } else {
+                let v = ctx.f64_attr(&mg, &format!("/Materials/{name}"), &attr)?;
+                serde_json::Value::from(v)
+            };
+            record.insert(attr, value);
+        }
+        let m: Tillotson = serde_json::from_value(serde_json::Value::Object(record))
+            .map_err(|e| ctx.invalid(&format!("/Materials/{name}"), e.to_string()))?;
+        materials.push(m);
+    }
+    MaterialTable::from_materials(materials).map_err(|source| SnapshotError::Material {
+        path: ctx.path.to_path_buf(),
+        source,
+    })
+}
+
+/// Every particle's material must be in the table, or analysis could not interpret it.
+fn check_materials_known(
+    ctx: &Ctx,
+    p: &Particles,
+    table: &MaterialTable,
+    origin: Origin,
+) -> Result<(), SnapshotError> {
+    let Some(i) = p
+        .material_ids
+        .iter()
+        .position(|id| table.by_id(*id).is_err())
+    else {
+        return Ok(());
+    };
+    let known = match origin {
+        Origin::Swift => SWIFT_TILLOTSON_IDS
+            .iter()
+            .map(|(id, name)| format!("{id} (Til_{name})"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        Origin::Gi => table.names().join(", "),
+    };
+    Err(ctx.invalid(
+        "/PartType0/MaterialIDs",
+        format!(
+            "particle index {i} (ID {}) has material ID {} that the file does not describe; known: {known}",
+            p.ids[i], p.material_ids[i]
+        ),
+    ))
+}

@@ -1,0 +1,297 @@
+//! Snapshot schema tests: round trip of every field, atomic writes, the promised errors for
+//! damaged files, and reading a real SWIFT planetary snapshot.
+
+use gi_analysis::material::MaterialTable;
+use gi_analysis::snapshot::{Origin, Particles, Snapshot, SnapshotError, WriteOptions};
+use std::path::{Path, PathBuf};
+
+/// A deterministic pseudo-random sequence in [0, 1) (no test depends on its quality).
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn sample_snapshot(n: usize) -> Snapshot {
+    let mut r = Lcg(42);
+    let mut v3 = |scale: f64| -> Vec<[f64; 3]> {
+        (0..n)
+            .map(|_| [0; 3].map(|_| (r.next() - 0.5) * scale))
+            .collect()
+    };
+    let positions_m = v3(1.2e7);
+    let velocities_m_s = v3(2e4);
+    let mut r = Lcg(7);
+    let mut s =
+        |lo: f64, hi: f64| -> Vec<f64> { (0..n).map(|_| lo + (hi - lo) * r.next()).collect() };
+    let particles = Particles {
+        positions_m,
+        velocities_m_s,
+        masses_kg: s(1e19, 2e19),
+        internal_energies_j_kg: s(0.0, 1e7),
+        densities_kg_m3: s(100.0, 12000.0),
+        pressures_pa: s(0.0, 3e11),
+        smoothing_lengths_m: s(1e5, 1e6),
+        ids: (0..n as u64).map(|i| i * 3 + 1).collect(),
+        material_ids: (0..n).map(|i| if i % 3 == 0 { 100 } else { 101 }).collect(),
+        temperatures_k: Some(s(0.0, 1e4)),
+        potentials_j_kg: Some(s(-6e7, 0.0)),
+        isentrope_labels_j_kg: Some(s(0.0, 5e6)),
+    };
+    let mut snap = Snapshot::new(1234.5, particles, &MaterialTable::builtin());
+    snap.scene_toml = Some("[scene]\nname = \"test ü\"\n".into());
+    snap
+}
+
+fn tmpdir() -> tempfile::TempDir {
+    tempfile::tempdir().expect("temporary directory")
+}
+
+#[test]
+fn every_field_round_trips_exactly() {
+    for compression_level in [0, 4] {
+        let dir = tmpdir();
+        let path = dir.path().join("snap_0001.h5");
+        let snap = sample_snapshot(1000);
+        snap.write(&path, &WriteOptions { compression_level })
+            .unwrap();
+        let back = Snapshot::read(&path).unwrap();
+        assert_eq!(back, snap, "compression level {compression_level}");
+        assert_eq!(back.origin, Origin::Gi);
+        // The materials stored are exactly those used, with every constant.
+        let names = back.materials.names();
+        assert_eq!(names.len(), 2, "{names:?}");
+        assert_eq!(back.materials.by_id(100).unwrap().name, "iron");
+    }
+}
+
+#[test]
+fn write_is_atomic_and_a_failed_write_keeps_the_last_good_file() {
+    let dir = tmpdir();
+    let path = dir.path().join("snap_0002.h5");
+    let good = sample_snapshot(50);
+    good.write(&path, &WriteOptions::default()).unwrap();
+    let leftovers: Vec<PathBuf> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p != &path)
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+
+    let mut bad = sample_snapshot(50);
+    bad.particles.densities_kg_m3[17] = f64::NAN;
+    let err = bad.write(&path, &WriteOptions::default()).unwrap_err();
+    match &err {
+        SnapshotError::NonFinite { dataset, index, .. } => {
+            assert_eq!(dataset, "/PartType0/Densities");
+            assert_eq!(*index, 17);
+        }
+        other => panic!("expected a NonFinite error, got {other}"),
+    }
+    assert_eq!(Snapshot::read(&path).unwrap(), good);
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
+
+/// Writes a good snapshot, then lets `damage` change the file through HDF5.
+fn damaged(damage: impl FnOnce(&hdf5::File)) -> (tempfile::TempDir, PathBuf) {
+    let dir = tmpdir();
+    let path = dir.path().join("damaged.h5");
+    sample_snapshot(100)
+        .write(&path, &WriteOptions::default())
+        .unwrap();
+    let f = hdf5::File::open_rw(&path).unwrap();
+    damage(&f);
+    f.close().unwrap();
+    (dir, path)
+}
+
+fn read_error(path: &Path) -> String {
+    let msg = Snapshot::read(path).unwrap_err().to_string();
+    assert!(
+        msg.contains(&path.display().to_string()),
+        "error must name the file: {msg}"
+    );
+    msg
+}
+
+#[test]
+fn missing_dataset_is_named() {
+    let (_d, path) = damaged(|f| f.group("PartType0").unwrap().unlink("Densities").unwrap());
+    let msg = read_error(&path);
+    assert!(
+        msg.contains("missing dataset /PartType0/Densities"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn wrong_shape_is_named() {
+    let (_d, path) = damaged(|f| {
+        let g = f.group("PartType0").unwrap();
+        g.unlink("Velocities").unwrap();
+        g.new_dataset_builder()
+            .with_data(&ndarray::Array2::<f64>::zeros((100, 2)))
+            .create("Velocities")
+            .unwrap();
+    });
+    let msg = read_error(&path);
+    assert!(
+        msg.contains("/PartType0/Velocities") && msg.contains("[100, 2]"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn mismatched_particle_count_is_named() {
+    let (_d, path) = damaged(|f| {
+        let g = f.group("PartType0").unwrap();
+        g.unlink("Masses").unwrap();
+        g.new_dataset_builder()
+            .with_data(&ndarray::Array1::<f64>::ones(99))
+            .create("Masses")
+            .unwrap();
+    });
+    let msg = read_error(&path);
+    assert!(
+        msg.contains("/PartType0/Masses") && msg.contains("[99]"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn nan_in_a_file_is_named_with_its_index() {
+    let (_d, path) = damaged(|f| {
+        let ds = f.dataset("PartType0/InternalEnergies").unwrap();
+        let mut v = ds.read_raw::<f64>().unwrap();
+        v[63] = f64::NAN;
+        ds.write_raw(&v).unwrap();
+    });
+    match Snapshot::read(&path).unwrap_err() {
+        SnapshotError::NonFinite { dataset, index, .. } => {
+            assert_eq!(dataset, "/PartType0/InternalEnergies");
+            assert_eq!(index, 63);
+        }
+        other => panic!("expected NonFinite, got {other}"),
+    }
+}
+
+#[test]
+fn unknown_material_id_is_named() {
+    let (_d, path) = damaged(|f| {
+        let ds = f.dataset("PartType0/MaterialIDs").unwrap();
+        let mut v = ds.read_raw::<i32>().unwrap();
+        v[5] = 777;
+        ds.write_raw(&v).unwrap();
+    });
+    let msg = read_error(&path);
+    assert!(
+        msg.contains("777") && msg.contains("particle index 5"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn truncated_and_corrupted_files_are_errors_naming_the_file() {
+    let dir = tmpdir();
+    let good = dir.path().join("good.h5");
+    sample_snapshot(2000)
+        .write(&good, &WriteOptions::default())
+        .unwrap();
+    let bytes = std::fs::read(&good).unwrap();
+
+    let truncated = dir.path().join("truncated.h5");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    read_error(&truncated);
+
+    // Overwrite the superblock signature and, separately, a stretch of the data.
+    let mut sig = bytes.clone();
+    sig[..8].copy_from_slice(b"garbage!");
+    let corrupted = dir.path().join("corrupted.h5");
+    std::fs::write(&corrupted, &sig).unwrap();
+    read_error(&corrupted);
+
+    let empty = dir.path().join("empty.h5");
+    std::fs::write(&empty, b"").unwrap();
+    read_error(&empty);
+
+    let missing = dir.path().join("absent.h5");
+    assert!(read_error(&missing).contains("no such file"));
+}
+
+fn swift_snapshot() -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/data/swift/swift_impact_n14k_t5400s.hdf5");
+    if p.exists() {
+        Some(p)
+    } else {
+        println!(
+            "SKIPPED: {} is absent (no ../shared beside this clone)",
+            p.display()
+        );
+        None
+    }
+}
+
+#[test]
+fn reads_a_real_swift_planetary_snapshot_in_si() {
+    let Some(path) = swift_snapshot() else { return };
+    let snap = Snapshot::read(&path).unwrap();
+    let p = &snap.particles;
+    assert_eq!(snap.origin, Origin::Swift);
+    assert_eq!(p.len(), 13_919);
+    assert_eq!(snap.time_s, 5400.0);
+    // A 1 M⊕ target plus a 0.1 M⊕ impactor (the data README).
+    let earth = 5.972e24;
+    let total: f64 = p.masses_kg.iter().sum();
+    assert!(
+        (total / earth - 1.1).abs() < 0.02,
+        "total mass {:.4} M⊕",
+        total / earth
+    );
+    let target: f64 = p
+        .ids
+        .iter()
+        .zip(&p.masses_kg)
+        .filter(|(id, _)| **id < 12_334)
+        .map(|(_, m)| m)
+        .sum();
+    assert!(
+        (target / earth - 1.0).abs() < 0.02,
+        "target {:.4} M⊕",
+        target / earth
+    );
+    // Coordinates re-centred: the centre of mass lies near the origin, well inside R⊕.
+    let mut com = [0.0; 3];
+    for (x, m) in p.positions_m.iter().zip(&p.masses_kg) {
+        for k in 0..3 {
+            com[k] += x[k] * m / total;
+        }
+    }
+    let r_com = com.iter().map(|c| c * c).sum::<f64>().sqrt();
+    assert!(
+        r_com < 6.371e6,
+        "centre of mass {r_com:e} m from the origin"
+    );
+    // Materials: SWIFT 100 (Til_iron) and 101 (Til_granite) mapped to gi's iron and granite.
+    let mut names = snap.materials.names();
+    names.sort();
+    assert_eq!(names, ["granite", "iron"]);
+    // Densities in SI: iron core material denser than ρ0 of granite.
+    let iron = p.material_ids.iter().position(|&m| m == 100).unwrap();
+    assert!(p.densities_kg_m3[iron] > 5000.0 && p.densities_kg_m3[iron] < 2e4);
+    // Smoothing lengths became support radii: γ_K·h with Wendland C2's γ_K = 1.936.
+    let median_h = {
+        let mut h = p.smoothing_lengths_m.clone();
+        h.sort_by(f64::total_cmp);
+        h[h.len() / 2]
+    };
+    assert!(
+        median_h > 1e5 && median_h < 3e6,
+        "median support radius {median_h:e} m"
+    );
+}
