@@ -8,6 +8,7 @@
 //!
 //! Units are SI everywhere: m, kg, s, J/kg, Pa, K.
 
+pub mod cli;
 pub mod eos;
 
 pub use gi_analysis;

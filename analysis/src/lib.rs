@@ -8,4 +8,5 @@
 //! Units are SI everywhere: m, kg, s, J/kg, Pa, K.
 
 pub mod material;
+pub mod plot;
 pub mod snapshot;

@@ -1,0 +1,162 @@
+//! The u–ρ plane of one Tillotson material: its four regions, its cold curve, and optionally
+//! particles scattered over them (the paper's Figs. 5 and 10).
+//!
+//! The cold curve is passed in by the caller (it needs the EOS, which lives in the simulator);
+//! this module only draws.
+
+use super::{register_fonts, PlotError, FONT};
+use crate::material::{Region, Tillotson};
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Axis ranges of a phase diagram: density (kg/m³) and specific energy (J/kg), both > 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhaseRanges {
+    pub density_kg_m3: (f64, f64),
+    pub energy_j_kg: (f64, f64),
+}
+
+impl PhaseRanges {
+    /// The paper's Fig. 5 window: 0.01 ρ0 to 3 ρ0, and 1e3 J/kg to 10 u_s'.
+    pub fn around(m: &Tillotson) -> Self {
+        PhaseRanges {
+            density_kg_m3: (0.01 * m.rho0_kg_m3, 3.0 * m.rho0_kg_m3),
+            energy_j_kg: (1e3, 10.0 * m.us2_j_kg),
+        }
+    }
+}
+
+/// A set of particles to scatter, with a legend label.
+pub struct PointSet<'a> {
+    pub label: String,
+    /// (ρ in kg/m³, u in J/kg).
+    pub points: &'a [(f64, f64)],
+    pub color: RGBColor,
+}
+
+fn region_color(r: Region) -> RGBColor {
+    match r {
+        Region::I => RGBColor(222, 235, 247),
+        Region::II => RGBColor(229, 245, 224),
+        Region::III => RGBColor(254, 230, 206),
+        Region::IV => RGBColor(252, 224, 221),
+    }
+}
+
+/// Draws the regions of `m`, its cold curve `cold` ((ρ, u_c) pairs; those with u_c ≤ 0 cannot
+/// be shown on a log axis and are left out) and `sets` of particles to a PNG at `path`.
+pub fn draw(
+    path: &Path,
+    m: &Tillotson,
+    cold: &[(f64, f64)],
+    ranges: PhaseRanges,
+    sets: &[PointSet],
+) -> Result<(), PlotError> {
+    let err = PlotError::at(path);
+    let (r0, r1) = ranges.density_kg_m3;
+    let (u0, u1) = ranges.energy_j_kg;
+    if !(r0 > 0.0 && r1 > r0 && u0 > 0.0 && u1 > u0) {
+        return Err(err(format!(
+            "axis ranges must be positive and increasing, got density {r0}..{r1} kg/m^3, energy {u0}..{u1} J/kg"
+        )));
+    }
+    register_fonts();
+    let root = BitMapBackend::new(path, (1000, 750)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{} (ID {}): Tillotson regions and cold curve", m.name, m.id),
+            (FONT, 26),
+        )
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(90)
+        .build_cartesian_2d((r0..r1).log_scale(), (u0..u1).log_scale())
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc("density ρ (kg/m³)")
+        .y_desc("specific internal energy u (J/kg)")
+        .x_labels(12)
+        .y_labels(12)
+        .x_label_formatter(&|v| format!("{v:.0e}"))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .label_style((FONT, 16))
+        .axis_desc_style((FONT, 20))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+
+    let rho0 = m.rho0_kg_m3.clamp(r0, r1);
+    let (us, us2) = (m.us_j_kg.clamp(u0, u1), m.us2_j_kg.clamp(u0, u1));
+    let boxes = [
+        (Region::I, (rho0, u0), (r1, u1)),
+        (Region::II, (r0, u0), (rho0, us)),
+        (Region::III, (r0, us), (rho0, us2)),
+        (Region::IV, (r0, us2), (rho0, u1)),
+    ];
+    for (region, a, b) in boxes {
+        if a.0 >= b.0 || a.1 >= b.1 {
+            continue;
+        }
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [a, b],
+                region_color(region).filled(),
+            )))
+            .map_err(|e| err(e.to_string()))?;
+        // Label at the geometric centre of the box (log axes).
+        let centre = ((a.0 * b.0).sqrt(), (a.1 * b.1).sqrt());
+        chart
+            .draw_series(std::iter::once(Text::new(
+                region.as_str().to_string(),
+                centre,
+                (FONT, 28).into_font().color(&BLACK.mix(0.6)),
+            )))
+            .map_err(|e| err(e.to_string()))?;
+    }
+    // Region boundaries: ρ = ρ0, and u = u_s, u = u_s' below ρ0.
+    let boundaries = [
+        vec![(rho0, u0), (rho0, u1)],
+        vec![(r0, us), (rho0, us)],
+        vec![(r0, us2), (rho0, us2)],
+    ];
+    for line in boundaries {
+        chart
+            .draw_series(LineSeries::new(line, BLACK.stroke_width(1)))
+            .map_err(|e| err(e.to_string()))?;
+    }
+    let visible: Vec<(f64, f64)> = cold
+        .iter()
+        .copied()
+        .filter(|&(r, u)| u > 0.0 && r >= r0 && r <= r1 && u <= u1)
+        .map(|(r, u)| (r, u.max(u0)))
+        .collect();
+    chart
+        .draw_series(LineSeries::new(visible, BLUE.stroke_width(3)))
+        .map_err(|e| err(e.to_string()))?
+        .label("cold curve u_c(ρ) (C)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(3)));
+    for set in sets {
+        let color = set.color;
+        chart
+            .draw_series(
+                set.points
+                    .iter()
+                    .filter(|&&(r, u)| r >= r0 && r <= r1 && u >= u0 && u <= u1)
+                    .map(|&p| Circle::new(p, 2, color.filled())),
+            )
+            .map_err(|e| err(e.to_string()))?
+            .label(set.label.clone())
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FONT, 16))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    root.present().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}

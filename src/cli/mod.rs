@@ -1,0 +1,79 @@
+//! The command-line interface. Every flag says its unit; values are SI unless a flag's name
+//! or help says otherwise.
+
+mod eos;
+mod info;
+
+use clap::{Parser, Subcommand};
+
+/// gi — giant-impact SPH simulations (Tillotson EOS, self-gravity) and their analysis.
+///
+/// Units are SI throughout (m, kg, s, J/kg, Pa, K) unless a flag says otherwise.
+#[derive(Debug, Parser)]
+#[command(name = "gi", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Evaluate the Tillotson equation of state: one state, a table, or the u–ρ region plot.
+    Eos(eos::EosArgs),
+    /// Summarise a snapshot (gi or SWIFT): header, materials, field ranges in SI.
+    Info(info::InfoArgs),
+    /// Run a scene (not yet available).
+    Sim(Pending),
+    /// Build a planet model and its initial conditions (not yet available).
+    Planet(Pending),
+    /// Measure the quality of initial conditions (not yet available).
+    IcQuality(Pending),
+    /// Analyse snapshots: bound mass, disc (not yet available).
+    Analyze(Pending),
+    /// u–ρ phase diagram of snapshot particles over the Tillotson regions (not yet available).
+    PhasePlot(Pending),
+    /// Resolution-convergence report across runs (not yet available).
+    Converge(Pending),
+    /// Render a slice or projection of a snapshot (not yet available).
+    Render(Pending),
+    /// What accuracy costs in time: parameter sweeps (not yet available).
+    Cost(Pending),
+}
+
+/// Arguments of a command that is not built yet; they are accepted and ignored so that the
+/// command can say so clearly.
+#[derive(Debug, clap::Args)]
+pub struct Pending {
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true, hide = true)]
+    args: Vec<String>,
+}
+
+/// The built-in materials plus those of a user TOML file, if one is given.
+pub fn load_materials(file: Option<&std::path::Path>) -> anyhow::Result<crate::eos::MaterialTable> {
+    let mut table = crate::eos::MaterialTable::builtin();
+    if let Some(path) = file {
+        table.load_toml_file(path)?;
+    }
+    Ok(table)
+}
+
+/// Runs one command.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    let pending = |name: &str| {
+        anyhow::bail!(
+            "`gi {name}` is not yet available in this version of gi; see README.md for what is"
+        )
+    };
+    match cli.command {
+        Command::Eos(args) => eos::run(args),
+        Command::Info(args) => info::run(args),
+        Command::Sim(_) => pending("sim"),
+        Command::Planet(_) => pending("planet"),
+        Command::IcQuality(_) => pending("ic-quality"),
+        Command::Analyze(_) => pending("analyze"),
+        Command::PhasePlot(_) => pending("phase-plot"),
+        Command::Converge(_) => pending("converge"),
+        Command::Render(_) => pending("render"),
+        Command::Cost(_) => pending("cost"),
+    }
+}

@@ -1,0 +1,296 @@
+//! The `gi` command as a user runs it: `gi eos` in its three forms, `gi info`, clear errors.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn gi(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gi"))
+        .args(args)
+        .output()
+        .expect("running gi")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Eq. A1 written out independently of the library, for granite (Table A1).
+fn granite_a1(rho: f64, u: f64) -> f64 {
+    let (rho0, a, b, big_a, big_b, u0) = (2700.0, 0.5, 1.3, 1.8e10, 1.8e10, 1.6e7);
+    let eta = rho / rho0;
+    let mu = eta - 1.0;
+    (a + b / (u / (u0 * eta * eta) + 1.0)) * u * rho + big_a * mu + big_b * mu * mu
+}
+
+#[test]
+fn eos_json_reports_the_state_in_si() {
+    let o = gi(&[
+        "eos",
+        "--material",
+        "granite",
+        "--density",
+        "3000",
+        "--energy",
+        "1e6",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let p = v["pressure"].as_f64().unwrap();
+    let expected = granite_a1(3000.0, 1e6);
+    assert!(
+        (p - expected).abs() < 1e-12 * expected,
+        "P = {p}, eq. A1 gives {expected}"
+    );
+    assert_eq!(v["region"], "I");
+    let c = v["sound_speed"].as_f64().unwrap();
+    // A compressed granite sound speed lies near the bulk value √(A/ρ0) ≈ 2.6 km/s.
+    assert!(c > 2000.0 && c < 6000.0, "c = {c}");
+    let t = v["temperature"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 1e6 / 790.0, "T = {t}");
+}
+
+#[test]
+fn eos_human_output_names_units() {
+    let o = gi(&[
+        "eos",
+        "--material",
+        "granite",
+        "--density",
+        "1000",
+        "--energy",
+        "1e7",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = stdout(&o);
+    for needle in ["Pa", "m/s", " K", "region       III"] {
+        assert!(s.contains(needle), "missing {needle:?} in\n{s}");
+    }
+}
+
+#[test]
+fn eos_csv_table_covers_the_grid_and_every_region() {
+    let o = gi(&[
+        "eos",
+        "--material",
+        "granite",
+        "--csv",
+        "--density-range",
+        "27,8100",
+        "--energy-range",
+        "1e3,1e8",
+        "--points",
+        "50",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = stdout(&o);
+    let mut lines = s.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[0], "density_kg_m3");
+    assert_eq!(header[2], "pressure_pa");
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), 2500);
+    let mut seen = std::collections::BTreeSet::new();
+    for r in &rows {
+        let rho: f64 = r[0].parse().unwrap();
+        let p: f64 = r[2].parse().unwrap();
+        assert!(p >= 0.0 && p.is_finite());
+        assert!((27.0 * 0.999999..=8100.0 * 1.000001).contains(&rho));
+        if rho >= 2700.0 {
+            assert_eq!(r[5], "I");
+        }
+        seen.insert(r[5].clone());
+    }
+    assert_eq!(seen.len(), 4, "regions seen: {seen:?}");
+}
+
+#[test]
+fn eos_plot_writes_a_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("regions.png");
+    let o = gi(&[
+        "eos",
+        "--material",
+        "granite",
+        "--plot",
+        path.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&path).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let width = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+    let height = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+    assert_eq!((width, height), (1000, 750));
+}
+
+#[test]
+fn unknown_material_is_a_clear_error_listing_the_known_ones() {
+    let o = gi(&[
+        "eos",
+        "--material",
+        "granit",
+        "--density",
+        "3000",
+        "--energy",
+        "1e6",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("granit") && e.contains("granite, basalt, iron, ice, olivine, water"),
+        "{e}"
+    );
+}
+
+#[test]
+fn user_materials_file_is_used_and_its_errors_name_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("mats.toml");
+    std::fs::write(
+        &good,
+        "[[material]]\nname = \"softrock\"\nid = 950\nsource = \"test\"\nrho0_kg_m3 = 2000.0\na = 0.5\nb = 1.0\n\
+         a_pa = 1e10\nb_pa = 1e10\nu0_j_kg = 1e7\nus_j_kg = 3e6\nus2_j_kg = 1.5e7\nalpha = 5.0\nbeta = 5.0\ncv_j_kg_k = 800.0\n",
+    )
+    .unwrap();
+    let o = gi(&[
+        "eos",
+        "--material",
+        "softrock",
+        "--materials-file",
+        good.to_str().unwrap(),
+        "--density",
+        "2000",
+        "--energy",
+        "0",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["pressure"].as_f64().unwrap(), 0.0, "P(ρ0, 0) = 0");
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[[material]]\nname = \"x\"\nid = 951\n").unwrap();
+    let o = gi(&[
+        "eos",
+        "--material",
+        "x",
+        "--materials-file",
+        bad.to_str().unwrap(),
+        "--density",
+        "1",
+        "--energy",
+        "1",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("bad.toml") && e.contains("missing field"), "{e}");
+}
+
+#[test]
+fn bad_numbers_are_rejected() {
+    for args in [
+        [
+            "eos",
+            "--material",
+            "granite",
+            "--density",
+            "-5",
+            "--energy",
+            "1e6",
+        ],
+        [
+            "eos",
+            "--material",
+            "granite",
+            "--density",
+            "3000",
+            "--energy",
+            "-1",
+        ],
+        [
+            "eos",
+            "--material",
+            "granite",
+            "--density",
+            "NaN",
+            "--energy",
+            "1",
+        ],
+    ] {
+        let o = gi(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&o).contains("must be"), "{}", stderr(&o));
+    }
+    let o = gi(&[
+        "eos",
+        "--material",
+        "granite",
+        "--csv",
+        "--density-range",
+        "8100,27",
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("MIN < MAX"), "{}", stderr(&o));
+}
+
+#[test]
+fn help_documents_units() {
+    let o = gi(&["eos", "--help"]);
+    let h = stdout(&o);
+    for unit in ["kg/m³", "J/kg", "m/s"] {
+        assert!(h.contains(unit), "gi eos --help lacks {unit}:\n{h}");
+    }
+    let o = gi(&["--help"]);
+    let h = stdout(&o);
+    for cmd in [
+        "eos",
+        "info",
+        "sim",
+        "planet",
+        "analyze",
+        "phase-plot",
+        "converge",
+    ] {
+        assert!(h.contains(cmd), "gi --help lacks {cmd}");
+    }
+}
+
+#[test]
+fn unbuilt_commands_say_so() {
+    for cmd in ["sim", "planet", "analyze", "phase-plot", "converge"] {
+        let o = gi(&[cmd, "whatever.h5"]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(
+            stderr(&o).contains("not yet available"),
+            "{cmd}: {}",
+            stderr(&o)
+        );
+        assert!(stdout(&o).is_empty(), "{cmd} must print no output");
+    }
+}
+
+#[test]
+fn info_reads_swift_and_names_bad_files() {
+    let swift = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/swift/swift_impact_n14k_t5400s.hdf5");
+    if swift.exists() {
+        let o = gi(&["info", "--json", swift.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        assert_eq!(v["particles"], 13_919);
+        assert_eq!(v["code"], "SWIFT");
+    } else {
+        println!("SKIPPED SWIFT part: {} is absent", swift.display());
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("junk.h5");
+    std::fs::write(&junk, b"not hdf5 at all").unwrap();
+    let o = gi(&["info", junk.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("junk.h5"), "{}", stderr(&o));
+}
