@@ -30,6 +30,18 @@ impl PressureDerivatives {
     }
 }
 
+/// Intermediate terms of one state shared by eqs. A1 and A2.
+struct Common {
+    rho: f64,
+    u: f64,
+    eta: f64,
+    mu: f64,
+    inv_u0_eta2: f64,
+    omega: f64,
+    inv_omega: f64,
+    b_over_omega2: f64,
+}
+
 /// The Tillotson EOS of one material, with its tabulated cold curve.
 #[derive(Debug, Clone)]
 pub struct TillotsonEos {
@@ -71,45 +83,54 @@ impl TillotsonEos {
         &self.cold
     }
 
-    /// The condensed form P_c (eq. A1) with its partial derivatives.
-    fn condensed(&self, rho: f64, u: f64) -> PressureDerivatives {
+    /// The terms A1 and A2 share, computed once per state.
+    fn common(&self, rho: f64, u: f64) -> Common {
         let m = &self.params;
         let eta = rho / m.rho0_kg_m3;
-        let mu = eta - 1.0;
         let inv_u0_eta2 = 1.0 / (m.u0_j_kg * eta * eta);
         let omega = u * inv_u0_eta2 + 1.0;
         let inv_omega = 1.0 / omega;
-        let g = m.a + m.b * inv_omega;
-        // ∂ω/∂ρ|_u = −2(ω − 1)/ρ and ∂ω/∂u|_ρ = 1/(u0 η²).
-        let b_over_omega2 = m.b * inv_omega * inv_omega;
+        Common {
+            rho,
+            u,
+            eta,
+            mu: eta - 1.0,
+            inv_u0_eta2,
+            omega,
+            inv_omega,
+            b_over_omega2: m.b * inv_omega * inv_omega,
+        }
+    }
+
+    /// The condensed form P_c (eq. A1) with its partial derivatives.
+    /// ∂ω/∂ρ|_u = −2(ω − 1)/ρ and ∂ω/∂u|_ρ = 1/(u0 η²).
+    fn condensed(&self, c: &Common) -> PressureDerivatives {
+        let m = &self.params;
+        let (rho, u, mu) = (c.rho, c.u, c.mu);
+        let g = m.a + m.b * c.inv_omega;
         let p = g * u * rho + m.a_pa * mu + m.b_pa * mu * mu;
         let dp_drho = g * u
-            + 2.0 * b_over_omega2 * u * (omega - 1.0)
+            + 2.0 * c.b_over_omega2 * u * (c.omega - 1.0)
             + (m.a_pa + 2.0 * m.b_pa * mu) / m.rho0_kg_m3;
-        let dp_du = g * rho - b_over_omega2 * u * rho * inv_u0_eta2;
+        let dp_du = g * rho - c.b_over_omega2 * u * rho * c.inv_u0_eta2;
         PressureDerivatives { p, dp_drho, dp_du }
     }
 
     /// The expanded (vapour) form P_e (eq. A2) with its partial derivatives.
-    fn expanded(&self, rho: f64, u: f64) -> PressureDerivatives {
+    /// z = 1/η − 1, so dz/dρ = −(z + 1)/ρ.
+    fn expanded(&self, c: &Common) -> PressureDerivatives {
         let m = &self.params;
-        let eta = rho / m.rho0_kg_m3;
-        let mu = eta - 1.0;
-        let z = 1.0 / eta - 1.0;
-        // dz/dρ = −ρ0/ρ².
-        let dz_drho = -m.rho0_kg_m3 / (rho * rho);
-        let inv_u0_eta2 = 1.0 / (m.u0_j_kg * eta * eta);
-        let omega = u * inv_u0_eta2 + 1.0;
-        let inv_omega = 1.0 / omega;
-        let b_over_omega2 = m.b * inv_omega * inv_omega;
+        let (rho, u, mu) = (c.rho, c.u, c.mu);
+        let z = 1.0 / c.eta - 1.0;
+        let dz_drho = -(z + 1.0) / rho;
         let e_alpha = (-m.alpha * z).exp();
         let e_beta = (-m.beta * z * z).exp();
-        let q = m.b * u * rho * inv_omega + m.a_pa * mu * e_alpha;
-        let dq_drho = m.b * u * inv_omega
-            + 2.0 * b_over_omega2 * u * (omega - 1.0)
+        let q = m.b * u * rho * c.inv_omega + m.a_pa * mu * e_alpha;
+        let dq_drho = m.b * u * c.inv_omega
+            + 2.0 * c.b_over_omega2 * u * (c.omega - 1.0)
             + m.a_pa * e_alpha / m.rho0_kg_m3
             - m.a_pa * mu * e_alpha * m.alpha * dz_drho;
-        let dq_du = m.b * rho * inv_omega - b_over_omega2 * u * rho * inv_u0_eta2;
+        let dq_du = m.b * rho * c.inv_omega - c.b_over_omega2 * u * rho * c.inv_u0_eta2;
         let p = m.a * u * rho + q * e_beta;
         let dp_drho = m.a * u + e_beta * (dq_drho - q * 2.0 * m.beta * z * dz_drho);
         let dp_du = m.a * rho + e_beta * dq_du;
@@ -120,13 +141,14 @@ impl TillotsonEos {
     /// floor applied. Used for the sound speed and for integrating isentropes.
     pub fn raw(&self, rho: f64, u: f64) -> PressureDerivatives {
         let m = &self.params;
+        let common = self.common(rho, u);
         match m.region(rho, u) {
-            Region::I | Region::II => self.condensed(rho, u),
-            Region::IV => self.expanded(rho, u),
+            Region::I | Region::II => self.condensed(&common),
+            Region::IV => self.expanded(&common),
             Region::III => {
                 // eq. A3: P = [P_e (u − u_s) + P_c (u_s' − u)] / (u_s' − u_s).
-                let c = self.condensed(rho, u);
-                let e = self.expanded(rho, u);
+                let c = self.condensed(&common);
+                let e = self.expanded(&common);
                 let inv = 1.0 / (m.us2_j_kg - m.us_j_kg);
                 let we = (u - m.us_j_kg) * inv;
                 let wc = (m.us2_j_kg - u) * inv;
