@@ -10,6 +10,13 @@ fn gi(args: &[&str]) -> Output {
         .expect("running gi")
 }
 
+/// Runs gi, requires success, and parses its standard output as JSON.
+fn gi_json(args: &[&str]) -> serde_json::Value {
+    let o = gi(args);
+    assert!(o.status.success(), "gi {args:?}: {}", stderr(&o));
+    serde_json::from_str(&stdout(&o)).expect("gi printed JSON")
+}
+
 fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
@@ -28,7 +35,7 @@ fn granite_a1(rho: f64, u: f64) -> f64 {
 
 #[test]
 fn eos_json_reports_the_state_in_si() {
-    let o = gi(&[
+    let v = gi_json(&[
         "eos",
         "--material",
         "granite",
@@ -38,8 +45,6 @@ fn eos_json_reports_the_state_in_si() {
         "1e6",
         "--json",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     let p = v["pressure"].as_f64().unwrap();
     let expected = granite_a1(3000.0, 1e6);
     assert!(
@@ -158,7 +163,7 @@ fn user_materials_file_is_used_and_its_errors_name_the_file() {
          a_pa = 1e10\nb_pa = 1e10\nu0_j_kg = 1e7\nus_j_kg = 3e6\nus2_j_kg = 1.5e7\nalpha = 5.0\nbeta = 5.0\ncv_j_kg_k = 800.0\n",
     )
     .unwrap();
-    let o = gi(&[
+    let v = gi_json(&[
         "eos",
         "--material",
         "softrock",
@@ -170,8 +175,6 @@ fn user_materials_file_is_used_and_its_errors_name_the_file() {
         "0",
         "--json",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["pressure"].as_f64().unwrap(), 0.0, "P(ρ0, 0) = 0");
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, "[[material]]\nname = \"x\"\nid = 951\n").unwrap();
@@ -279,9 +282,7 @@ fn info_reads_swift_and_names_bad_files() {
     let swift = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/data/swift/swift_impact_n14k_t5400s.hdf5");
     if swift.exists() {
-        let o = gi(&["info", "--json", swift.to_str().unwrap()]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        let v = gi_json(&["info", "--json", swift.to_str().unwrap()]);
         assert_eq!(v["particles"], 13_919);
         assert_eq!(v["code"], "SWIFT");
     } else {

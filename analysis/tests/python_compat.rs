@@ -2,8 +2,9 @@
 //! numbers gi wrote. The test installs h5py and swiftsimio with pip when they are missing, and
 //! is skipped, with a printed reason, only where no Python exists.
 
-use gi_analysis::material::MaterialTable;
-use gi_analysis::snapshot::{Particles, Snapshot, WriteOptions};
+mod common;
+
+use gi_analysis::snapshot::WriteOptions;
 use std::path::Path;
 use std::process::Command;
 
@@ -38,26 +39,6 @@ fn ensure_modules(py: &str) {
     );
 }
 
-fn snapshot() -> Snapshot {
-    let n = 500;
-    let f = |i: usize, k: usize| ((i * 7919 + k * 104729) % 1000) as f64 / 1000.0 - 0.5;
-    let particles = Particles {
-        positions_m: (0..n).map(|i| [0, 1, 2].map(|k| 1e7 * f(i, k))).collect(),
-        velocities_m_s: (0..n).map(|i| [3, 4, 5].map(|k| 1e4 * f(i, k))).collect(),
-        masses_kg: (0..n).map(|i| 1e21 * (1.5 + f(i, 6))).collect(),
-        internal_energies_j_kg: (0..n).map(|i| 1e6 * (1.0 + f(i, 7))).collect(),
-        densities_kg_m3: (0..n).map(|i| 3000.0 * (1.0 + f(i, 8))).collect(),
-        pressures_pa: (0..n).map(|i| 1e10 * (1.0 + f(i, 9))).collect(),
-        smoothing_lengths_m: vec![4e5; n],
-        ids: (0..n as u64).collect(),
-        material_ids: (0..n).map(|i| if i < 100 { 100 } else { 101 }).collect(),
-        temperatures_k: None,
-        potentials_j_kg: None,
-        isentrope_labels_j_kg: None,
-    };
-    Snapshot::new(3600.0, particles, &MaterialTable::builtin())
-}
-
 fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-12 * a.abs().max(b.abs())
 }
@@ -71,7 +52,7 @@ fn gi_snapshot_loads_in_h5py_and_swiftsimio() {
     ensure_modules(py);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("snap_0000.h5");
-    let snap = snapshot();
+    let snap = common::sample_snapshot(500);
     snap.write(
         &path,
         &WriteOptions {
@@ -97,7 +78,10 @@ fn gi_snapshot_loads_in_h5py_and_swiftsimio() {
     for reader in ["h5py", "swiftsimio"] {
         let r = &seen[reader];
         assert_eq!(r["n"], 500, "{reader}");
-        assert!(close(r["time"].as_f64().unwrap(), 3600.0), "{reader} time");
+        assert!(
+            close(r["time"].as_f64().unwrap(), snap.time_s),
+            "{reader} time"
+        );
         assert!(
             close(r["mass_sum"].as_f64().unwrap(), mass_sum),
             "{reader} masses"
@@ -129,5 +113,6 @@ fn gi_snapshot_loads_in_h5py_and_swiftsimio() {
         close(s["p_max"].as_f64().unwrap(), p_max),
         "swiftsimio pressures in Pa"
     );
-    assert_eq!(s["material_ids_sum"], 100 * 100 + 400 * 101);
+    let id_sum: i64 = p.material_ids.iter().map(|&m| m as i64).sum();
+    assert_eq!(s["material_ids_sum"], id_sum);
 }

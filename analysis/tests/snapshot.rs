@@ -1,52 +1,11 @@
 //! Snapshot schema tests: round trip of every field, atomic writes, the promised errors for
 //! damaged files, and reading a real SWIFT planetary snapshot.
 
-use gi_analysis::material::MaterialTable;
-use gi_analysis::snapshot::{Origin, Particles, Snapshot, SnapshotError, WriteOptions};
+mod common;
+
+use common::sample_snapshot;
+use gi_analysis::snapshot::{Origin, Snapshot, SnapshotError, WriteOptions};
 use std::path::{Path, PathBuf};
-
-/// A deterministic pseudo-random sequence in [0, 1) (no test depends on its quality).
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
-fn sample_snapshot(n: usize) -> Snapshot {
-    let mut r = Lcg(42);
-    let mut v3 = |scale: f64| -> Vec<[f64; 3]> {
-        (0..n)
-            .map(|_| [0; 3].map(|_| (r.next() - 0.5) * scale))
-            .collect()
-    };
-    let positions_m = v3(1.2e7);
-    let velocities_m_s = v3(2e4);
-    let mut r = Lcg(7);
-    let mut s =
-        |lo: f64, hi: f64| -> Vec<f64> { (0..n).map(|_| lo + (hi - lo) * r.next()).collect() };
-    let particles = Particles {
-        positions_m,
-        velocities_m_s,
-        masses_kg: s(1e19, 2e19),
-        internal_energies_j_kg: s(0.0, 1e7),
-        densities_kg_m3: s(100.0, 12000.0),
-        pressures_pa: s(0.0, 3e11),
-        smoothing_lengths_m: s(1e5, 1e6),
-        ids: (0..n as u64).map(|i| i * 3 + 1).collect(),
-        material_ids: (0..n).map(|i| if i % 3 == 0 { 100 } else { 101 }).collect(),
-        temperatures_k: Some(s(0.0, 1e4)),
-        potentials_j_kg: Some(s(-6e7, 0.0)),
-        isentrope_labels_j_kg: Some(s(0.0, 5e6)),
-    };
-    let mut snap = Snapshot::new(1234.5, particles, &MaterialTable::builtin());
-    snap.scene_toml = Some("[scene]\nname = \"test ü\"\n".into());
-    snap
-}
 
 fn tmpdir() -> tempfile::TempDir {
     tempfile::tempdir().expect("temporary directory")
