@@ -9,4 +9,5 @@
 
 pub mod material;
 pub mod plot;
+pub mod profile;
 pub mod snapshot;

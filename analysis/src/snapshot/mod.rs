@@ -9,6 +9,8 @@
 //! - `/Materials/<name>`: every constant of each material present, as attributes named like the
 //!   fields of [`crate::material::Tillotson`] (SI units in the names).
 //! - `/Scene` attribute `TOML`: the scene that produced the file, when there is one.
+//! - `/Profile`: the radial profile initial conditions were drawn from, when there is one
+//!   (datasets `r_m`, `m_kg`, `rho_kg_m3`, `P_Pa`, `u_J_kg`, `T_K`, `material`).
 //! - `/HydroScheme` attribute `Kernel gamma` = 1: gi's `SmoothingLengths` are kernel support
 //!   radii H.
 //!
@@ -21,6 +23,7 @@ pub mod schema;
 mod write;
 
 use crate::material::{MaterialError, MaterialTable};
+use crate::profile::RadialProfile;
 use std::path::PathBuf;
 
 pub use write::WriteOptions;
@@ -175,6 +178,8 @@ pub struct Snapshot {
     pub materials: MaterialTable,
     /// The scene (TOML) that produced this snapshot, if any.
     pub scene_toml: Option<String>,
+    /// The radial profile the particles were drawn from (initial conditions), if any.
+    pub profile: Option<RadialProfile>,
     /// Which code wrote the file.
     pub origin: Origin,
     /// Things the reader had to interpret (e.g. a SWIFT material without a gi counterpart);
@@ -236,6 +241,7 @@ impl Snapshot {
             particles,
             materials,
             scene_toml: None,
+            profile: None,
             origin: Origin::Gi,
             warnings: Vec::new(),
         }
@@ -265,4 +271,16 @@ pub fn enclosing_box(positions_m: &[[f64; 3]]) -> [f64; 3] {
         }
     }
     half.map(|h| 2.2 * h)
+}
+
+/// The float columns of a profile with their stored names (one list for writer and reader).
+fn profile_columns(p: &RadialProfile) -> [(&'static str, &Vec<f64>); 6] {
+    [
+        ("r_m", &p.r_m),
+        ("m_kg", &p.m_kg),
+        ("rho_kg_m3", &p.rho_kg_m3),
+        ("P_Pa", &p.p_pa),
+        ("u_J_kg", &p.u_j_kg),
+        ("T_K", &p.t_k),
+    ]
 }

@@ -158,8 +158,10 @@ pub(super) fn read(path: &Path) -> Result<Snapshot, SnapshotError> {
         .group("Scene")
         .ok()
         .and_then(|g| string_attr(&g, "TOML"));
+    let profile = read_profile(&ctx, &file)?;
     Ok(Snapshot {
         time_s,
+        profile,
         box_size_m,
         particles,
         materials,
@@ -386,4 +388,52 @@ fn check_materials_known(
             p.ids[i], p.material_ids[i]
         ),
     ))
+}
+
+fn read_profile(ctx: &Ctx, file: &hdf5::File) -> Result<Option<crate::profile::RadialProfile>, SnapshotError> {
+    let Ok(g) = file.group("Profile") else {
+        return Ok(None);
+    };
+    let column = |name: &str| -> Result<Vec<f64>, SnapshotError> {
+        if !g.link_exists(name) {
+            return Err(ctx.missing(format!("dataset /Profile/{name}")));
+        }
+        g.dataset(name)
+            .and_then(|d| d.read_raw::<f64>())
+            .map_err(ctx.hdf5(format!("reading /Profile/{name}")))
+    };
+    let mut p = crate::profile::RadialProfile::default();
+    let names: Vec<&str> = super::profile_columns(&p).iter().map(|(n, _)| *n).collect();
+    let mut cols = Vec::new();
+    for name in names {
+        cols.push(column(name)?);
+    }
+    let mut cols = cols.into_iter();
+    let mut next = || cols.next().unwrap_or_default();
+    p.r_m = next();
+    p.m_kg = next();
+    p.rho_kg_m3 = next();
+    p.p_pa = next();
+    p.u_j_kg = next();
+    p.t_k = next();
+    if !g.link_exists("material") {
+        return Err(ctx.missing("dataset /Profile/material"));
+    }
+    p.material_id = g
+        .dataset("material")
+        .and_then(|d| d.read_raw::<i32>())
+        .map_err(ctx.hdf5("reading /Profile/material"))?;
+    let n = p.r_m.len();
+    for (name, v) in super::profile_columns(&p) {
+        if v.len() != n {
+            return Err(ctx.invalid(&format!("/Profile/{name}"), format!("{} rows, r_m has {n}", v.len())));
+        }
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return Err(SnapshotError::NonFinite { path: ctx.path.to_path_buf(), dataset: format!("/Profile/{name}"), index: i, value: v[i] });
+        }
+    }
+    if p.material_id.len() != n {
+        return Err(ctx.invalid("/Profile/material", format!("{} rows, r_m has {n}", p.material_id.len())));
+    }
+    Ok(Some(p))
 }

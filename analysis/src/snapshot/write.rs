@@ -78,6 +78,9 @@ fn write_file(snap: &Snapshot, path: &Path, options: &WriteOptions) -> Result<()
         let g = file.create_group("Scene").map_err(err("creating /Scene"))?;
         string_attr(&g, "TOML", scene).map_err(err("writing /Scene"))?;
     }
+    if let Some(profile) = &snap.profile {
+        write_profile(&file, profile).map_err(err("writing /Profile"))?;
+    }
     file.close().map_err(err("closing file"))
 }
 
@@ -335,5 +338,17 @@ fn write_materials(file: &hdf5::File, snap: &Snapshot) -> hdf5::Result<()> {
             }
         }
     }
+    Ok(())
+}
+
+/// The profile's columns, named with their units as in the CSV.
+fn write_profile(file: &hdf5::File, p: &crate::profile::RadialProfile) -> hdf5::Result<()> {
+    let g = file.create_group("Profile")?;
+    for (name, values) in super::profile_columns(p) {
+        g.new_dataset_builder().with_data(values).create(name)?;
+    }
+    g.new_dataset_builder()
+        .with_data(&p.material_id[..])
+        .create("material")?;
     Ok(())
 }

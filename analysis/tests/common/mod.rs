@@ -44,6 +44,15 @@ pub fn sample_snapshot(n: usize) -> Snapshot {
         isentrope_labels_j_kg: Some(s(0.0, 5e6)),
     };
     let mut snap = Snapshot::new(1234.5, particles, &MaterialTable::builtin());
+    snap.profile = Some(gi_analysis::profile::RadialProfile {
+        r_m: vec![0.0, 1e6, 2e6, 2e6, 6e6],
+        m_kg: vec![0.0, 1e22, 8e22, 8e22, 6e24],
+        rho_kg_m3: vec![12000.0, 11000.0, 10000.0, 4000.0, 2000.0],
+        p_pa: vec![3e11, 2e11, 1e11, 1e11, 1e5],
+        u_j_kg: vec![3e6, 2e6, 1e6, 2e6, 1.5e6],
+        t_k: vec![5000.0, 4000.0, 3000.0, 3000.0, 2000.0],
+        material_id: vec![100, 100, 100, 101, 101],
+    });
     snap.scene_toml = Some("[scene]\nname = \"test ü\"\n".into());
     snap
 }
