@@ -10,5 +10,7 @@
 
 pub mod cli;
 pub mod eos;
+pub mod planet;
+pub mod roots;
 
 pub use gi_analysis;

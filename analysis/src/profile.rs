@@ -113,7 +113,11 @@ impl RadialProfile {
     }
 
     /// Writes the table as CSV with unit-bearing column names, material by name.
-    pub fn write_csv(&self, path: &Path, material_name: impl Fn(i32) -> String) -> std::io::Result<()> {
+    pub fn write_csv(
+        &self,
+        path: &Path,
+        material_name: impl Fn(i32) -> String,
+    ) -> std::io::Result<()> {
         let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
         writeln!(f, "r_m,m_kg,rho_kg_m3,P_Pa,u_J_kg,T_K,material")?;
         for i in 0..self.len() {

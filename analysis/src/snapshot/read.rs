@@ -390,7 +390,10 @@ fn check_materials_known(
     ))
 }
 
-fn read_profile(ctx: &Ctx, file: &hdf5::File) -> Result<Option<crate::profile::RadialProfile>, SnapshotError> {
+fn read_profile(
+    ctx: &Ctx,
+    file: &hdf5::File,
+) -> Result<Option<crate::profile::RadialProfile>, SnapshotError> {
     let Ok(g) = file.group("Profile") else {
         return Ok(None);
     };
@@ -426,14 +429,25 @@ fn read_profile(ctx: &Ctx, file: &hdf5::File) -> Result<Option<crate::profile::R
     let n = p.r_m.len();
     for (name, v) in super::profile_columns(&p) {
         if v.len() != n {
-            return Err(ctx.invalid(&format!("/Profile/{name}"), format!("{} rows, r_m has {n}", v.len())));
+            return Err(ctx.invalid(
+                &format!("/Profile/{name}"),
+                format!("{} rows, r_m has {n}", v.len()),
+            ));
         }
         if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-            return Err(SnapshotError::NonFinite { path: ctx.path.to_path_buf(), dataset: format!("/Profile/{name}"), index: i, value: v[i] });
+            return Err(SnapshotError::NonFinite {
+                path: ctx.path.to_path_buf(),
+                dataset: format!("/Profile/{name}"),
+                index: i,
+                value: v[i],
+            });
         }
     }
     if p.material_id.len() != n {
-        return Err(ctx.invalid("/Profile/material", format!("{} rows, r_m has {n}", p.material_id.len())));
+        return Err(ctx.invalid(
+            "/Profile/material",
+            format!("{} rows, r_m has {n}", p.material_id.len()),
+        ));
     }
     Ok(Some(p))
 }
