@@ -142,7 +142,7 @@ impl Layer {
         let d = self.eos.raw(s.rho, s.u);
         let du_drho = self.du_drho(s.rho, s.u);
         let dp_drho = d.dp_drho + d.dp_du * du_drho;
-        if !(dp_drho > 0.0) {
+        if dp_drho.is_nan() || dp_drho <= 0.0 {
             return Err(PlanetError::NoSolution(format!(
                 "{}: dP/dρ along the profile is {dp_drho:e} at ρ = {:.4e} kg/m^3, u = {:.4e} J/kg (the layer cannot be in stable equilibrium there)",
                 self.eos.params().name,
