@@ -10,7 +10,10 @@
 
 pub mod cli;
 pub mod eos;
+pub mod ic;
+pub mod kernel;
 pub mod planet;
 pub mod roots;
+pub mod sph;
 
 pub use gi_analysis;

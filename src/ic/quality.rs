@@ -1,0 +1,208 @@
+//! How quiet a particle realisation is: its SPH density against the profile it was drawn
+//! from (`gi ic-quality`, the paper's Fig. 4).
+//!
+//! Definitions (so numbers from different generators compare):
+//! - ratio δ_i = ρ_SPH,i / ρ_model(r_i) − 1, ρ_model from the snapshot's `/Profile` in the
+//!   particle's own layer;
+//! - interior: particles whose kernel support lies inside the planet, r_i + H_i < R;
+//! - outermost shell: particles with r_i > r_max − s/2, s = (m/ρ_model)^(1/3) the local
+//!   spacing at the outermost particle;
+//! - shells: particles sharing one radius (to 1e-9 relative) when the generator made shells,
+//!   otherwise radial bins one spacing wide; radial scatter = standard deviation of the
+//!   interior shells' mean δ (shell-to-shell oscillation), angular scatter = mass-weighted
+//!   mean of the standard deviation of δ within each interior shell.
+
+use crate::kernel::Kernel;
+use crate::sph::{gather_density, DensityEstimate};
+use gi_analysis::profile::RadialProfile;
+use gi_analysis::snapshot::Snapshot;
+use serde::Serialize;
+
+/// Statistics of δ over a set of particles.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct Stats {
+    pub particles: usize,
+    pub mean: f64,
+    /// Standard deviation about the mean.
+    pub std: f64,
+    /// Root mean square (includes the mean offset).
+    pub rms: f64,
+    /// Largest |δ|.
+    pub max_abs: f64,
+}
+
+/// One density estimator's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct EstimatorQuality {
+    pub interior: Stats,
+    pub outer_shell: Stats,
+    pub radial_scatter: f64,
+    pub angular_scatter: f64,
+    /// Fraction of outer-shell mass with ρ_SPH < ρ_model.
+    pub outer_mass_below_model: f64,
+    /// Fraction of outer-shell mass with ρ_SPH < ρ0 of its material.
+    pub outer_mass_below_rho0: f64,
+}
+
+/// The report of `gi ic-quality`.
+#[derive(Debug, Clone, Serialize)]
+pub struct QualityReport {
+    pub particles: usize,
+    pub kernel: Kernel,
+    pub neighbours: usize,
+    pub plain: EstimatorQuality,
+    pub surface_corrected: EstimatorQuality,
+    /// (r in m, ρ_SPH plain, ρ_SPH corrected, ρ_model) per particle, for the figure.
+    #[serde(skip)]
+    pub points: Vec<[f64; 4]>,
+}
+
+fn stats(values: impl Iterator<Item = f64> + Clone) -> Stats {
+    let n = values.clone().count();
+    if n == 0 {
+        return Stats {
+            particles: 0,
+            mean: f64::NAN,
+            std: f64::NAN,
+            rms: f64::NAN,
+            max_abs: f64::NAN,
+        };
+    }
+    let mean = values.clone().sum::<f64>() / n as f64;
+    let var = values.clone().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64;
+    let ms = values.clone().map(|v| v * v).sum::<f64>() / n as f64;
+    Stats {
+        particles: n,
+        mean,
+        std: var.sqrt(),
+        rms: ms.sqrt(),
+        max_abs: values.map(f64::abs).fold(0.0, f64::max),
+    }
+}
+
+/// Groups particle indices into shells (see the module notes).
+fn shells(radius: &[f64], spacing: f64) -> Vec<Vec<usize>> {
+    let mut order: Vec<usize> = (0..radius.len()).collect();
+    order.sort_by(|&a, &b| radius[a].total_cmp(&radius[b]));
+    let mut exact: Vec<Vec<usize>> = Vec::new();
+    for &i in &order {
+        match exact.last_mut() {
+            Some(g) if (radius[i] - radius[g[0]]).abs() <= 1e-9 * radius[i].max(1.0) => g.push(i),
+            _ => exact.push(vec![i]),
+        }
+    }
+    if exact.len() * 10 < radius.len() {
+        return exact;
+    }
+    let mut bins: Vec<Vec<usize>> = Vec::new();
+    for &i in &order {
+        let b = (radius[i] / spacing) as usize;
+        if bins.len() <= b {
+            bins.resize(b + 1, Vec::new());
+        }
+        bins[b].push(i);
+    }
+    bins.retain(|b| !b.is_empty());
+    bins
+}
+
+fn estimator_quality(
+    delta: &[f64],
+    rho: &[f64],
+    snap: &Snapshot,
+    interior: &[bool],
+    outer: &[bool],
+    groups: &[Vec<usize>],
+) -> EstimatorQuality {
+    let p = &snap.particles;
+    let pick = |mask: &[bool]| {
+        let idx: Vec<usize> = (0..delta.len()).filter(|&i| mask[i]).collect();
+        stats(idx.into_iter().map(|i| delta[i]))
+    };
+    let mut means = Vec::new();
+    let (mut ang, mut ang_mass) = (0.0, 0.0);
+    for g in groups {
+        if !g.iter().all(|&i| interior[i]) {
+            continue;
+        }
+        let s = stats(g.iter().map(|&i| delta[i]));
+        means.push(s.mean);
+        let m: f64 = g.iter().map(|&i| p.masses_kg[i]).sum();
+        ang += s.std * m;
+        ang_mass += m;
+    }
+    let radial_scatter = stats(means.iter().copied()).std;
+    let outer_mass: f64 = (0..delta.len()).filter(|&i| outer[i]).map(|i| p.masses_kg[i]).sum();
+    let frac = |cond: &dyn Fn(usize) -> bool| {
+        (0..delta.len())
+            .filter(|&i| outer[i] && cond(i))
+            .map(|i| p.masses_kg[i])
+            .sum::<f64>()
+            / outer_mass
+    };
+    let rho0 = |i: usize| {
+        snap.materials
+            .by_id(p.material_ids[i])
+            .map(|m| m.rho0_kg_m3)
+            .unwrap_or(f64::NAN)
+    };
+    EstimatorQuality {
+        interior: pick(interior),
+        outer_shell: pick(outer),
+        radial_scatter,
+        angular_scatter: if ang_mass > 0.0 { ang / ang_mass } else { f64::NAN },
+        outer_mass_below_model: frac(&|i| delta[i] < 0.0),
+        outer_mass_below_rho0: frac(&|i| rho[i] < rho0(i)),
+    }
+}
+
+/// Measures the particles of `snap` against its profile.
+pub fn measure(snap: &Snapshot, kernel: Kernel, neighbours: usize) -> Result<QualityReport, String> {
+    let profile: &RadialProfile = snap
+        .profile
+        .as_ref()
+        .ok_or("the snapshot has no /Profile to compare with (made by `gi planet`?)")?;
+    let p = &snap.particles;
+    if p.len() <= neighbours {
+        return Err(format!(
+            "{} particles are too few for {neighbours} neighbours",
+            p.len()
+        ));
+    }
+    let est: DensityEstimate = gather_density(&p.positions_m, &p.masses_kg, kernel, neighbours);
+    let radius: Vec<f64> = p
+        .positions_m
+        .iter()
+        .map(|x| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt())
+        .collect();
+    let model: Vec<f64> = (0..p.len())
+        .map(|i| profile.state_in_layer(radius[i], p.material_ids[i]).rho_kg_m3)
+        .collect();
+    let big_r = profile.radius_m();
+    let r_max = radius.iter().copied().fold(0.0, f64::max);
+    let i_max = radius.iter().position(|&r| r == r_max).unwrap_or(0);
+    let spacing = (p.masses_kg[i_max] / model[i_max]).cbrt();
+    let interior: Vec<bool> = (0..p.len()).map(|i| radius[i] + est.h_m[i] < big_r).collect();
+    let outer: Vec<bool> = radius.iter().map(|&r| r > r_max - 0.5 * spacing).collect();
+    let groups = shells(&radius, spacing);
+    let delta = |rho: &[f64]| -> Vec<f64> { (0..p.len()).map(|i| rho[i] / model[i] - 1.0).collect() };
+    let d_plain = delta(&est.rho_kg_m3);
+    let d_corr = delta(&est.rho_corrected_kg_m3);
+    Ok(QualityReport {
+        particles: p.len(),
+        kernel,
+        neighbours,
+        plain: estimator_quality(&d_plain, &est.rho_kg_m3, snap, &interior, &outer, &groups),
+        surface_corrected: estimator_quality(
+            &d_corr,
+            &est.rho_corrected_kg_m3,
+            snap,
+            &interior,
+            &outer,
+            &groups,
+        ),
+        points: (0..p.len())
+            .map(|i| [radius[i], est.rho_kg_m3[i], est.rho_corrected_kg_m3[i], model[i]])
+            .collect(),
+    })
+}

@@ -1,0 +1,200 @@
+//! SPH kernels in 3-D, written with the compact support radius H (the paper's 2h; PHYSICS.md
+//! §9): W(r, H) = σ/H³ f(q), q = r/H, zero for q ≥ 1.
+//!
+//! Cubic spline (Monaghan & Lattanzio 1985) and Wendland C2, C4, C6 (Dehnen & Aly 2012).
+
+/// One of gi's kernels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Kernel {
+    CubicSpline,
+    WendlandC2,
+    WendlandC4,
+    WendlandC6,
+}
+
+impl Kernel {
+    /// All kernels.
+    pub const ALL: [Kernel; 4] = [
+        Kernel::CubicSpline,
+        Kernel::WendlandC2,
+        Kernel::WendlandC4,
+        Kernel::WendlandC6,
+    ];
+
+    /// Normalisation σ with ∫ W dV = 1 for support radius 1.
+    fn sigma(self) -> f64 {
+        use std::f64::consts::PI;
+        match self {
+            Kernel::CubicSpline => 8.0 / PI,
+            Kernel::WendlandC2 => 21.0 / (2.0 * PI),
+            Kernel::WendlandC4 => 495.0 / (32.0 * PI),
+            Kernel::WendlandC6 => 1365.0 / (64.0 * PI),
+        }
+    }
+
+    /// The shape f(q) for 0 ≤ q < 1.
+    fn shape(self, q: f64) -> f64 {
+        let t = 1.0 - q;
+        match self {
+            Kernel::CubicSpline => {
+                if q < 0.5 {
+                    1.0 - 6.0 * q * q + 6.0 * q * q * q
+                } else {
+                    2.0 * t * t * t
+                }
+            }
+            Kernel::WendlandC2 => t.powi(4) * (1.0 + 4.0 * q),
+            Kernel::WendlandC4 => t.powi(6) * (1.0 + 6.0 * q + 35.0 / 3.0 * q * q),
+            Kernel::WendlandC6 => t.powi(8) * (1.0 + 8.0 * q + 25.0 * q * q + 32.0 * q * q * q),
+        }
+    }
+
+    /// df/dq for 0 ≤ q < 1.
+    fn shape_derivative(self, q: f64) -> f64 {
+        let t = 1.0 - q;
+        match self {
+            Kernel::CubicSpline => {
+                if q < 0.5 {
+                    -12.0 * q + 18.0 * q * q
+                } else {
+                    -6.0 * t * t
+                }
+            }
+            Kernel::WendlandC2 => -20.0 * q * t.powi(3),
+            Kernel::WendlandC4 => -56.0 / 3.0 * q * t.powi(5) * (1.0 + 5.0 * q),
+            Kernel::WendlandC6 => -22.0 * q * t.powi(7) * (1.0 + 7.0 * q + 16.0 * q * q),
+        }
+    }
+
+    /// W(r, H) in m⁻³.
+    #[inline]
+    pub fn w(self, r: f64, h_support: f64) -> f64 {
+        let q = r / h_support;
+        if q >= 1.0 {
+            return 0.0;
+        }
+        self.sigma() / h_support.powi(3) * self.shape(q)
+    }
+
+    /// ∂W/∂r (m⁻⁴).
+    #[inline]
+    pub fn dw_dr(self, r: f64, h_support: f64) -> f64 {
+        let q = r / h_support;
+        if q >= 1.0 {
+            return 0.0;
+        }
+        self.sigma() / h_support.powi(4) * self.shape_derivative(q)
+    }
+
+    /// The paper's fitted free-surface coefficients (a, b) of v_fac = a f_imb + b (Fig. 3),
+    /// where it gives them.
+    pub fn paper_surface_fit(self) -> Option<(f64, f64)> {
+        match self {
+            Kernel::WendlandC2 => Some((-2.52444, 1.0259)),
+            Kernel::CubicSpline => Some((-2.39701, 1.02918)),
+            _ => None,
+        }
+    }
+}
+
+/// The continuum kernel cut by a plane at signed distance `d` (in units of H) from the
+/// particle, the material filling the side z < d: (v, f_imb), where v = ∫ W dV over the
+/// filled side (the kernel's volume fraction, `v_fac` of eqs. 3–6) and
+/// f_imb = |∫ z W dV| / (H v) (eq. 4 in the continuum). Midpoint quadrature in z of the
+/// slab weights A(z) = 2π ∫_{|z|}^{1} W(r) r dr.
+pub fn cut_kernel(kernel: Kernel, d: f64) -> (f64, f64) {
+    const NZ: usize = 2000;
+    const NR: usize = 400;
+    let slab = |z: f64| {
+        let lo = z.abs();
+        let dr = (1.0 - lo) / NR as f64;
+        (0..NR)
+            .map(|k| {
+                let r = lo + (k as f64 + 0.5) * dr;
+                kernel.w(r, 1.0) * r * dr
+            })
+            .sum::<f64>()
+            * std::f64::consts::TAU
+    };
+    let top = d.clamp(-1.0, 1.0);
+    let dz = (top + 1.0) / NZ as f64;
+    let (mut v, mut moment) = (0.0, 0.0);
+    for k in 0..NZ {
+        let z = -1.0 + (k as f64 + 0.5) * dz;
+        let a = slab(z) * dz;
+        v += a;
+        moment += z * a;
+    }
+    (v, if v > 0.0 { moment.abs() / v } else { 0.0 })
+}
+
+/// The linear law v_fac = a f_imb + b and the range of f_imb over which it was fitted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceFit {
+    pub a: f64,
+    pub b: f64,
+    /// f_imb below which v_fac = 1 (the fitted line reaches 1 there).
+    pub f_min: f64,
+    /// f_imb above which v_fac is held at its value there (a plane through the particle).
+    pub f_max: f64,
+}
+
+/// Largest deviation (in v_fac) allowed between the fitted line and the computed curve.
+pub const SURFACE_FIT_TOLERANCE: f64 = 0.005;
+
+impl SurfaceFit {
+    /// Derives the law from the computed (f_imb, v_fac) curve of a kernel cut by a plane
+    /// (the paper's Fig. 3): planes from d = 0 (through the particle, the largest imbalance a
+    /// flat free surface gives, v = ½) inwards to d = d_fit, with d_fit the deepest plane for
+    /// which the least-squares line stays within [`SURFACE_FIT_TOLERANCE`] of the curve.
+    pub fn derive(kernel: Kernel) -> SurfaceFit {
+        let curve = |d_fit: f64| -> Vec<(f64, f64)> {
+            (0..=40)
+                .map(|i| {
+                    let (v, f) = cut_kernel(kernel, d_fit * i as f64 / 40.0);
+                    (f, v)
+                })
+                .collect()
+        };
+        let mut best = None;
+        for step in 1..=18 {
+            let d_fit = 0.05 * step as f64;
+            let pts = curve(d_fit);
+            let (a, b) = least_squares(&pts);
+            let worst = pts
+                .iter()
+                .map(|&(f, v)| (a * f + b - v).abs())
+                .fold(0.0, f64::max);
+            if worst > SURFACE_FIT_TOLERANCE {
+                break;
+            }
+            best = Some((a, b, pts[0].0));
+        }
+        let (a, b, f_max) = best.expect("the first slab of the curve is linear to tolerance");
+        SurfaceFit {
+            a,
+            b,
+            f_min: ((1.0 - b) / a).max(0.0),
+            f_max,
+        }
+    }
+
+    /// v_fac for an imbalance f_imb: 1 below the range, the line inside it, and the line's
+    /// value at f_max above it.
+    pub fn v_fac(&self, f_imb: f64) -> f64 {
+        let f = f_imb.min(self.f_max);
+        (self.a * f + self.b).min(1.0)
+    }
+}
+
+/// The least-squares line y = a x + b through `pts`.
+fn least_squares(pts: &[(f64, f64)]) -> (f64, f64) {
+    let m = pts.len() as f64;
+    let (sx, sy) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+    let (sxx, sxy) = pts
+        .iter()
+        .fold((0.0, 0.0), |a, p| (a.0 + p.0 * p.0, a.1 + p.0 * p.1));
+    let a = (m * sxy - sx * sy) / (m * sxx - sx * sx);
+    (a, (sy - a * sx) / m)
+}

@@ -1,0 +1,119 @@
+//! Particle realisations: exact total mass with equal masses, cubic cells, reproducibility,
+//! and the conventional generators.
+
+use gi::eos::MaterialTable;
+use gi::ic::{generate, IcOptions, Method};
+use gi::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
+use gi_analysis::profile::RadialProfile;
+
+fn profile(layers: &[(&str, f64)]) -> RadialProfile {
+    let table = MaterialTable::builtin();
+    let spec = PlanetSpec {
+        layers: layers
+            .iter()
+            .map(|(m, f)| LayerSpec {
+                material: table.by_name(m).unwrap().clone(),
+                mass_fraction: *f,
+                thermal: Thermal::Isentropic,
+            })
+            .collect(),
+        mass_kg: 0.997 * EARTH_MASS_KG,
+        surface: Surface::PressureTemperature {
+            pressure_pa: 1e5,
+            temperature_k: 2000.0,
+        },
+        radial_steps: 4000,
+    };
+    solve(&spec).unwrap().profile
+}
+
+fn opts(method: Method, n: usize) -> IcOptions {
+    IcOptions {
+        method,
+        particles: n,
+        seed: 1,
+        central_particle: false,
+        lattice_uniform_energy: false,
+        first_id: 0,
+    }
+}
+
+#[test]
+fn ballic_masses_are_equal_and_sum_exactly() {
+    for layers in [vec![("granite", 1.0)], vec![("iron", 0.3), ("basalt", 0.7)]] {
+        let prof = profile(&layers);
+        let (p, report) = generate(&prof, &opts(Method::Ballic, 20_000)).unwrap();
+        let total: f64 = p.masses_kg.iter().sum();
+        assert!((total / prof.mass_kg() - 1.0).abs() < 1e-12, "mass {total:e}");
+        assert!(p.masses_kg.iter().all(|&m| m == p.masses_kg[0]));
+        assert!((p.len() as f64 / 20_000.0 - 1.0).abs() < 0.1, "{} particles", p.len());
+        let ratios: Vec<f64> = report.shells.iter().map(|s| s.axial_ratio()).collect();
+        let mut sorted = ratios.clone();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted[sorted.len() / 2];
+        println!(
+            "{layers:?}: {} particles in {} shells, axial ratio median {median:.3}, range {:.3}..{:.3}, layer mass errors {:?}",
+            p.len(),
+            report.shells.len(),
+            sorted[0],
+            sorted[sorted.len() - 1],
+            report.layer_mass_error_kg
+        );
+        assert!((median - 1.0).abs() < 0.1, "median axial ratio {median}");
+        // All but the innermost few shells have nearly cubic cells.
+        let outer = &ratios[..ratios.len() - 3];
+        assert!(outer.iter().all(|q| (0.7..1.4).contains(q)), "{outer:?}");
+        for (id, err) in &report.layer_mass_error_kg {
+            let rows = prof.layer_rows(*id);
+            let layer_mass = prof.m_kg[rows.end - 1] - prof.m_kg[rows.start];
+            assert!((err / layer_mass).abs() < 0.01, "layer {id}: mass error {err:e}");
+        }
+        // Every particle lies inside the planet, at its shell's radius.
+        let r_max = p
+            .positions_m
+            .iter()
+            .map(|x| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt())
+            .fold(0.0, f64::max);
+        assert!(r_max < prof.radius_m());
+    }
+}
+
+#[test]
+fn generation_is_reproducible_and_seeded() {
+    let prof = profile(&[("granite", 1.0)]);
+    let a = generate(&prof, &opts(Method::Ballic, 5000)).unwrap().0;
+    let b = generate(&prof, &opts(Method::Ballic, 5000)).unwrap().0;
+    assert_eq!(a, b);
+    let mut o = opts(Method::Ballic, 5000);
+    o.seed = 2;
+    let c = generate(&prof, &o).unwrap().0;
+    assert_ne!(a.positions_m, c.positions_m);
+}
+
+#[test]
+fn central_particle_is_optional() {
+    let prof = profile(&[("granite", 1.0)]);
+    let mut o = opts(Method::Ballic, 5000);
+    o.central_particle = true;
+    let p = generate(&prof, &o).unwrap().0;
+    assert_eq!(p.positions_m.iter().filter(|x| **x == [0.0; 3]).count(), 1);
+    let total: f64 = p.masses_kg.iter().sum();
+    assert!((total / prof.mass_kg() - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn lattice_and_random_shells_are_conventional_realisations() {
+    let prof = profile(&[("granite", 1.0)]);
+    let (lat, _) = generate(&prof, &opts(Method::Lattice, 10_000)).unwrap();
+    assert!((lat.len() as f64 / 10_000.0 - 1.0).abs() < 0.05, "{} lattice points", lat.len());
+    let total: f64 = lat.masses_kg.iter().sum();
+    assert!((total / prof.mass_kg() - 1.0).abs() < 1e-12);
+    let mut o = opts(Method::Lattice, 10_000);
+    o.lattice_uniform_energy = true;
+    let (uni, _) = generate(&prof, &o).unwrap();
+    assert!(uni.internal_energies_j_kg.iter().all(|&u| u == uni.internal_energies_j_kg[0]));
+    let (rs, rep) = generate(&prof, &opts(Method::RandomShells, 10_000)).unwrap();
+    let (bl, rep_b) = generate(&prof, &opts(Method::Ballic, 10_000)).unwrap();
+    assert_eq!(rs.len(), bl.len());
+    assert_eq!(rep.shells, rep_b.shells, "random shells share BALLIC's radii");
+}
