@@ -60,9 +60,16 @@ fn ballic_masses_are_equal_and_sum_exactly() {
             report.layer_mass_error_kg
         );
         assert!((median - 1.0).abs() < 0.1, "median axial ratio {median}");
-        // All but the innermost few shells have nearly cubic cells.
-        let outer = &ratios[..ratios.len() - 3];
-        assert!(outer.iter().all(|q| (0.7..1.4).contains(q)), "{outer:?}");
+        // Shells fine enough for HEALPix's 12 n_side² quantisation to allow it (n_side ≥ 8:
+        // the count steps by ≤ 25 %) have nearly cubic cells, except the one that closes a
+        // layer above an interface, which must hold what is left of the layer.
+        let shells = &report.shells;
+        for (k, s) in shells.iter().enumerate() {
+            let closes_layer = shells.get(k + 1).is_some_and(|n| n.material_id != s.material_id);
+            if s.nside >= 8 && !closes_layer {
+                assert!((0.8..1.25).contains(&s.axial_ratio()), "{s:?}: q = {}", s.axial_ratio());
+            }
+        }
         for (id, err) in &report.layer_mass_error_kg {
             let rows = prof.layer_rows(*id);
             let layer_mass = prof.m_kg[rows.end - 1] - prof.m_kg[rows.start];

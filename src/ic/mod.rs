@@ -151,6 +151,17 @@ fn layer_mass_errors(profile: &RadialProfile, p: &Particles) -> Vec<(i32, f64)> 
         .collect()
 }
 
+/// The axial ratio of a shell of `n` particles cut from enclosed mass `m_top` downwards, and
+/// the enclosed mass at its bottom.
+fn shell_ratio(profile: &RadialProfile, m_top: f64, n: f64, m_p: f64) -> (f64, f64) {
+    let m_bot = m_top - n * m_p;
+    let r_top = profile.radius_enclosing(m_top);
+    let r_bot = profile.radius_enclosing(m_bot.max(0.0));
+    let r_mid = profile.radius_enclosing(0.5 * (m_top + m_bot.max(0.0)));
+    let q = (4.0 * std::f64::consts::PI * r_mid * r_mid / n).sqrt() / (r_top - r_bot);
+    (q, m_bot)
+}
+
 /// The n_side whose shell, cut from enclosed mass `m_top` downwards, has its cells closest to
 /// cubic; with the shell's bottom mass.
 fn best_nside(profile: &RadialProfile, m_top: f64, m_p: f64, floor_mass: f64) -> Option<(u32, f64)> {
@@ -161,20 +172,47 @@ fn best_nside(profile: &RadialProfile, m_top: f64, m_p: f64, floor_mass: f64) ->
     let guess = (n_est / 12.0).sqrt().max(1.0) as u32;
     let mut best: Option<(u32, f64, f64)> = None;
     for nside in guess.saturating_sub(3).max(1)..=guess + 3 {
-        let n = 12.0 * (nside as f64).powi(2);
-        let m_bot = m_top - n * m_p;
+        let (q, m_bot) = shell_ratio(profile, m_top, 12.0 * (nside as f64).powi(2), m_p);
         if m_bot < floor_mass - 0.5 * m_p {
             break;
         }
-        let r_bot = profile.radius_enclosing(m_bot);
-        let r_mid = profile.radius_enclosing(0.5 * (m_top + m_bot));
-        let q = (4.0 * std::f64::consts::PI * r_mid * r_mid / n).sqrt() / (r_top - r_bot);
         let score = q.ln().abs();
         if best.is_none_or(|b| score < b.2) {
             best = Some((nside, m_bot, score));
         }
     }
     best.map(|(n, m, _)| (n, m))
+}
+
+/// The n_side whose shell best holds `remaining` kg of particles.
+fn fitted_nside(remaining: f64, m_p: f64) -> u32 {
+    ((remaining / m_p / 12.0).sqrt().round() as u32).max(1)
+}
+
+/// Closes a layer above an interface: the remaining mass as one fitted shell, or as the
+/// best-ratio shell plus a fitted one, whichever keeps the worse cell closer to cubic.
+fn close_layer(profile: &RadialProfile, m_top: f64, remaining: f64, first: u32, m_p: f64) -> Vec<u32> {
+    let worst = |shells: &[u32]| {
+        let mut m = m_top;
+        let mut w: f64 = 0.0;
+        for &ns in shells {
+            let (q, m_bot) = shell_ratio(profile, m, 12.0 * (ns as f64).powi(2), m_p);
+            w = w.max(q.ln().abs());
+            m = m_bot;
+        }
+        w
+    };
+    let one = vec![fitted_nside(remaining, m_p)];
+    let rest = remaining - 12.0 * (first as f64).powi(2) * m_p;
+    if rest < 6.0 * m_p {
+        return one;
+    }
+    let two = vec![first, fitted_nside(rest, m_p)];
+    if worst(&two) < worst(&one) {
+        two
+    } else {
+        one
+    }
 }
 
 /// Chooses the shells' n_sides layer by layer from the surface inwards, then re-cuts them with
@@ -199,20 +237,20 @@ fn shell_layout(profile: &RadialProfile, opts: &IcOptions) -> Result<Vec<Shell>,
             let Some((nside, m_bot)) = best_nside(profile, m_top, m_p, base + reserve) else {
                 // Less than a 12-particle shell remains: close the layer with the shell that
                 // best fits what is left.
-                let nside = ((remaining / m_p / 12.0).sqrt().round() as u32).max(1);
-                nsides.push((nside, id));
+                nsides.push((fitted_nside(remaining, m_p), id));
                 break;
             };
             // If what would remain below cannot hold a reasonable shell, let this shell take
             // the whole rest of the layer (n_side fitted to it).
-            // Above an interface, if what would remain cannot hold a reasonable shell, let this
-            // shell take the whole rest of the layer (n_side fitted to it). Towards the centre
+            // Above an interface, once what would remain cannot hold a reasonable shell, the
+            // layer is closed with the remaining mass (see `close_layer`). Towards the centre
             // shells simply shrink to n_side = 1; what is left below six particles' mass is
             // spread over all particles when the mass is recomputed.
             let rest = m_bot - base - reserve;
-            if !innermost && rest < 0.5 * 12.0 * (nside as f64).powi(2) * m_p {
-                let fit = ((remaining / m_p / 12.0).sqrt().round() as u32).max(1);
-                nsides.push((fit, id));
+            if !innermost && rest < 12.0 * (nside as f64).powi(2) * m_p {
+                for ns in close_layer(profile, m_top, remaining, nside, m_p) {
+                    nsides.push((ns, id));
+                }
                 break;
             }
             nsides.push((nside, id));
