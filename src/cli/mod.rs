@@ -2,7 +2,9 @@
 //! or help says otherwise.
 
 mod eos;
+mod ic_quality;
 mod info;
+mod planet;
 
 use clap::{Parser, Subcommand};
 
@@ -24,10 +26,10 @@ pub enum Command {
     Info(info::InfoArgs),
     /// Run a scene (not yet available).
     Sim(Pending),
-    /// Build a planet model and its initial conditions (not yet available).
-    Planet(Pending),
-    /// Measure the quality of initial conditions (not yet available).
-    IcQuality(Pending),
+    /// Build a planet in hydrostatic equilibrium and its particles (masses in Earth masses).
+    Planet(planet::PlanetArgs),
+    /// Compare the SPH density of initial conditions with their profile (the paper's Fig. 4).
+    IcQuality(ic_quality::IcQualityArgs),
     /// Analyse snapshots: bound mass, disc (not yet available).
     Analyze(Pending),
     /// u–ρ phase diagram of snapshot particles over the Tillotson regions (not yet available).
@@ -68,8 +70,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Eos(args) => eos::run(args),
         Command::Info(args) => info::run(args),
         Command::Sim(_) => pending("sim"),
-        Command::Planet(_) => pending("planet"),
-        Command::IcQuality(_) => pending("ic-quality"),
+        Command::Planet(args) => planet::run(args),
+        Command::IcQuality(args) => ic_quality::run(args),
         Command::Analyze(_) => pending("analyze"),
         Command::PhasePlot(_) => pending("phase-plot"),
         Command::Converge(_) => pending("converge"),

@@ -23,12 +23,15 @@ use rayon::prelude::*;
 pub const INITIAL_NEIGHBOURS: f64 = 80.0;
 
 /// How particles are placed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
     /// HEALPix shells, randomly rotated (quiet; needs no relaxation).
     Ballic,
     /// The same shells with random particle directions.
+    #[value(name = "random", alias = "random-shells")]
     RandomShells,
     /// A Cartesian lattice cut to the sphere.
     Lattice,
@@ -97,7 +100,10 @@ pub enum IcError {
 }
 
 /// Generates particles for `profile` (a hydrostatic solution, increasing in r).
-pub fn generate(profile: &RadialProfile, opts: &IcOptions) -> Result<(Particles, IcReport), IcError> {
+pub fn generate(
+    profile: &RadialProfile,
+    opts: &IcOptions,
+) -> Result<(Particles, IcReport), IcError> {
     if opts.particles < 20 {
         return Err(IcError::Invalid(format!(
             "at least 20 particles are needed, got {}",
@@ -164,9 +170,16 @@ fn shell_ratio(profile: &RadialProfile, m_top: f64, n: f64, m_p: f64) -> (f64, f
 
 /// The n_side whose shell, cut from enclosed mass `m_top` downwards, has its cells closest to
 /// cubic; with the shell's bottom mass.
-fn best_nside(profile: &RadialProfile, m_top: f64, m_p: f64, floor_mass: f64) -> Option<(u32, f64)> {
+fn best_nside(
+    profile: &RadialProfile,
+    m_top: f64,
+    m_p: f64,
+    floor_mass: f64,
+) -> Option<(u32, f64)> {
     let r_top = profile.radius_enclosing(m_top);
-    let rho = profile.state_in_layer(r_top, profile.material_at(r_top * 0.999_999)).rho_kg_m3;
+    let rho = profile
+        .state_in_layer(r_top, profile.material_at(r_top * 0.999_999))
+        .rho_kg_m3;
     // Cells of volume m_p/ρ that are cubes: n = 4π r² (ρ/m_p)^(2/3).
     let n_est = 4.0 * std::f64::consts::PI * r_top * r_top * (rho / m_p).powf(2.0 / 3.0);
     let guess = (n_est / 12.0).sqrt().max(1.0) as u32;
@@ -191,7 +204,13 @@ fn fitted_nside(remaining: f64, m_p: f64) -> u32 {
 
 /// Closes a layer above an interface: the remaining mass as one fitted shell, or as the
 /// best-ratio shell plus a fitted one, whichever keeps the worse cell closer to cubic.
-fn close_layer(profile: &RadialProfile, m_top: f64, remaining: f64, first: u32, m_p: f64) -> Vec<u32> {
+fn close_layer(
+    profile: &RadialProfile,
+    m_top: f64,
+    remaining: f64,
+    first: u32,
+    m_p: f64,
+) -> Vec<u32> {
     let worst = |shells: &[u32]| {
         let mut m = m_top;
         let mut w: f64 = 0.0;
@@ -228,7 +247,11 @@ fn shell_layout(profile: &RadialProfile, opts: &IcOptions) -> Result<Vec<Shell>,
         let base = profile.m_kg[rows.start];
         let mut m_top = profile.m_kg[rows.end - 1];
         let innermost = k == 0;
-        let reserve = if innermost && opts.central_particle { m_p } else { 0.0 };
+        let reserve = if innermost && opts.central_particle {
+            m_p
+        } else {
+            0.0
+        };
         loop {
             let remaining = m_top - base - reserve;
             if remaining < 6.0 * m_p {
@@ -269,7 +292,11 @@ fn shell_layout(profile: &RadialProfile, opts: &IcOptions) -> Result<Vec<Shell>,
     let mut shells = Vec::with_capacity(nsides.len());
     let mut m_top = total;
     for (nside, id) in nsides {
-        let n = if nside == 0 { 1.0 } else { 12.0 * (nside as f64).powi(2) };
+        let n = if nside == 0 {
+            1.0
+        } else {
+            12.0 * (nside as f64).powi(2)
+        };
         let m_bot = (m_top - n * m_p).max(0.0);
         let r_out = profile.radius_enclosing(m_top);
         let r_in = profile.radius_enclosing(m_bot);
@@ -356,9 +383,13 @@ fn place_on_shells(profile: &RadialProfile, shells: &[Shell], opts: &IcOptions) 
 }
 
 /// A cubic lattice through the origin, cut to the profile's radius.
-fn lattice(profile: &RadialProfile, opts: &IcOptions) -> (Vec<[f64; 3]>, Vec<(ProfileState, i32)>, f64) {
+fn lattice(
+    profile: &RadialProfile,
+    opts: &IcOptions,
+) -> (Vec<[f64; 3]>, Vec<(ProfileState, i32)>, f64) {
     let radius = profile.radius_m();
-    let spacing = (4.0 * std::f64::consts::PI * radius.powi(3) / (3.0 * opts.particles as f64)).cbrt();
+    let spacing =
+        (4.0 * std::f64::consts::PI * radius.powi(3) / (3.0 * opts.particles as f64)).cbrt();
     let k = (radius / spacing).ceil() as i64;
     let mean_u = {
         let mut acc = 0.0;
@@ -391,7 +422,12 @@ fn lattice(profile: &RadialProfile, opts: &IcOptions) -> (Vec<[f64; 3]>, Vec<(Pr
     (x, s, m_p)
 }
 
-fn to_particles(x: &[[f64; 3]], states: &[(ProfileState, i32)], m_p: f64, first_id: u64) -> Particles {
+fn to_particles(
+    x: &[[f64; 3]],
+    states: &[(ProfileState, i32)],
+    m_p: f64,
+    first_id: u64,
+) -> Particles {
     let n = x.len();
     let h = |rho: f64| (3.0 * INITIAL_NEIGHBOURS * m_p / (4.0 * std::f64::consts::PI * rho)).cbrt();
     Particles {

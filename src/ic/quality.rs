@@ -132,13 +132,17 @@ fn estimator_quality(
         ang_mass += m;
     }
     let radial_scatter = stats(means.iter().copied()).std;
-    let outer_mass: f64 = (0..delta.len()).filter(|&i| outer[i]).map(|i| p.masses_kg[i]).sum();
+    let outer_mass: f64 = (0..delta.len())
+        .filter(|&i| outer[i])
+        .map(|i| p.masses_kg[i])
+        .sum();
     let frac = |cond: &dyn Fn(usize) -> bool| {
         (0..delta.len())
             .filter(|&i| outer[i] && cond(i))
             .map(|i| p.masses_kg[i])
             .sum::<f64>()
             / outer_mass
+            + 0.0 // an empty sum is −0.0; report it as 0
     };
     let rho0 = |i: usize| {
         snap.materials
@@ -150,14 +154,22 @@ fn estimator_quality(
         interior: pick(interior),
         outer_shell: pick(outer),
         radial_scatter,
-        angular_scatter: if ang_mass > 0.0 { ang / ang_mass } else { f64::NAN },
+        angular_scatter: if ang_mass > 0.0 {
+            ang / ang_mass
+        } else {
+            f64::NAN
+        },
         outer_mass_below_model: frac(&|i| delta[i] < 0.0),
         outer_mass_below_rho0: frac(&|i| rho[i] < rho0(i)),
     }
 }
 
 /// Measures the particles of `snap` against its profile.
-pub fn measure(snap: &Snapshot, kernel: Kernel, neighbours: usize) -> Result<QualityReport, String> {
+pub fn measure(
+    snap: &Snapshot,
+    kernel: Kernel,
+    neighbours: usize,
+) -> Result<QualityReport, String> {
     let profile: &RadialProfile = snap
         .profile
         .as_ref()
@@ -176,16 +188,23 @@ pub fn measure(snap: &Snapshot, kernel: Kernel, neighbours: usize) -> Result<Qua
         .map(|x| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt())
         .collect();
     let model: Vec<f64> = (0..p.len())
-        .map(|i| profile.state_in_layer(radius[i], p.material_ids[i]).rho_kg_m3)
+        .map(|i| {
+            profile
+                .state_in_layer(radius[i], p.material_ids[i])
+                .rho_kg_m3
+        })
         .collect();
     let big_r = profile.radius_m();
     let r_max = radius.iter().copied().fold(0.0, f64::max);
     let i_max = radius.iter().position(|&r| r == r_max).unwrap_or(0);
     let spacing = (p.masses_kg[i_max] / model[i_max]).cbrt();
-    let interior: Vec<bool> = (0..p.len()).map(|i| radius[i] + est.h_m[i] < big_r).collect();
+    let interior: Vec<bool> = (0..p.len())
+        .map(|i| radius[i] + est.h_m[i] < big_r)
+        .collect();
     let outer: Vec<bool> = radius.iter().map(|&r| r > r_max - 0.5 * spacing).collect();
     let groups = shells(&radius, spacing);
-    let delta = |rho: &[f64]| -> Vec<f64> { (0..p.len()).map(|i| rho[i] / model[i] - 1.0).collect() };
+    let delta =
+        |rho: &[f64]| -> Vec<f64> { (0..p.len()).map(|i| rho[i] / model[i] - 1.0).collect() };
     let d_plain = delta(&est.rho_kg_m3);
     let d_corr = delta(&est.rho_corrected_kg_m3);
     Ok(QualityReport {
@@ -202,7 +221,14 @@ pub fn measure(snap: &Snapshot, kernel: Kernel, neighbours: usize) -> Result<Qua
             &groups,
         ),
         points: (0..p.len())
-            .map(|i| [radius[i], est.rho_kg_m3[i], est.rho_corrected_kg_m3[i], model[i]])
+            .map(|i| {
+                [
+                    radius[i],
+                    est.rho_kg_m3[i],
+                    est.rho_corrected_kg_m3[i],
+                    model[i],
+                ]
+            })
             .collect(),
     })
 }

@@ -4,7 +4,9 @@
 //! Cubic spline (Monaghan & Lattanzio 1985) and Wendland C2, C4, C6 (Dehnen & Aly 2012).
 
 /// One of gi's kernels.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Kernel {
     CubicSpline,

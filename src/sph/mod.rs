@@ -31,8 +31,8 @@ pub fn gather_density(
     neighbours: usize,
 ) -> DensityEstimate {
     let fit = SurfaceFit::derive(kernel);
-    let tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(positions_m)
-        .expect("a non-empty set of finite positions");
+    let tree: ImmutableKdTree<f64, 3> =
+        ImmutableKdTree::new_from_slice(positions_m).expect("a non-empty set of finite positions");
     let k = NonZeroUsize::new((neighbours + 1).min(positions_m.len())).expect("k > 0");
     let rows: Vec<(f64, f64, f64, f64)> = positions_m
         .par_iter()

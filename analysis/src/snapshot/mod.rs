@@ -20,12 +20,14 @@
 
 mod read;
 pub mod schema;
+mod swift_ics;
 mod write;
 
 use crate::material::{MaterialError, MaterialTable};
 use crate::profile::RadialProfile;
 use std::path::PathBuf;
 
+pub use swift_ics::{write_swift_ics, SWIFT_WENDLAND_C2_GAMMA};
 pub use write::WriteOptions;
 
 /// Per-particle data, structure of arrays, SI units.

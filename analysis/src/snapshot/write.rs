@@ -31,8 +31,17 @@ pub(super) fn write_atomic(
     options: &WriteOptions,
 ) -> Result<(), SnapshotError> {
     snap.particles.validate(path)?;
+    atomically(path, |tmp| write_file(snap, tmp, options))
+}
+
+/// Runs `write` on a temporary name beside `path`, makes the result durable, and renames it
+/// into place; on failure nothing is left under either name.
+pub(super) fn atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), SnapshotError>,
+) -> Result<(), SnapshotError> {
     let tmp = temporary_name(path);
-    let result = write_file(snap, &tmp, options).and_then(|()| {
+    let result = write(&tmp).and_then(|()| {
         // Make the data durable before it takes the final name.
         std::fs::File::open(&tmp)
             .and_then(|f| f.sync_all())
@@ -49,7 +58,7 @@ pub(super) fn write_atomic(
     result
 }
 
-fn temporary_name(path: &Path) -> PathBuf {
+pub(super) fn temporary_name(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -84,7 +93,7 @@ fn write_file(snap: &Snapshot, path: &Path, options: &WriteOptions) -> Result<()
     file.close().map_err(err("closing file"))
 }
 
-fn array_attr<T: H5Type>(loc: &Location, name: &str, values: &[T]) -> hdf5::Result<()> {
+pub(super) fn array_attr<T: H5Type>(loc: &Location, name: &str, values: &[T]) -> hdf5::Result<()> {
     loc.new_attr_builder().with_data(values).create(name)?;
     Ok(())
 }
@@ -156,7 +165,7 @@ fn write_header(file: &hdf5::File, snap: &Snapshot) -> hdf5::Result<()> {
     Ok(())
 }
 
-fn write_units(g: &Group, u: UnitSystem) -> hdf5::Result<()> {
+pub(super) fn write_units(g: &Group, u: UnitSystem) -> hdf5::Result<()> {
     array_attr(g, "Unit mass in cgs (U_M)", &[u.mass_g])?;
     array_attr(g, "Unit length in cgs (U_L)", &[u.length_cm])?;
     array_attr(g, "Unit time in cgs (U_t)", &[u.time_s])?;

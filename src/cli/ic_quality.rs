@@ -1,0 +1,87 @@
+//! `gi ic-quality`: how quiet a planet's particles are (see `crate::ic::quality`).
+
+use crate::ic::quality::{measure, EstimatorQuality};
+use crate::kernel::Kernel;
+use gi_analysis::snapshot::Snapshot;
+use std::path::PathBuf;
+
+/// Compare the SPH density of every particle with the profile the file records.
+///
+/// Gather density with the given kernel and neighbour number (the particle itself counted),
+/// plain (eq. 7) and with the free-surface correction (eqs. 3–6). δ = ρ_SPH/ρ_model − 1.
+/// Interior: kernel support inside the planet. Outermost shell: particles within half a
+/// spacing of the outermost radius. Radial scatter: standard deviation of the interior shells'
+/// mean δ; angular scatter: mean standard deviation within a shell.
+#[derive(Debug, clap::Args)]
+pub struct IcQualityArgs {
+    /// Initial conditions written by `gi planet` (they carry /Profile).
+    file: PathBuf,
+    /// Kernel of the density estimate.
+    #[arg(long, value_enum, default_value_t = Kernel::WendlandC2)]
+    kernel: Kernel,
+    /// Neighbours inside each kernel support, the particle itself included.
+    #[arg(long, default_value_t = 80)]
+    neighbours: usize,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Draw ρ_SPH and the model against r (the paper's Fig. 4) to this PNG.
+    #[arg(long, value_name = "FILE.png")]
+    plot: Option<PathBuf>,
+}
+
+fn print_estimator(name: &str, q: &EstimatorQuality) {
+    println!("{name}");
+    for (label, s) in [
+        ("interior", &q.interior),
+        ("outermost shell", &q.outer_shell),
+    ] {
+        println!(
+            "  {label:<16} n = {:>7}  mean {:+.4} %  std {:.4} %  rms {:.4} %  max |δ| {:.4} %",
+            s.particles,
+            100.0 * s.mean,
+            100.0 * s.std,
+            100.0 * s.rms,
+            100.0 * s.max_abs
+        );
+    }
+    println!(
+        "  radial scatter {:.4} %  angular scatter {:.4} %",
+        100.0 * q.radial_scatter,
+        100.0 * q.angular_scatter
+    );
+    println!(
+        "  outer-shell mass below the model {:.1} %, below ρ0 {:.1} %",
+        100.0 * q.outer_mass_below_model,
+        100.0 * q.outer_mass_below_rho0
+    );
+}
+
+pub fn run(args: IcQualityArgs) -> anyhow::Result<()> {
+    let snap = Snapshot::read(&args.file)?;
+    let report = measure(&snap, args.kernel, args.neighbours)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?;
+    if let (Some(path), Some(profile)) = (&args.plot, &snap.profile) {
+        let pts: Vec<[f64; 3]> = report.points.iter().map(|p| [p[0], p[1], p[2]]).collect();
+        let title = format!("{}: SPH density against the model", args.file.display());
+        gi_analysis::plot::profile::draw_density_check(path, &pts, profile, &title)?;
+        eprintln!("wrote {}", path.display());
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    println!(
+        "{}: {} particles, {:?} with {} neighbours",
+        args.file.display(),
+        report.particles,
+        report.kernel,
+        report.neighbours
+    );
+    print_estimator("plain estimator (eq. 7)", &report.plain);
+    print_estimator(
+        "free-surface corrected (eqs. 3-6)",
+        &report.surface_corrected,
+    );
+    Ok(())
+}

@@ -1,0 +1,219 @@
+//! `gi planet`: a hydrostatic planet model and its particle realisation.
+
+use crate::eos::MaterialTable;
+use crate::ic::{generate, IcOptions, Method};
+use crate::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
+use anyhow::{bail, Context};
+use gi_analysis::snapshot::{write_swift_ics, Snapshot, WriteOptions};
+use std::path::PathBuf;
+
+/// Output layout of the initial conditions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// gi's snapshot schema (with the material table and the profile).
+    Gi,
+    /// SWIFT's initial-conditions layout (box-centred, SWIFT's h = H/1.936492).
+    Swift,
+}
+
+/// Build a planet in hydrostatic equilibrium and place its particles.
+///
+/// Layers are listed from the centre outwards as MATERIAL:MASS_FRACTION[:THERMAL], THERMAL
+/// one of isentropic (default), isothermal, uniform-energy; e.g. `--layer iron:0.3 --layer
+/// basalt:0.7`. Masses are in Earth masses (1 M⊕ = 5.972e24 kg). The surface is either
+/// (--surface-pressure, --surface-temperature) or (--surface-density, --surface-energy), the
+/// paper's ρ(R) = ρ0 on a chosen isentrope.
+#[derive(Debug, clap::Args)]
+pub struct PlanetArgs {
+    /// A layer MATERIAL:MASS_FRACTION[:THERMAL], centre first; repeat for more layers.
+    #[arg(
+        long = "layer",
+        required = true,
+        value_name = "MATERIAL:FRACTION[:THERMAL]"
+    )]
+    layers: Vec<String>,
+    /// Total mass in Earth masses (M⊕ = 5.972e24 kg).
+    #[arg(long, value_name = "EARTH_MASSES")]
+    mass: f64,
+    /// Requested particle number (the exact number follows from the tessellation).
+    #[arg(long, default_value_t = 100_000)]
+    particles: usize,
+    /// Surface pressure (Pa).
+    #[arg(long, value_name = "PA", default_value_t = 1e5)]
+    surface_pressure: f64,
+    /// Surface temperature (K).
+    #[arg(long, value_name = "K", default_value_t = 2000.0)]
+    surface_temperature: f64,
+    /// Surface density (kg/m³); with --surface-energy replaces pressure and temperature.
+    #[arg(long, value_name = "KG_M3", requires = "surface_energy")]
+    surface_density: Option<f64>,
+    /// Surface specific internal energy (J/kg); with --surface-density.
+    #[arg(long, value_name = "J_KG", requires = "surface_density")]
+    surface_energy: Option<f64>,
+    /// Particle placement.
+    #[arg(long, value_enum, default_value_t = Method::Ballic)]
+    method: Method,
+    /// Lattice only: uniform u (the profile's mass-weighted mean) instead of u(r).
+    #[arg(long)]
+    lattice_uniform_energy: bool,
+    /// Put one particle at the centre.
+    #[arg(long)]
+    central_particle: bool,
+    /// Seed of the shell rotations and random placements.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Radial integration steps of the hydrostatic solver.
+    #[arg(long, default_value_t = 4000)]
+    radial_steps: usize,
+    /// Initial-conditions file to write (HDF5).
+    #[arg(long, value_name = "FILE.h5")]
+    out: Option<PathBuf>,
+    /// Layout of --out.
+    #[arg(long, value_enum, default_value_t = Format::Gi)]
+    format: Format,
+    /// Write the profile table (r_m, m_kg, rho_kg_m3, P_Pa, u_J_kg, T_K, material) as CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    profile_out: Option<PathBuf>,
+    /// Draw ρ(r), P(r), T(r) to this PNG.
+    #[arg(long, value_name = "FILE.png")]
+    plot: Option<PathBuf>,
+    /// TOML file of user-defined materials.
+    #[arg(long, value_name = "FILE")]
+    materials_file: Option<PathBuf>,
+}
+
+fn parse_layer(table: &MaterialTable, s: &str) -> anyhow::Result<LayerSpec> {
+    let parts: Vec<&str> = s.split(':').collect();
+    if !(2..=3).contains(&parts.len()) {
+        bail!("--layer '{s}': expected MATERIAL:MASS_FRACTION[:THERMAL]");
+    }
+    let material = table.by_name(parts[0])?.clone();
+    let mass_fraction: f64 = parts[1]
+        .parse()
+        .with_context(|| format!("--layer '{s}': '{}' is not a mass fraction", parts[1]))?;
+    let thermal = match parts.get(2).copied().unwrap_or("isentropic") {
+        "isentropic" => Thermal::Isentropic,
+        "isothermal" => Thermal::Isothermal,
+        "uniform-energy" => Thermal::UniformEnergy,
+        other => bail!(
+            "--layer '{s}': unknown thermal profile '{other}' (isentropic, isothermal, uniform-energy)"
+        ),
+    };
+    Ok(LayerSpec {
+        material,
+        mass_fraction,
+        thermal,
+    })
+}
+
+fn spinner(msg: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new_spinner();
+    pb.set_message(msg.to_string());
+    pb.enable_steady_tick(std::time::Duration::from_millis(120));
+    pb
+}
+
+pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
+    let table = super::load_materials(args.materials_file.as_deref())?;
+    let layers = args
+        .layers
+        .iter()
+        .map(|l| parse_layer(&table, l))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    if !(args.mass.is_finite() && args.mass > 0.0) {
+        bail!("--mass must be > 0 Earth masses, got {}", args.mass);
+    }
+    let surface = match (args.surface_density, args.surface_energy) {
+        (Some(density_kg_m3), Some(energy_j_kg)) => Surface::DensityEnergy {
+            density_kg_m3,
+            energy_j_kg,
+        },
+        _ => Surface::PressureTemperature {
+            pressure_pa: args.surface_pressure,
+            temperature_k: args.surface_temperature,
+        },
+    };
+    let spec = PlanetSpec {
+        layers,
+        mass_kg: args.mass * EARTH_MASS_KG,
+        surface,
+        radial_steps: args.radial_steps,
+    };
+    let pb = spinner("solving hydrostatic equilibrium");
+    let planet = solve(&spec)?;
+    pb.finish_and_clear();
+    for w in &planet.warnings {
+        eprintln!("warning: {w}");
+    }
+    let prof = &planet.profile;
+    println!(
+        "planet: M = {:.6e} kg ({} M⊕), R = {:.6e} m, ρ_c = {:.1} kg/m^3, P_c = {:.4e} Pa, T_c = {:.0} K, P_s = {:.4e} Pa, mass closure {:.1e}",
+        prof.mass_kg(),
+        args.mass,
+        prof.radius_m(),
+        prof.rho_kg_m3[0],
+        prof.p_pa[0],
+        prof.t_k[0],
+        planet.surface_pressure_pa,
+        planet.central_mass_residual
+    );
+    let name = |id: i32| {
+        table
+            .by_id(id)
+            .map(|m| m.name.clone())
+            .unwrap_or_else(|_| id.to_string())
+    };
+    if let Some(path) = &args.profile_out {
+        prof.write_csv(path, name)
+            .with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("wrote {}", path.display());
+    }
+    if let Some(path) = &args.plot {
+        let title = format!(
+            "{} M⊕ planet: R = {:.0} km",
+            args.mass,
+            prof.radius_m() / 1e3
+        );
+        gi_analysis::plot::profile::draw_profile(path, prof, &title)?;
+        eprintln!("wrote {}", path.display());
+    }
+    let Some(out) = &args.out else {
+        return Ok(());
+    };
+    let pb = spinner("placing particles");
+    let opts = IcOptions {
+        method: args.method,
+        particles: args.particles,
+        seed: args.seed,
+        central_particle: args.central_particle,
+        lattice_uniform_energy: args.lattice_uniform_energy,
+        first_id: 0,
+    };
+    let (particles, report) = generate(prof, &opts)?;
+    pb.set_message(format!("writing {}", out.display()));
+    let mut snap = Snapshot::new(0.0, particles, &table);
+    snap.profile = Some(prof.clone());
+    match args.format {
+        Format::Gi => snap.write(out, &WriteOptions::default())?,
+        Format::Swift => {
+            let edge = snap.box_size_m.iter().copied().fold(0.0, f64::max);
+            write_swift_ics(&snap, out, edge)?
+        }
+    }
+    pb.finish_and_clear();
+    println!(
+        "particles: {} ({:?}), m = {:.6e} kg each, {} shells; wrote {}",
+        snap.particles.len(),
+        args.method,
+        report.particle_mass_kg,
+        report.shells.len(),
+        out.display()
+    );
+    for (id, err) in &report.layer_mass_error_kg {
+        println!(
+            "  layer {}: particle mass − model mass = {err:+.3e} kg",
+            name(*id)
+        );
+    }
+    Ok(())
+}
