@@ -265,7 +265,7 @@ fn help_documents_units() {
 
 #[test]
 fn unbuilt_commands_say_so() {
-    for cmd in ["sim", "planet", "analyze", "phase-plot", "converge"] {
+    for cmd in ["sim", "analyze", "phase-plot", "converge"] {
         let o = gi(&[cmd, "whatever.h5"]);
         assert_eq!(o.status.code(), Some(2));
         assert!(
@@ -294,4 +294,150 @@ fn info_reads_swift_and_names_bad_files() {
     let o = gi(&["info", junk.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("junk.h5"), "{}", stderr(&o));
+}
+
+#[test]
+fn planet_writes_ics_profile_and_swift_layout() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |f: &str| dir.path().join(f).to_str().unwrap().to_string();
+    let o = gi(&[
+        "planet",
+        "--layer",
+        "iron:0.3",
+        "--layer",
+        "basalt:0.7",
+        "--mass",
+        "0.5",
+        "--particles",
+        "5000",
+        "--out",
+        &d("p.h5"),
+        "--profile-out",
+        &d("p.csv"),
+        "--plot",
+        &d("p.png"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(d("p.csv")).unwrap();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "r_m,m_kg,rho_kg_m3,P_Pa,u_J_kg,T_K,material"
+    );
+    assert!(csv.contains(",iron") && csv.contains(",basalt"));
+    let snap = gi_analysis::snapshot::Snapshot::read(Path::new(&d("p.h5"))).unwrap();
+    let profile = snap.profile.expect("the profile is stored in the snapshot");
+    let total: f64 = snap.particles.masses_kg.iter().sum();
+    assert!((total / (0.5 * 5.972e24) - 1.0).abs() < 1e-12);
+    assert!((profile.mass_kg() / (0.5 * 5.972e24) - 1.0).abs() < 1e-12);
+    // The SWIFT layout: box-centred coordinates and SWIFT's h.
+    let o = gi(&[
+        "planet",
+        "--layer",
+        "granite:1.0",
+        "--mass",
+        "0.1",
+        "--particles",
+        "2000",
+        "--format",
+        "swift",
+        "--out",
+        &d("s.h5"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let f = hdf5::File::open(d("s.h5")).unwrap();
+    let b = f
+        .group("Header")
+        .unwrap()
+        .attr("BoxSize")
+        .unwrap()
+        .read_raw::<f64>()
+        .unwrap()[0];
+    let g = f.group("PartType0").unwrap();
+    for name in [
+        "Coordinates",
+        "Velocities",
+        "Masses",
+        "InternalEnergy",
+        "SmoothingLength",
+        "Density",
+        "ParticleIDs",
+        "MaterialIDs",
+    ] {
+        assert!(g.link_exists(name), "SWIFT ICs lack {name}");
+    }
+    let x = g.dataset("Coordinates").unwrap().read_raw::<f64>().unwrap();
+    assert!(
+        x.iter().all(|&c| c > 0.0 && c < b),
+        "coordinates inside [0, BoxSize]"
+    );
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    assert!(
+        (mean / (0.5 * b) - 1.0).abs() < 1e-3,
+        "the planet sits at the box centre"
+    );
+}
+
+#[test]
+fn ballic_is_quieter_than_lattice_and_random_shells() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut std_of = std::collections::BTreeMap::new();
+    for method in ["ballic", "lattice", "random"] {
+        let out = dir.path().join(format!("{method}.h5"));
+        let o = gi(&[
+            "planet",
+            "--layer",
+            "granite:1.0",
+            "--mass",
+            "0.997",
+            "--particles",
+            "20000",
+            "--method",
+            method,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v = gi_json(&["ic-quality", out.to_str().unwrap(), "--json"]);
+        let s = v["plain"]["interior"]["std"].as_f64().unwrap();
+        println!("{method}: interior std {:.3} %", 100.0 * s);
+        std_of.insert(method, s);
+    }
+    assert!(std_of["ballic"] < 0.5 * std_of["lattice"], "{std_of:?}");
+    assert!(std_of["ballic"] < 0.2 * std_of["random"], "{std_of:?}");
+}
+
+#[test]
+fn planet_input_errors_are_clear() {
+    let o = gi(&["planet", "--layer", "granit:1.0", "--mass", "1"]);
+    assert!(
+        stderr(&o).contains("unknown material 'granit'"),
+        "{}",
+        stderr(&o)
+    );
+    let o = gi(&[
+        "planet",
+        "--layer",
+        "iron:0.3",
+        "--layer",
+        "basalt:0.6",
+        "--mass",
+        "1",
+    ]);
+    assert!(stderr(&o).contains("sum to"), "{}", stderr(&o));
+    let o = gi(&[
+        "planet",
+        "--layer",
+        "iron:0.3:hot",
+        "--layer",
+        "basalt:0.7",
+        "--mass",
+        "1",
+    ]);
+    assert!(
+        stderr(&o).contains("unknown thermal profile 'hot'"),
+        "{}",
+        stderr(&o)
+    );
+    let o = gi(&["planet", "--layer", "granite:1", "--mass", "-1"]);
+    assert_eq!(o.status.code(), Some(2));
 }

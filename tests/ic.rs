@@ -44,9 +44,16 @@ fn ballic_masses_are_equal_and_sum_exactly() {
         let prof = profile(&layers);
         let (p, report) = generate(&prof, &opts(Method::Ballic, 20_000)).unwrap();
         let total: f64 = p.masses_kg.iter().sum();
-        assert!((total / prof.mass_kg() - 1.0).abs() < 1e-12, "mass {total:e}");
+        assert!(
+            (total / prof.mass_kg() - 1.0).abs() < 1e-12,
+            "mass {total:e}"
+        );
         assert!(p.masses_kg.iter().all(|&m| m == p.masses_kg[0]));
-        assert!((p.len() as f64 / 20_000.0 - 1.0).abs() < 0.1, "{} particles", p.len());
+        assert!(
+            (p.len() as f64 / 20_000.0 - 1.0).abs() < 0.1,
+            "{} particles",
+            p.len()
+        );
         let ratios: Vec<f64> = report.shells.iter().map(|s| s.axial_ratio()).collect();
         let mut sorted = ratios.clone();
         sorted.sort_by(f64::total_cmp);
@@ -65,15 +72,24 @@ fn ballic_masses_are_equal_and_sum_exactly() {
         // layer above an interface, which must hold what is left of the layer.
         let shells = &report.shells;
         for (k, s) in shells.iter().enumerate() {
-            let closes_layer = shells.get(k + 1).is_some_and(|n| n.material_id != s.material_id);
+            let closes_layer = shells
+                .get(k + 1)
+                .is_some_and(|n| n.material_id != s.material_id);
             if s.nside >= 8 && !closes_layer {
-                assert!((0.8..1.25).contains(&s.axial_ratio()), "{s:?}: q = {}", s.axial_ratio());
+                assert!(
+                    (0.8..1.25).contains(&s.axial_ratio()),
+                    "{s:?}: q = {}",
+                    s.axial_ratio()
+                );
             }
         }
         for (id, err) in &report.layer_mass_error_kg {
             let rows = prof.layer_rows(*id);
             let layer_mass = prof.m_kg[rows.end - 1] - prof.m_kg[rows.start];
-            assert!((err / layer_mass).abs() < 0.01, "layer {id}: mass error {err:e}");
+            assert!(
+                (err / layer_mass).abs() < 0.01,
+                "layer {id}: mass error {err:e}"
+            );
         }
         // Every particle lies inside the planet, at its shell's radius.
         let r_max = p
@@ -112,15 +128,25 @@ fn central_particle_is_optional() {
 fn lattice_and_random_shells_are_conventional_realisations() {
     let prof = profile(&[("granite", 1.0)]);
     let (lat, _) = generate(&prof, &opts(Method::Lattice, 10_000)).unwrap();
-    assert!((lat.len() as f64 / 10_000.0 - 1.0).abs() < 0.05, "{} lattice points", lat.len());
+    assert!(
+        (lat.len() as f64 / 10_000.0 - 1.0).abs() < 0.05,
+        "{} lattice points",
+        lat.len()
+    );
     let total: f64 = lat.masses_kg.iter().sum();
     assert!((total / prof.mass_kg() - 1.0).abs() < 1e-12);
     let mut o = opts(Method::Lattice, 10_000);
     o.lattice_uniform_energy = true;
     let (uni, _) = generate(&prof, &o).unwrap();
-    assert!(uni.internal_energies_j_kg.iter().all(|&u| u == uni.internal_energies_j_kg[0]));
+    assert!(uni
+        .internal_energies_j_kg
+        .iter()
+        .all(|&u| u == uni.internal_energies_j_kg[0]));
     let (rs, rep) = generate(&prof, &opts(Method::RandomShells, 10_000)).unwrap();
     let (bl, rep_b) = generate(&prof, &opts(Method::Ballic, 10_000)).unwrap();
     assert_eq!(rs.len(), bl.len());
-    assert_eq!(rep.shells, rep_b.shells, "random shells share BALLIC's radii");
+    assert_eq!(
+        rep.shells, rep_b.shells,
+        "random shells share BALLIC's radii"
+    );
 }

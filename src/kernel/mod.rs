@@ -100,35 +100,50 @@ impl Kernel {
     }
 }
 
+/// Slab weights A(z) = 2π ∫_{|z|}^{1} W(r) r dr of a unit-support kernel at the midpoints of
+/// `NZ` slabs spanning −1 < z < 1: the kernel's weight per unit height.
+const NZ: usize = 4000;
+
+fn slab_weights(kernel: Kernel) -> Vec<f64> {
+    const NR: usize = 400;
+    (0..NZ)
+        .map(|k| {
+            let z = -1.0 + (k as f64 + 0.5) * 2.0 / NZ as f64;
+            let lo = z.abs();
+            let dr = (1.0 - lo) / NR as f64;
+            std::f64::consts::TAU
+                * (0..NR)
+                    .map(|i| {
+                        let r = lo + (i as f64 + 0.5) * dr;
+                        kernel.w(r, 1.0) * r * dr
+                    })
+                    .sum::<f64>()
+        })
+        .collect()
+}
+
+/// (v, f_imb) for a plane at `d` from the slab weights.
+fn cut_from_slabs(slabs: &[f64], d: f64) -> (f64, f64) {
+    let dz = 2.0 / NZ as f64;
+    let (mut v, mut moment) = (0.0, 0.0);
+    for (k, a) in slabs.iter().enumerate() {
+        let z = -1.0 + (k as f64 + 0.5) * dz;
+        if z > d {
+            break;
+        }
+        v += a * dz;
+        moment += z * a * dz;
+    }
+    (v, if v > 0.0 { moment.abs() / v } else { 0.0 })
+}
+
 /// The continuum kernel cut by a plane at signed distance `d` (in units of H) from the
 /// particle, the material filling the side z < d: (v, f_imb), where v = ∫ W dV over the
 /// filled side (the kernel's volume fraction, `v_fac` of eqs. 3–6) and
-/// f_imb = |∫ z W dV| / (H v) (eq. 4 in the continuum). Midpoint quadrature in z of the
-/// slab weights A(z) = 2π ∫_{|z|}^{1} W(r) r dr.
+/// f_imb = |∫ z W dV| / (H v) (eq. 4 in the continuum). Midpoint quadrature in z of the slab
+/// weights.
 pub fn cut_kernel(kernel: Kernel, d: f64) -> (f64, f64) {
-    const NZ: usize = 2000;
-    const NR: usize = 400;
-    let slab = |z: f64| {
-        let lo = z.abs();
-        let dr = (1.0 - lo) / NR as f64;
-        (0..NR)
-            .map(|k| {
-                let r = lo + (k as f64 + 0.5) * dr;
-                kernel.w(r, 1.0) * r * dr
-            })
-            .sum::<f64>()
-            * std::f64::consts::TAU
-    };
-    let top = d.clamp(-1.0, 1.0);
-    let dz = (top + 1.0) / NZ as f64;
-    let (mut v, mut moment) = (0.0, 0.0);
-    for k in 0..NZ {
-        let z = -1.0 + (k as f64 + 0.5) * dz;
-        let a = slab(z) * dz;
-        v += a;
-        moment += z * a;
-    }
-    (v, if v > 0.0 { moment.abs() / v } else { 0.0 })
+    cut_from_slabs(&slab_weights(kernel), d)
 }
 
 /// The linear law v_fac = a f_imb + b and the range of f_imb over which it was fitted.
@@ -151,10 +166,11 @@ impl SurfaceFit {
     /// flat free surface gives, v = ½) inwards to d = d_fit, with d_fit the deepest plane for
     /// which the least-squares line stays within [`SURFACE_FIT_TOLERANCE`] of the curve.
     pub fn derive(kernel: Kernel) -> SurfaceFit {
+        let slabs = slab_weights(kernel);
         let curve = |d_fit: f64| -> Vec<(f64, f64)> {
             (0..=40)
                 .map(|i| {
-                    let (v, f) = cut_kernel(kernel, d_fit * i as f64 / 40.0);
+                    let (v, f) = cut_from_slabs(&slabs, d_fit * i as f64 / 40.0);
                     (f, v)
                 })
                 .collect()

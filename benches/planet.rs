@@ -1,0 +1,64 @@
+//! `cargo bench --bench planet`: generating planets. The hydrostatic solve and the BALLIC
+//! particle placement of a 0.997 M⊕ granite planet at N = 1e6, and of a two-layer (iron 30 %,
+//! basalt 70 %) 1 M⊕ planet at N = 1e5, each timed whole (profile + particles), on all
+//! threads rayon is given (RAYON_NUM_THREADS).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use gi::eos::MaterialTable;
+use gi::ic::{generate, IcOptions, Method};
+use gi::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
+use std::hint::black_box;
+
+fn spec(layers: &[(&str, f64)], mass_earth: f64) -> PlanetSpec {
+    let t = MaterialTable::builtin();
+    PlanetSpec {
+        layers: layers
+            .iter()
+            .map(|(m, f)| LayerSpec {
+                material: t.by_name(m).unwrap().clone(),
+                mass_fraction: *f,
+                thermal: Thermal::Isentropic,
+            })
+            .collect(),
+        mass_kg: mass_earth * EARTH_MASS_KG,
+        surface: Surface::PressureTemperature {
+            pressure_pa: 1e5,
+            temperature_k: 2000.0,
+        },
+        radial_steps: 4000,
+    }
+}
+
+fn build(spec: &PlanetSpec, n: usize) -> usize {
+    let planet = solve(spec).unwrap();
+    let opts = IcOptions {
+        method: Method::Ballic,
+        particles: n,
+        seed: 1,
+        central_particle: false,
+        lattice_uniform_energy: false,
+        first_id: 0,
+    };
+    generate(&planet.profile, &opts).unwrap().0.len()
+}
+
+fn bench_planet(c: &mut Criterion) {
+    let mut g = c.benchmark_group("planet_generation");
+    g.sample_size(10);
+    let single = spec(&[("granite", 1.0)], 0.997);
+    g.bench_function("granite_single_layer_n1e6", |b| {
+        b.iter(|| build(black_box(&single), 1_000_000))
+    });
+    let two = spec(&[("iron", 0.3), ("basalt", 0.7)], 1.0);
+    g.bench_function("iron_basalt_two_layer_n1e5", |b| {
+        b.iter(|| build(black_box(&two), 100_000))
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots();
+    targets = bench_planet
+}
+criterion_main!(benches);
