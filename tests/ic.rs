@@ -145,8 +145,12 @@ fn lattice_and_random_shells_are_conventional_realisations() {
     let (rs, rep) = generate(&prof, &opts(Method::RandomShells, 10_000)).unwrap();
     let (bl, rep_b) = generate(&prof, &opts(Method::Ballic, 10_000)).unwrap();
     assert_eq!(rs.len(), bl.len());
-    assert_eq!(
-        rep.shells, rep_b.shells,
-        "random shells share BALLIC's radii"
-    );
+    // Random shells share BALLIC's shells (BALLIC then tunes its core radii on the estimator).
+    let cells = |r: &gi::ic::IcReport| -> Vec<(u32, f64, f64)> {
+        r.shells
+            .iter()
+            .map(|s| (s.nside, s.r_in_m, s.r_out_m))
+            .collect()
+    };
+    assert_eq!(cells(&rep), cells(&rep_b));
 }

@@ -10,6 +10,7 @@
 //! - [`Method::Lattice`]: a Cartesian lattice cut to the sphere, equal masses, with u from the
 //!   profile (isentropic) or the profile's mass-weighted mean (uniform); the paper's Fig. 2.
 
+mod core;
 pub mod quality;
 
 use gi_analysis::profile::{ProfileState, RadialProfile};
@@ -18,6 +19,9 @@ use nalgebra::{UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+
+/// Below this many particles' mass the centre is filled with 12-particle shells.
+const CORE_BALL_PARTICLES: f64 = 60.0;
 
 /// Neighbours inside the kernel support used for the initial smoothing lengths.
 pub const INITIAL_NEIGHBOURS: f64 = 80.0;
@@ -115,8 +119,11 @@ pub fn generate(
     }
     let (positions, states, shells, m_p) = match opts.method {
         Method::Ballic | Method::RandomShells => {
-            let shells = shell_layout(profile, opts)?;
+            let mut shells = shell_layout(profile, opts)?;
             let m_p = profile.mass_kg() / shells.iter().map(Shell::count).sum::<usize>() as f64;
+            if opts.method == Method::Ballic {
+                core::optimise_core(profile, &mut shells, m_p, opts);
+            }
             let (x, s) = place_on_shells(profile, &shells, opts);
             (x, s, shells, m_p)
         }
@@ -257,6 +264,14 @@ fn shell_layout(profile: &RadialProfile, opts: &IcOptions) -> Result<Vec<Shell>,
             if remaining < 6.0 * m_p {
                 break;
             }
+            // The last few dozen particles at the centre: HEALPix's coarsest shells (12, 48)
+            // cannot fill a ball, so they become 12-particle shells, each at its own mass
+            // midpoint, around the central particle (if asked for).
+            if innermost && remaining < CORE_BALL_PARTICLES * m_p {
+                let shells12 = ((remaining / m_p) / 12.0).round().max(1.0) as usize;
+                nsides.extend(std::iter::repeat_n((1, id), shells12));
+                break;
+            }
             let Some((nside, m_bot)) = best_nside(profile, m_top, m_p, base + reserve) else {
                 // Less than a 12-particle shell remains: close the layer with the shell that
                 // best fits what is left.
@@ -346,31 +361,35 @@ fn pixel_direction(nside: u32, hash: u64) -> Vector3<f64> {
 
 type Placed = (Vec<[f64; 3]>, Vec<(ProfileState, i32)>);
 
+/// Unit directions of shell `k`'s particles: its HEALPix pixel centres under the shell's
+/// random rotation, or random directions; one random stream per shell, so the result does not
+/// depend on thread scheduling.
+fn shell_directions(shell: &Shell, k: usize, opts: &IcOptions) -> Vec<Vector3<f64>> {
+    if shell.nside == 0 {
+        return vec![Vector3::zeros()];
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    rng.set_stream(k as u64);
+    let rot = random_rotation(&mut rng);
+    (0..shell.count() as u64)
+        .map(|h| match opts.method {
+            Method::RandomShells => random_direction(&mut rng),
+            _ => rot * pixel_direction(shell.nside, h),
+        })
+        .collect()
+}
+
 fn place_on_shells(profile: &RadialProfile, shells: &[Shell], opts: &IcOptions) -> Placed {
     let per_shell: Vec<Placed> = shells
         .par_iter()
         .enumerate()
         .map(|(k, shell)| {
             let state = profile.state_in_layer(shell.r_m, shell.material_id);
-            let n = shell.count();
-            // One stream per shell, so the result does not depend on thread scheduling.
-            let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-            rng.set_stream(k as u64);
-            let rot = random_rotation(&mut rng);
-            let x: Vec<[f64; 3]> = if shell.nside == 0 {
-                vec![[0.0; 3]]
-            } else {
-                (0..n as u64)
-                    .map(|h| {
-                        let d = match opts.method {
-                            Method::RandomShells => random_direction(&mut rng),
-                            _ => rot * pixel_direction(shell.nside, h),
-                        };
-                        (d * shell.r_m).into()
-                    })
-                    .collect()
-            };
-            (x, vec![(state, shell.material_id); n])
+            let x: Vec<[f64; 3]> = shell_directions(shell, k, opts)
+                .into_iter()
+                .map(|d| (d * shell.r_m).into())
+                .collect();
+            (x, vec![(state, shell.material_id); shell.count()])
         })
         .collect();
     let mut x = Vec::new();
