@@ -59,8 +59,10 @@ fn print_estimator(name: &str, q: &EstimatorQuality) {
 
 pub fn run(args: IcQualityArgs) -> anyhow::Result<()> {
     let snap = Snapshot::read(&args.file)?;
+    let pb = super::spinner("measuring SPH densities");
     let report = measure(&snap, args.kernel, args.neighbours)
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?;
+    pb.finish_and_clear();
     if let (Some(path), Some(profile)) = (&args.plot, &snap.profile) {
         let pts: Vec<[f64; 3]> = report.points.iter().map(|p| [p[0], p[1], p[2]]).collect();
         let title = format!("{}: SPH density against the model", args.file.display());

@@ -59,6 +59,15 @@ pub fn load_materials(file: Option<&std::path::Path>) -> anyhow::Result<crate::e
     Ok(table)
 }
 
+/// A spinner on standard error for a step that may take more than a second (hidden when
+/// standard error is not a terminal).
+pub(crate) fn spinner(msg: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new_spinner();
+    pb.set_message(msg.to_string());
+    pb.enable_steady_tick(std::time::Duration::from_millis(120));
+    pb
+}
+
 /// Runs one command.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     let pending = |name: &str| {

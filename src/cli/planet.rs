@@ -106,13 +106,6 @@ fn parse_layer(table: &MaterialTable, s: &str) -> anyhow::Result<LayerSpec> {
     })
 }
 
-fn spinner(msg: &str) -> indicatif::ProgressBar {
-    let pb = indicatif::ProgressBar::new_spinner();
-    pb.set_message(msg.to_string());
-    pb.enable_steady_tick(std::time::Duration::from_millis(120));
-    pb
-}
-
 pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
     let table = super::load_materials(args.materials_file.as_deref())?;
     let layers = args
@@ -139,7 +132,7 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
         surface,
         radial_steps: args.radial_steps,
     };
-    let pb = spinner("solving hydrostatic equilibrium");
+    let pb = super::spinner("solving hydrostatic equilibrium");
     let planet = solve(&spec)?;
     pb.finish_and_clear();
     for w in &planet.warnings {
@@ -180,7 +173,7 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
     let Some(out) = &args.out else {
         return Ok(());
     };
-    let pb = spinner("placing particles");
+    let pb = super::spinner("placing particles");
     let opts = IcOptions {
         method: args.method,
         particles: args.particles,
