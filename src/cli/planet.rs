@@ -207,6 +207,15 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
             "  layer {}: particle mass − model mass = {err:+.3e} kg",
             name(*id)
         );
+        let rows = prof.layer_rows(*id);
+        let layer_mass = prof.m_kg[rows.end - 1] - prof.m_kg[rows.start];
+        if (err / layer_mass).abs() > 0.01 {
+            eprintln!(
+                "warning: layer {} holds {:+.1} % of its model mass in particles: too few particles for a layer this thin (each shell holds 12 n_side² particles)",
+                name(*id),
+                100.0 * err / layer_mass
+            );
+        }
     }
     Ok(())
 }
