@@ -211,7 +211,7 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
         let layer_mass = prof.m_kg[rows.end - 1] - prof.m_kg[rows.start];
         if (err / layer_mass).abs() > 0.01 {
             eprintln!(
-                "warning: layer {} holds {:+.1} % of its model mass in particles: too few particles for a layer this thin (each shell holds 12 n_side² particles)",
+                "warning: layer {}: its particles carry {:+.1} % more mass than the model layer: too few particles for a layer this thin (each shell holds 12 n_side² particles)",
                 name(*id),
                 100.0 * err / layer_mass
             );
