@@ -10,10 +10,12 @@
 
 pub mod cli;
 pub mod eos;
+pub mod gravity;
 pub mod ic;
 pub mod kernel;
 pub mod planet;
 pub mod roots;
 pub mod sph;
+pub mod tree;
 
 pub use gi_analysis;

@@ -1,0 +1,278 @@
+//! Self-gravity: a Barnes–Hut walk of the [`Tree`] with monopole and quadrupole moments, and
+//! direct summation as the reference it is tested against.
+//!
+//! A node of size l at distance d from the particle (to the node's centre of mass) is
+//! accepted when l < θ d and the particle lies outside the node's bounding sphere about its
+//! centre of mass; otherwise it is opened, and leaves are summed particle by particle.
+//! Softening is the cubic-spline kernel of Hernquist & Katz (1989) with compact support
+//! ε = max(ε_i, ε_j) (the form Gadget-2 uses): exactly Newtonian beyond ε, so a node is
+//! only accepted as a multipole when all its particles lie beyond the softening, and tree and
+//! direct summation then agree to the multipole error alone. Pairs are symmetric.
+
+use crate::tree::Tree;
+use rayon::prelude::*;
+
+/// Newton's constant (m³ kg⁻¹ s⁻²).
+pub use crate::planet::G;
+
+/// The default opening angle θ (see the tests for the force error it gives).
+pub const DEFAULT_OPENING_ANGLE: f64 = 0.5;
+
+/// Mass moments of one tree node.
+#[derive(Debug, Clone, Copy, Default)]
+struct Moments {
+    mass: f64,
+    com: [f64; 3],
+    /// Traceless quadrupole Q_ij = Σ m (3 s_i s_j − s² δ_ij) about the centre of mass,
+    /// stored as xx, yy, zz, xy, xz, yz.
+    quad: [f64; 6],
+    /// Largest distance of a particle from the centre of mass (m).
+    bmax: f64,
+    /// Largest softening length in the node (m).
+    eps_max: f64,
+}
+
+/// The tree with gravity moments, built only when gravity is on.
+pub struct GravityTree<'a> {
+    tree: &'a Tree,
+    moments: Vec<Moments>,
+    /// Masses and softening lengths in the tree's (Morton) order.
+    masses: Vec<f64>,
+    softening: Vec<f64>,
+}
+
+fn add_quad(q: &mut [f64; 6], m: f64, s: [f64; 3]) {
+    let s2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+    q[0] += m * (3.0 * s[0] * s[0] - s2);
+    q[1] += m * (3.0 * s[1] * s[1] - s2);
+    q[2] += m * (3.0 * s[2] * s[2] - s2);
+    q[3] += m * 3.0 * s[0] * s[1];
+    q[4] += m * 3.0 * s[0] * s[2];
+    q[5] += m * 3.0 * s[1] * s[2];
+}
+
+impl<'a> GravityTree<'a> {
+    /// Computes the moments of every node of `tree` (bottom-up) for particles of
+    /// `masses_kg` and softening lengths (support radii) `softening_m` (original order).
+    pub fn new(tree: &'a Tree, masses_kg: &[f64], softening_m: &[f64]) -> Self {
+        let masses: Vec<f64> = tree.order.iter().map(|&i| masses_kg[i]).collect();
+        let softening: Vec<f64> = tree.order.iter().map(|&i| softening_m[i]).collect();
+        let mut moments = vec![Moments::default(); tree.nodes.len()];
+        // Children always follow their parent in `nodes`, so a reverse pass is bottom-up.
+        for n in (0..tree.nodes.len()).rev() {
+            let node = &tree.nodes[n];
+            let mut m = Moments::default();
+            let range = node.start..node.end;
+            for s in range.clone() {
+                m.mass += masses[s];
+                for k in 0..3 {
+                    m.com[k] += masses[s] * tree.positions[s][k];
+                }
+            }
+            for k in 0..3 {
+                m.com[k] /= m.mass;
+            }
+            if node.is_leaf() {
+                for s in range.clone() {
+                    let d = sub(tree.positions[s], m.com);
+                    add_quad(&mut m.quad, masses[s], d);
+                }
+            } else {
+                for c in node.child_indices() {
+                    let cm = &moments[c];
+                    let d = sub(cm.com, m.com);
+                    for k in 0..6 {
+                        m.quad[k] += cm.quad[k];
+                    }
+                    add_quad(&mut m.quad, cm.mass, d);
+                }
+            }
+            m.bmax = range
+                .clone()
+                .map(|s| norm(sub(tree.positions[s], m.com)))
+                .fold(0.0, f64::max);
+            m.eps_max = range.map(|s| softening[s]).fold(0.0, f64::max);
+            moments[n] = m;
+        }
+        GravityTree {
+            tree,
+            moments,
+            masses,
+            softening,
+        }
+    }
+
+    /// Accelerations (m/s²) and potentials (J/kg) of every particle (original order) at
+    /// opening angle `theta`.
+    pub fn accelerations(&self, theta: f64) -> (Vec<[f64; 3]>, Vec<f64>) {
+        let t = self.tree;
+        let sorted: Vec<([f64; 3], f64)> = (0..t.positions.len())
+            .into_par_iter()
+            .map(|s| self.walk(s, theta))
+            .collect();
+        let mut acc = vec![[0.0; 3]; sorted.len()];
+        let mut pot = vec![0.0; sorted.len()];
+        for (s, (a, p)) in sorted.into_iter().enumerate() {
+            acc[t.order[s]] = a;
+            pot[t.order[s]] = p;
+        }
+        (acc, pot)
+    }
+
+    fn walk(&self, s: usize, theta: f64) -> ([f64; 3], f64) {
+        let t = self.tree;
+        let x = t.positions[s];
+        let eps_i = self.softening[s];
+        let (mut a, mut phi) = ([0.0; 3], 0.0);
+        let mut stack = vec![0usize];
+        while let Some(n) = stack.pop() {
+            let node = &t.nodes[n];
+            let m = &self.moments[n];
+            let r = sub(x, m.com);
+            let d = norm(r);
+            let inside = node.start <= s && s < node.end;
+            if !inside && 2.0 * node.half < theta * d && d > m.bmax + eps_i.max(m.eps_max) {
+                multipole(m, r, d, &mut a, &mut phi);
+            } else if node.is_leaf() {
+                for j in node.start..node.end {
+                    if j != s {
+                        let eps = eps_i.max(self.softening[j]);
+                        pair(
+                            sub(x, t.positions[j]),
+                            self.masses[j],
+                            eps,
+                            &mut a,
+                            &mut phi,
+                        );
+                    }
+                }
+            } else {
+                stack.extend(node.child_indices());
+            }
+        }
+        (a, phi)
+    }
+}
+
+/// Adds the monopole and quadrupole field of node moments `m` at offset `r` (|r| = d).
+fn multipole(m: &Moments, r: [f64; 3], d: f64, a: &mut [f64; 3], phi: &mut f64) {
+    let inv = 1.0 / d;
+    let inv2 = inv * inv;
+    let inv3 = inv2 * inv;
+    let inv5 = inv3 * inv2;
+    let q = &m.quad;
+    let qr = [
+        q[0] * r[0] + q[3] * r[1] + q[4] * r[2],
+        q[3] * r[0] + q[1] * r[1] + q[5] * r[2],
+        q[4] * r[0] + q[5] * r[1] + q[2] * r[2],
+    ];
+    let rqr = r[0] * qr[0] + r[1] * qr[1] + r[2] * qr[2];
+    // φ = −G M/d − (G/2) r·Q·r/d⁵;  a = −∇φ.
+    for k in 0..3 {
+        a[k] += G * (-m.mass * r[k] * inv3 + qr[k] * inv5 - 2.5 * rqr * r[k] * inv5 * inv2);
+    }
+    *phi += -G * m.mass * inv - 0.5 * G * rqr * inv5;
+}
+
+/// Adds the softened field of mass `m` at offset `r` (target minus source) with softening
+/// support `eps`: cubic-spline softening inside, Newtonian outside.
+#[inline]
+fn pair(r: [f64; 3], m: f64, eps: f64, a: &mut [f64; 3], phi: &mut f64) {
+    let r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    let d = r2.sqrt();
+    let (fac, pot) = if d >= eps {
+        let inv = 1.0 / d;
+        (inv * inv * inv, -inv)
+    } else {
+        let h_inv = 1.0 / eps;
+        let u = d * h_inv;
+        let h3 = h_inv * h_inv * h_inv;
+        if u < 0.5 {
+            (
+                h3 * (10.666666666667 + u * u * (32.0 * u - 38.4)),
+                h_inv * (-2.8 + u * u * (5.333333333333 + u * u * (6.4 * u - 9.6))),
+            )
+        } else {
+            (
+                h3 * (21.333333333333 - 48.0 * u + 38.4 * u * u
+                    - 10.666666666667 * u * u * u
+                    - 0.066666666667 / (u * u * u)),
+                h_inv
+                    * (-3.2
+                        + 0.066666666667 / u
+                        + u * u * (10.666666666667 + u * (-16.0 + u * (9.6 - 2.133333333333 * u)))),
+            )
+        }
+    };
+    for k in 0..3 {
+        a[k] -= G * m * fac * r[k];
+    }
+    *phi += G * m * pot;
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+/// Direct summation with the same softening: the reference for tests.
+pub fn direct(
+    positions: &[[f64; 3]],
+    masses: &[f64],
+    softening: &[f64],
+) -> (Vec<[f64; 3]>, Vec<f64>) {
+    positions
+        .par_iter()
+        .enumerate()
+        .map(|(i, x)| {
+            let (mut a, mut phi) = ([0.0; 3], 0.0);
+            for (j, y) in positions.iter().enumerate() {
+                if i != j {
+                    let eps = softening[i].max(softening[j]);
+                    pair(sub(*x, *y), masses[j], eps, &mut a, &mut phi);
+                }
+            }
+            (a, phi)
+        })
+        .unzip()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field(d: f64, eps: f64) -> (f64, f64) {
+        let (mut a, mut phi) = ([0.0; 3], 0.0);
+        pair([d, 0.0, 0.0], 1.0, eps, &mut a, &mut phi);
+        (a[0], phi)
+    }
+
+    #[test]
+    fn spline_softening_is_continuous_and_newtonian_beyond_its_support() {
+        let eps = 2.0;
+        for u in [0.5, 1.0] {
+            let (a0, p0) = field(u * eps * (1.0 - 1e-9), eps);
+            let (a1, p1) = field(u * eps * (1.0 + 1e-9), eps);
+            assert!((a0 - a1).abs() < 1e-6 * a1.abs(), "force jumps at u = {u}");
+            assert!(
+                (p0 - p1).abs() < 1e-6 * p1.abs(),
+                "potential jumps at u = {u}"
+            );
+        }
+        let (a, p) = field(3.0, eps);
+        assert!((a + G / 9.0).abs() < 1e-15 && (p + G / 3.0).abs() < 1e-15);
+        // The force is the gradient of the potential inside the kernel too.
+        for u in [0.1, 0.3, 0.7, 0.9] {
+            let d = u * eps;
+            let h = 1e-6;
+            let dphi = (field(d + h, eps).1 - field(d - h, eps).1) / (2.0 * h);
+            assert!(
+                (field(d, eps).0 + dphi).abs() < 1e-6 * dphi.abs(),
+                "u = {u}"
+            );
+        }
+    }
+}

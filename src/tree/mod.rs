@@ -1,0 +1,191 @@
+//! One spatial tree for neighbour search and gravity: an octree over particles sorted along
+//! a Morton (Z-order) curve.
+//!
+//! Why an octree on a Morton order rather than a k-d tree: the sort gives the space-filling-
+//! curve particle order the engine wants anyway (contiguous memory per node, and a domain of
+//! a future MPI decomposition is a contiguous key range), every node is a contiguous range of
+//! that order, cubic cells make the gravity opening criterion and multipole bookkeeping
+//! simple, and the build is a parallel sort followed by splits found by binary search on the
+//! keys. Gravity moments are computed only when asked for, so a scene without gravity never
+//! builds them.
+
+use rayon::prelude::*;
+
+/// Particles per leaf at most.
+pub const LEAF_SIZE: usize = 16;
+/// Bits of the Morton key per axis.
+const BITS: u32 = 21;
+
+/// Marks an absent child.
+const NONE: u32 = u32::MAX;
+
+/// One cubic cell of the tree.
+#[derive(Debug, Clone)]
+pub struct Node {
+    /// Geometric centre of the cell (m).
+    pub centre: [f64; 3],
+    /// Half the cell's edge (m).
+    pub half: f64,
+    /// The node's particles are `order[start..end]`.
+    pub start: usize,
+    pub end: usize,
+    /// Child node indices, `u32::MAX` where a child is empty; all absent in a leaf.
+    pub children: [u32; 8],
+}
+
+impl Node {
+    pub fn is_leaf(&self) -> bool {
+        self.children.iter().all(|&c| c == NONE)
+    }
+
+    /// Indices of the present children.
+    pub fn child_indices(&self) -> impl Iterator<Item = usize> + '_ {
+        self.children
+            .iter()
+            .filter(|&&c| c != NONE)
+            .map(|&c| c as usize)
+    }
+}
+
+/// The octree.
+#[derive(Debug, Clone)]
+pub struct Tree {
+    pub nodes: Vec<Node>,
+    /// Particle indices in Morton order.
+    pub order: Vec<usize>,
+    /// Positions in Morton order (m), for cache-friendly walks.
+    pub positions: Vec<[f64; 3]>,
+}
+
+/// Spreads the low 21 bits of `v` to every third bit.
+fn spread_bits(v: u64) -> u64 {
+    let mut x = v & 0x1f_ffff;
+    x = (x | x << 32) & 0x001f_0000_0000_ffff;
+    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x << 2) & 0x1249_2492_4924_9249;
+    x
+}
+
+fn morton(p: &[f64; 3], lo: &[f64; 3], scale: f64) -> u64 {
+    let q = |k: usize| (((p[k] - lo[k]) * scale) as u64).min((1 << BITS) - 1);
+    spread_bits(q(0)) | spread_bits(q(1)) << 1 | spread_bits(q(2)) << 2
+}
+
+impl Tree {
+    /// Builds the tree over `positions` (m). Panics on an empty set (callers have particles).
+    pub fn build(positions: &[[f64; 3]]) -> Tree {
+        assert!(!positions.is_empty(), "a tree needs particles");
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for p in positions {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let edge = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max).max(1e-30) * (1.0 + 1e-9);
+        let scale = (1u64 << BITS) as f64 / edge;
+        let mut keyed: Vec<(u64, usize)> = positions
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| (morton(p, &lo, scale), i))
+            .collect();
+        keyed.par_sort_unstable();
+        let keys: Vec<u64> = keyed.iter().map(|k| k.0).collect();
+        let order: Vec<usize> = keyed.iter().map(|k| k.1).collect();
+        let sorted: Vec<[f64; 3]> = order.iter().map(|&i| positions[i]).collect();
+        let half = 0.5 * edge;
+        let root = Node {
+            centre: [lo[0] + half, lo[1] + half, lo[2] + half],
+            half,
+            start: 0,
+            end: positions.len(),
+            children: [NONE; 8],
+        };
+        let mut nodes = vec![root];
+        split(&mut nodes, 0, &keys, 3 * BITS);
+        Tree {
+            nodes,
+            order,
+            positions: sorted,
+        }
+    }
+
+    /// Calls `f(j, r²)` for every particle j (original index) within `radius` of `x`.
+    pub fn for_each_within(&self, x: &[f64; 3], radius: f64, mut f: impl FnMut(usize, f64)) {
+        let r2 = radius * radius;
+        let mut stack = vec![0usize];
+        while let Some(n) = stack.pop() {
+            let node = &self.nodes[n];
+            // Distance from x to the cell (0 inside).
+            let d2: f64 = x
+                .iter()
+                .zip(&node.centre)
+                .map(|(xk, ck)| ((xk - ck).abs() - node.half).max(0.0).powi(2))
+                .sum();
+            if d2 > r2 {
+                continue;
+            }
+            if node.is_leaf() {
+                for s in node.start..node.end {
+                    let p = &self.positions[s];
+                    let q2 = (p[0] - x[0]).powi(2) + (p[1] - x[1]).powi(2) + (p[2] - x[2]).powi(2);
+                    if q2 < r2 {
+                        f(self.order[s], q2);
+                    }
+                }
+            } else {
+                stack.extend(node.child_indices());
+            }
+        }
+    }
+}
+
+/// Splits node `n` (whose particles share the key bits above `shift`) into its octants.
+fn split(nodes: &mut Vec<Node>, n: usize, keys: &[u64], shift: u32) {
+    let (start, end) = (nodes[n].start, nodes[n].end);
+    if end - start <= LEAF_SIZE || shift == 0 {
+        return;
+    }
+    let shift = shift - 3;
+    let octant = |k: u64| ((k >> shift) & 7) as usize;
+    let mut bounds = [start; 9];
+    for o in 0..8 {
+        bounds[o + 1] = start + keys[start..end].partition_point(|&k| octant(k) <= o);
+    }
+    let (centre, half) = (nodes[n].centre, nodes[n].half);
+    for o in 0..8 {
+        if bounds[o + 1] == bounds[o] {
+            continue;
+        }
+        let q = 0.5 * half;
+        let c = [
+            centre[0] + if o & 1 != 0 { q } else { -q },
+            centre[1] + if o & 2 != 0 { q } else { -q },
+            centre[2] + if o & 4 != 0 { q } else { -q },
+        ];
+        let child = nodes.len();
+        nodes.push(Node {
+            centre: c,
+            half: q,
+            start: bounds[o],
+            end: bounds[o + 1],
+            children: [NONE; 8],
+        });
+        nodes[n].children[o] = child as u32;
+        split(nodes, child, keys, shift);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn morton_interleaves_bits() {
+        assert_eq!(spread_bits(0b101), 0b1_000_001);
+        let k = spread_bits(1) | spread_bits(1) << 1 | spread_bits(1) << 2;
+        assert_eq!(k, 0b111);
+    }
+}
