@@ -12,6 +12,7 @@ pub mod cli;
 pub mod eos;
 pub mod gravity;
 pub mod ic;
+pub mod integrate;
 pub mod kernel;
 pub mod planet;
 pub mod roots;

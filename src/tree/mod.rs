@@ -142,6 +142,66 @@ impl Tree {
     }
 }
 
+impl Tree {
+    /// The largest of `values` (original order) over each node's particles.
+    pub fn node_max(&self, values: &[f64]) -> Vec<f64> {
+        let mut out = vec![f64::NEG_INFINITY; self.nodes.len()];
+        // Children follow their parents, so a reverse pass sees children first.
+        for n in (0..self.nodes.len()).rev() {
+            let node = &self.nodes[n];
+            out[n] = if node.is_leaf() {
+                (node.start..node.end)
+                    .map(|s| values[self.order[s]])
+                    .fold(f64::NEG_INFINITY, f64::max)
+            } else {
+                node.child_indices()
+                    .map(|c| out[c])
+                    .fold(f64::NEG_INFINITY, f64::max)
+            };
+        }
+        out
+    }
+
+    /// Calls `f(j, r²)` for every particle j ≠ the one at `x` with r < max(h_i, h_j): the
+    /// pairs a symmetric SPH sum needs. `h` holds every particle's support radius (original
+    /// order) and `node_h` its [`Tree::node_max`].
+    pub fn for_each_pair(
+        &self,
+        x: &[f64; 3],
+        h_i: f64,
+        h: &[f64],
+        node_h: &[f64],
+        mut f: impl FnMut(usize, f64),
+    ) {
+        let mut stack = vec![0usize];
+        while let Some(n) = stack.pop() {
+            let node = &self.nodes[n];
+            let reach = h_i.max(node_h[n]);
+            let d2: f64 = x
+                .iter()
+                .zip(&node.centre)
+                .map(|(xk, ck)| ((xk - ck).abs() - node.half).max(0.0).powi(2))
+                .sum();
+            if d2 >= reach * reach {
+                continue;
+            }
+            if node.is_leaf() {
+                for s in node.start..node.end {
+                    let p = &self.positions[s];
+                    let q2 = (p[0] - x[0]).powi(2) + (p[1] - x[1]).powi(2) + (p[2] - x[2]).powi(2);
+                    let j = self.order[s];
+                    let r = h_i.max(h[j]);
+                    if q2 > 0.0 && q2 < r * r {
+                        f(j, q2);
+                    }
+                }
+            } else {
+                stack.extend(node.child_indices());
+            }
+        }
+    }
+}
+
 /// Splits node `n` (whose particles share the key bits above `shift`) into its octants.
 fn split(nodes: &mut Vec<Node>, n: usize, keys: &[u64], shift: u32) {
     let (start, end) = (nodes[n].start, nodes[n].end);

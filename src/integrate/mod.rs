@@ -1,0 +1,313 @@
+//! Time integration: kick–drift–kick leapfrog with a global time step (hierarchical block
+//! steps come next), every physical effect a runtime choice that costs nothing when off.
+//!
+//! One step of length Δt: v += ½aΔt, u += ½(du/dt)Δt; x += vΔt; recompute a and du/dt;
+//! v += ½aΔt, u += ½(du/dt)Δt. Δt is the smallest of the Courant condition with the
+//! viscosity term, Δt_C = C h/(c + 1.2(α c + β max μ)) (Monaghan 1992, h = H/2), and the
+//! acceleration condition √(η ε / |a|) (ε the softening).
+
+use crate::eos::{Eos, TillotsonEos};
+use crate::gravity::{direct, GravityTree, DEFAULT_OPENING_ANGLE};
+use crate::kernel::{Kernel, SurfaceFit};
+use crate::sph::forces::{hydro_forces, HydroInput, Viscosity};
+use crate::sph::{densities, smoothing_lengths};
+use crate::tree::Tree;
+use gi_analysis::material::MaterialTable;
+use gi_analysis::snapshot::Particles;
+
+/// How self-gravity is computed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Gravity {
+    /// Barnes–Hut tree with quadrupoles at opening angle θ.
+    Tree { theta: f64 },
+    /// Direct summation: exact and symmetric (momentum to round-off), O(N²).
+    Direct,
+}
+
+impl Default for Gravity {
+    fn default() -> Self {
+        Gravity::Tree {
+            theta: DEFAULT_OPENING_ANGLE,
+        }
+    }
+}
+
+/// The physics a run includes; what is off is never computed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Physics {
+    /// Self-gravity, or `None`.
+    pub gravity: Option<Gravity>,
+    /// Softening support radius as a fraction of the kernel support H.
+    pub softening_factor: f64,
+    /// Pressure forces and pressure work (SPH), or none at all.
+    pub hydro: bool,
+    /// Artificial viscosity, or `None`.
+    pub viscosity: Option<Viscosity>,
+    /// Use the free-surface-corrected density (eqs. 3–6) in the EOS.
+    pub surface_correction: bool,
+    pub kernel: Kernel,
+    /// Neighbours inside each support radius, the particle included.
+    pub neighbours: usize,
+    /// Courant factor C.
+    pub courant: f64,
+    /// Acceleration criterion factor η.
+    pub accel_eta: f64,
+}
+
+impl Default for Physics {
+    fn default() -> Self {
+        Physics {
+            gravity: Some(Gravity::default()),
+            softening_factor: 0.5,
+            hydro: true,
+            viscosity: Some(Viscosity::default()),
+            surface_correction: true,
+            kernel: Kernel::WendlandC2,
+            neighbours: 80,
+            courant: 0.3,
+            accel_eta: 0.3,
+        }
+    }
+}
+
+/// Why a run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("particle ID {id} (index {index}) has {what}: x = {x:?} m, v = {v:?} m/s, u = {u:e} J/kg, ρ = {rho:e} kg/m^3")]
+    BadState {
+        id: u64,
+        index: usize,
+        what: String,
+        x: [f64; 3],
+        v: [f64; 3],
+        u: f64,
+        rho: f64,
+    },
+    #[error("material ID {0} of a particle is not in the material table")]
+    UnknownMaterial(i32),
+}
+
+/// Counts of floors acting (physics, not errors, but visible).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FloorCounts {
+    pub pressure_floor: u64,
+    pub min_sound_speed: u64,
+}
+
+/// A running simulation.
+pub struct Simulation {
+    pub particles: Particles,
+    pub physics: Physics,
+    pub time_s: f64,
+    /// EOS of each particle's material, by index into `eos`.
+    eos: Vec<TillotsonEos>,
+    eos_index: Vec<usize>,
+    fit: SurfaceFit,
+    pub acc_m_s2: Vec<[f64; 3]>,
+    pub du_dt: Vec<f64>,
+    pub sound_speed_m_s: Vec<f64>,
+    max_mu: Vec<f64>,
+    pub floors: FloorCounts,
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+impl Simulation {
+    /// Sets up a run of `particles` (their densities, pressures and smoothing lengths are
+    /// recomputed) and evaluates the forces at the start.
+    pub fn new(particles: Particles, table: &MaterialTable, physics: Physics) -> Result<Self, RunError> {
+        let mut ids: Vec<i32> = particles.material_ids.clone();
+        ids.sort_unstable();
+        ids.dedup();
+        let mut eos = Vec::new();
+        for &id in &ids {
+            let m = table.by_id(id).map_err(|_| RunError::UnknownMaterial(id))?;
+            eos.push(TillotsonEos::new(m.clone()));
+        }
+        let eos_index = particles
+            .material_ids
+            .iter()
+            .map(|id| ids.binary_search(id).expect("collected above"))
+            .collect();
+        let n = particles.len();
+        let mut sim = Simulation {
+            particles,
+            physics,
+            time_s: 0.0,
+            eos,
+            eos_index,
+            fit: SurfaceFit::derive(physics.kernel),
+            acc_m_s2: vec![[0.0; 3]; n],
+            du_dt: vec![0.0; n],
+            sound_speed_m_s: vec![0.0; n],
+            max_mu: vec![0.0; n],
+            floors: FloorCounts::default(),
+        };
+        sim.compute_forces()?;
+        Ok(sim)
+    }
+
+    /// Smoothing lengths, densities, EOS, hydrodynamic forces and gravity at the current
+    /// positions.
+    pub fn compute_forces(&mut self) -> Result<(), RunError> {
+        let n = self.particles.len();
+        let ph = self.physics;
+        let tree = Tree::build(&self.particles.positions_m);
+        let p = &mut self.particles;
+        // Smoothing lengths are needed by hydro, and by gravity for the softening.
+        p.smoothing_lengths_m = smoothing_lengths(&tree, &p.positions_m, &p.smoothing_lengths_m, ph.neighbours);
+        self.acc_m_s2 = vec![[0.0; 3]; n];
+        self.du_dt = vec![0.0; n];
+        if ph.hydro {
+            let (rho, rho_c, _) = densities(&tree, &p.positions_m, &p.masses_kg, &p.smoothing_lengths_m, ph.kernel, &self.fit);
+            p.densities_kg_m3 = if ph.surface_correction { rho_c } else { rho };
+            let mut floors = FloorCounts::default();
+            for i in 0..n {
+                let s = self.eos[self.eos_index[i]].state(p.densities_kg_m3[i], p.internal_energies_j_kg[i]);
+                p.pressures_pa[i] = s.pressure_pa;
+                self.sound_speed_m_s[i] = s.sound_speed_m_s;
+                floors.pressure_floor += s.pressure_floored as u64;
+                floors.min_sound_speed += s.sound_speed_floored as u64;
+            }
+            self.floors.pressure_floor += floors.pressure_floor;
+            self.floors.min_sound_speed += floors.min_sound_speed;
+            let out = hydro_forces(&HydroInput {
+                tree: &tree,
+                positions_m: &p.positions_m,
+                velocities_m_s: &p.velocities_m_s,
+                masses_kg: &p.masses_kg,
+                h_m: &p.smoothing_lengths_m,
+                rho_kg_m3: &p.densities_kg_m3,
+                p_pa: &p.pressures_pa,
+                c_m_s: &self.sound_speed_m_s,
+                kernel: ph.kernel,
+                viscosity: ph.viscosity,
+            });
+            self.acc_m_s2 = out.acc_m_s2;
+            for i in 0..n {
+                self.du_dt[i] = out.du_dt_pressure[i] + out.du_dt_viscous[i];
+            }
+            self.max_mu = out.max_mu_m_s;
+        }
+        if let Some(g) = ph.gravity {
+            let soft: Vec<f64> = p.smoothing_lengths_m.iter().map(|h| ph.softening_factor * h).collect();
+            let (a, phi) = match g {
+                Gravity::Tree { theta } => GravityTree::new(&tree, &p.masses_kg, &soft).accelerations(theta),
+                Gravity::Direct => direct(&p.positions_m, &p.masses_kg, &soft),
+            };
+            for i in 0..n {
+                for k in 0..3 {
+                    self.acc_m_s2[i][k] += a[i][k];
+                }
+            }
+            p.potentials_j_kg = Some(phi);
+        }
+        self.check_state()
+    }
+
+    /// A NaN or infinity anywhere, or a negative internal energy, stops the run.
+    fn check_state(&self) -> Result<(), RunError> {
+        let p = &self.particles;
+        for i in 0..p.len() {
+            let finite = p.positions_m[i].iter().chain(&p.velocities_m_s[i]).chain(&self.acc_m_s2[i]).all(|v| v.is_finite())
+                && p.internal_energies_j_kg[i].is_finite()
+                && self.du_dt[i].is_finite();
+            let what = if !finite {
+                Some("a non-finite position, velocity, acceleration or energy")
+            } else if p.internal_energies_j_kg[i] < 0.0 {
+                Some("a negative internal energy")
+            } else {
+                None
+            };
+            if let Some(what) = what {
+                return Err(RunError::BadState {
+                    id: p.ids[i],
+                    index: i,
+                    what: what.into(),
+                    x: p.positions_m[i],
+                    v: p.velocities_m_s[i],
+                    u: p.internal_energies_j_kg[i],
+                    rho: p.densities_kg_m3[i],
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The global time step (s).
+    pub fn time_step(&self) -> f64 {
+        let ph = self.physics;
+        let p = &self.particles;
+        let mut dt = f64::INFINITY;
+        for i in 0..p.len() {
+            let h = 0.5 * p.smoothing_lengths_m[i];
+            if ph.hydro {
+                let c = self.sound_speed_m_s[i];
+                let (alpha, beta) = ph.viscosity.map_or((0.0, 0.0), |v| (v.alpha, v.beta));
+                let signal = c + 1.2 * (alpha * c + beta * self.max_mu[i]);
+                dt = dt.min(ph.courant * h / signal);
+            }
+            let a = norm(self.acc_m_s2[i]);
+            if a > 0.0 {
+                let eps = ph.softening_factor * p.smoothing_lengths_m[i];
+                dt = dt.min((ph.accel_eta * eps / a).sqrt());
+            }
+        }
+        dt
+    }
+
+    fn kick(&mut self, dt: f64) {
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            for k in 0..3 {
+                p.velocities_m_s[i][k] += self.acc_m_s2[i][k] * dt;
+            }
+            p.internal_energies_j_kg[i] += self.du_dt[i] * dt;
+        }
+    }
+
+    /// One KDK step of length `dt` (s).
+    pub fn step(&mut self, dt: f64) -> Result<(), RunError> {
+        self.kick(0.5 * dt);
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            for k in 0..3 {
+                p.positions_m[i][k] += p.velocities_m_s[i][k] * dt;
+            }
+        }
+        self.compute_forces()?;
+        self.kick(0.5 * dt);
+        self.time_s += dt;
+        self.check_state()
+    }
+
+    /// Kinetic, internal and potential energy (J).
+    pub fn energies(&self) -> (f64, f64, f64) {
+        let p = &self.particles;
+        let kin: f64 = (0..p.len()).map(|i| 0.5 * p.masses_kg[i] * norm(p.velocities_m_s[i]).powi(2)).sum();
+        let int: f64 = (0..p.len()).map(|i| p.masses_kg[i] * p.internal_energies_j_kg[i]).sum();
+        let pot: f64 = p
+            .potentials_j_kg
+            .as_ref()
+            .map_or(0.0, |phi| 0.5 * phi.iter().zip(&p.masses_kg).map(|(f, m)| f * m).sum::<f64>());
+        (kin, int, pot)
+    }
+
+    /// Total linear momentum (kg m/s) and angular momentum about the origin (kg m²/s).
+    pub fn momenta(&self) -> ([f64; 3], [f64; 3]) {
+        let p = &self.particles;
+        let (mut lin, mut ang) = ([0.0; 3], [0.0; 3]);
+        for i in 0..p.len() {
+            let (x, v, m) = (p.positions_m[i], p.velocities_m_s[i], p.masses_kg[i]);
+            for k in 0..3 {
+                lin[k] += m * v[k];
+            }
+            ang[0] += m * (x[1] * v[2] - x[2] * v[1]);
+            ang[1] += m * (x[2] * v[0] - x[0] * v[2]);
+            ang[2] += m * (x[0] * v[1] - x[1] * v[0]);
+        }
+        (lin, ang)
+    }
+}

@@ -1,0 +1,162 @@
+//! The symmetric SPH momentum and energy equations (eqs. 8–10) with Monaghan (1992)
+//! artificial viscosity and the optional Balsara (1995) switch (`../shared/PHYSICS.md` §5):
+//!
+//! dv_i/dt = −Σ_j m_j (P_i/ρ_i² + P_j/ρ_j² + Π_ij) ∇_i W̄_ij
+//! du_i/dt = (P_i/ρ_i²) Σ_j m_j v_ij·∇_i W̄_ij + ½ Σ_j m_j Π_ij v_ij·∇_i W̄_ij
+//!
+//! with W̄_ij = ½[W(r_ij, H_i) + W(r_ij, H_j)]. Both sums run over the same pairs with
+//! antisymmetric gradients, so momentum and total energy are conserved to round-off.
+
+use crate::kernel::Kernel;
+use crate::tree::Tree;
+use rayon::prelude::*;
+
+/// Artificial viscosity parameters.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Viscosity {
+    /// Linear coefficient α (default 1.5, the paper's).
+    pub alpha: f64,
+    /// Quadratic coefficient β (default 2α = 3).
+    pub beta: f64,
+    /// Multiply Π_ij by the mean Balsara factor of the pair.
+    pub balsara: bool,
+}
+
+impl Default for Viscosity {
+    fn default() -> Self {
+        Viscosity {
+            alpha: 1.5,
+            beta: 3.0,
+            balsara: false,
+        }
+    }
+}
+
+/// Inputs of one force evaluation (original particle order, SI units).
+pub struct HydroInput<'a> {
+    pub tree: &'a Tree,
+    pub positions_m: &'a [[f64; 3]],
+    pub velocities_m_s: &'a [[f64; 3]],
+    pub masses_kg: &'a [f64],
+    /// Kernel support radii H (m).
+    pub h_m: &'a [f64],
+    pub rho_kg_m3: &'a [f64],
+    pub p_pa: &'a [f64],
+    pub c_m_s: &'a [f64],
+    pub kernel: Kernel,
+    /// `None` turns artificial viscosity off.
+    pub viscosity: Option<Viscosity>,
+}
+
+/// Outputs of one force evaluation.
+#[derive(Debug, Clone)]
+pub struct HydroOutput {
+    /// Hydrodynamic acceleration (m/s²).
+    pub acc_m_s2: Vec<[f64; 3]>,
+    /// du/dt from pressure work (J/kg/s).
+    pub du_dt_pressure: Vec<f64>,
+    /// du/dt from viscous heating (J/kg/s), ≥ 0.
+    pub du_dt_viscous: Vec<f64>,
+    /// The largest viscous signal max_j μ_ij (m/s), for the Courant condition.
+    pub max_mu_m_s: Vec<f64>,
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Balsara factors f_i = |∇·v| / (|∇·v| + |∇×v| + 1e-4 c_i/h_i), with the SPH divergence and
+/// curl of the particle's own kernel and h = H/2.
+pub fn balsara_factors(inp: &HydroInput) -> Vec<f64> {
+    let node_h = inp.tree.node_max(inp.h_m);
+    (0..inp.positions_m.len())
+        .into_par_iter()
+        .map(|i| {
+            let (x, hi) = (inp.positions_m[i], inp.h_m[i]);
+            let (mut div, mut curl) = (0.0, [0.0; 3]);
+            inp.tree.for_each_pair(&x, hi, inp.h_m, &node_h, |j, q2| {
+                let r = q2.sqrt();
+                let dw = inp.kernel.dw_dr(r, hi);
+                if dw == 0.0 {
+                    return;
+                }
+                let rij = sub(x, inp.positions_m[j]);
+                let vij = sub(inp.velocities_m_s[i], inp.velocities_m_s[j]);
+                let g = dw / r;
+                div -= inp.masses_kg[j] * g * dot(vij, rij);
+                curl[0] -= inp.masses_kg[j] * g * (vij[1] * rij[2] - vij[2] * rij[1]);
+                curl[1] -= inp.masses_kg[j] * g * (vij[2] * rij[0] - vij[0] * rij[2]);
+                curl[2] -= inp.masses_kg[j] * g * (vij[0] * rij[1] - vij[1] * rij[0]);
+            });
+            let rho = inp.rho_kg_m3[i];
+            let div = (div / rho).abs();
+            let curl = dot(curl, curl).sqrt() / rho;
+            div / (div + curl + 1e-4 * inp.c_m_s[i] / (0.5 * hi))
+        })
+        .collect()
+}
+
+/// Evaluates the hydrodynamic accelerations and heating rates.
+pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
+    let node_h = inp.tree.node_max(inp.h_m);
+    let balsara = match inp.viscosity {
+        Some(v) if v.balsara => Some(balsara_factors(inp)),
+        _ => None,
+    };
+    let rows: Vec<([f64; 3], f64, f64, f64)> = (0..inp.positions_m.len())
+        .into_par_iter()
+        .map(|i| {
+            let (x, hi) = (inp.positions_m[i], inp.h_m[i]);
+            let pi_rho2 = inp.p_pa[i] / (inp.rho_kg_m3[i] * inp.rho_kg_m3[i]);
+            let (mut a, mut du_p, mut du_v, mut max_mu) = ([0.0; 3], 0.0, 0.0, 0.0f64);
+            inp.tree.for_each_pair(&x, hi, inp.h_m, &node_h, |j, q2| {
+                let r = q2.sqrt();
+                let hj = inp.h_m[j];
+                // ∇_i W̄_ij = ½ [W'(r, H_i) + W'(r, H_j)] r̂_ij.
+                let dw = 0.5 * (inp.kernel.dw_dr(r, hi) + inp.kernel.dw_dr(r, hj));
+                if dw == 0.0 {
+                    return;
+                }
+                let rij = sub(x, inp.positions_m[j]);
+                let vij = sub(inp.velocities_m_s[i], inp.velocities_m_s[j]);
+                let grad = [dw * rij[0] / r, dw * rij[1] / r, dw * rij[2] / r];
+                let mj = inp.masses_kg[j];
+                let pj_rho2 = inp.p_pa[j] / (inp.rho_kg_m3[j] * inp.rho_kg_m3[j]);
+                let vr = dot(vij, rij);
+                let mut pi_ij = 0.0;
+                if let Some(v) = inp.viscosity {
+                    if vr < 0.0 {
+                        // Monaghan (1992); h̄ is the mean of h = H/2.
+                        let h_bar = 0.25 * (hi + hj);
+                        let mu = h_bar * vr / (q2 + 0.01 * h_bar * h_bar);
+                        let c_bar = 0.5 * (inp.c_m_s[i] + inp.c_m_s[j]);
+                        let rho_bar = 0.5 * (inp.rho_kg_m3[i] + inp.rho_kg_m3[j]);
+                        pi_ij = (-v.alpha * c_bar * mu + v.beta * mu * mu) / rho_bar;
+                        if let Some(f) = &balsara {
+                            pi_ij *= 0.5 * (f[i] + f[j]);
+                        }
+                        max_mu = max_mu.max(-mu);
+                    }
+                }
+                let s = mj * (pi_rho2 + pj_rho2 + pi_ij);
+                for k in 0..3 {
+                    a[k] -= s * grad[k];
+                }
+                let vg = dot(vij, grad);
+                du_p += mj * vg;
+                du_v += 0.5 * mj * pi_ij * vg;
+            });
+            (a, pi_rho2 * du_p, du_v, max_mu)
+        })
+        .collect();
+    HydroOutput {
+        acc_m_s2: rows.iter().map(|r| r.0).collect(),
+        du_dt_pressure: rows.iter().map(|r| r.1).collect(),
+        du_dt_viscous: rows.iter().map(|r| r.2).collect(),
+        max_mu_m_s: rows.iter().map(|r| r.3).collect(),
+    }
+}
