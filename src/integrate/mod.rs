@@ -11,7 +11,7 @@ use crate::gravity::{direct, GravityTree, DEFAULT_OPENING_ANGLE};
 use crate::kernel::{Kernel, SurfaceFit};
 use crate::sph::forces::{hydro_forces, HydroInput, Viscosity};
 use crate::sph::{densities, smoothing_lengths};
-use crate::tree::Tree;
+use crate::tree::{permute, Tree};
 use gi_analysis::material::MaterialTable;
 use gi_analysis::snapshot::Particles;
 
@@ -117,7 +117,11 @@ fn norm(a: [f64; 3]) -> f64 {
 impl Simulation {
     /// Sets up a run of `particles` (their densities, pressures and smoothing lengths are
     /// recomputed) and evaluates the forces at the start.
-    pub fn new(particles: Particles, table: &MaterialTable, physics: Physics) -> Result<Self, RunError> {
+    pub fn new(
+        particles: Particles,
+        table: &MaterialTable,
+        physics: Physics,
+    ) -> Result<Self, RunError> {
         let mut ids: Vec<i32> = particles.material_ids.clone();
         ids.sort_unstable();
         ids.dedup();
@@ -154,18 +158,29 @@ impl Simulation {
     pub fn compute_forces(&mut self) -> Result<(), RunError> {
         let n = self.particles.len();
         let ph = self.physics;
-        let tree = Tree::build(&self.particles.positions_m);
+        let mut tree = Tree::build(&self.particles.positions_m);
+        if !tree.is_identity_order() {
+            self.reorder(&tree.order);
+            tree.adopt_order();
+        }
         let p = &mut self.particles;
         // Smoothing lengths are needed by hydro, and by gravity for the softening.
-        p.smoothing_lengths_m = smoothing_lengths(&tree, &p.positions_m, &p.smoothing_lengths_m, ph.neighbours);
+        p.smoothing_lengths_m = smoothing_lengths(&tree, &p.smoothing_lengths_m, ph.neighbours);
         self.acc_m_s2 = vec![[0.0; 3]; n];
         self.du_dt = vec![0.0; n];
         if ph.hydro {
-            let (rho, rho_c, _) = densities(&tree, &p.positions_m, &p.masses_kg, &p.smoothing_lengths_m, ph.kernel, &self.fit);
+            let (rho, rho_c, _) = densities(
+                &tree,
+                &p.masses_kg,
+                &p.smoothing_lengths_m,
+                ph.kernel,
+                &self.fit,
+            );
             p.densities_kg_m3 = if ph.surface_correction { rho_c } else { rho };
             let mut floors = FloorCounts::default();
             for i in 0..n {
-                let s = self.eos[self.eos_index[i]].state(p.densities_kg_m3[i], p.internal_energies_j_kg[i]);
+                let s = self.eos[self.eos_index[i]]
+                    .state(p.densities_kg_m3[i], p.internal_energies_j_kg[i]);
                 p.pressures_pa[i] = s.pressure_pa;
                 self.sound_speed_m_s[i] = s.sound_speed_m_s;
                 floors.pressure_floor += s.pressure_floored as u64;
@@ -175,7 +190,6 @@ impl Simulation {
             self.floors.min_sound_speed += floors.min_sound_speed;
             let out = hydro_forces(&HydroInput {
                 tree: &tree,
-                positions_m: &p.positions_m,
                 velocities_m_s: &p.velocities_m_s,
                 masses_kg: &p.masses_kg,
                 h_m: &p.smoothing_lengths_m,
@@ -192,14 +206,20 @@ impl Simulation {
             self.max_mu = out.max_mu_m_s;
         }
         if let Some(g) = ph.gravity {
-            let soft: Vec<f64> = p.smoothing_lengths_m.iter().map(|h| ph.softening_factor * h).collect();
+            let soft: Vec<f64> = p
+                .smoothing_lengths_m
+                .iter()
+                .map(|h| ph.softening_factor * h)
+                .collect();
             let (a, phi) = match g {
-                Gravity::Tree { theta } => GravityTree::new(&tree, &p.masses_kg, &soft).accelerations(theta),
+                Gravity::Tree { theta } => {
+                    GravityTree::new(&tree, &p.masses_kg, &soft).accelerations(theta)
+                }
                 Gravity::Direct => direct(&p.positions_m, &p.masses_kg, &soft),
             };
-            for i in 0..n {
-                for k in 0..3 {
-                    self.acc_m_s2[i][k] += a[i][k];
+            for (acc, g) in self.acc_m_s2.iter_mut().zip(&a) {
+                for (ak, gk) in acc.iter_mut().zip(g) {
+                    *ak += gk;
                 }
             }
             p.potentials_j_kg = Some(phi);
@@ -207,11 +227,45 @@ impl Simulation {
         self.check_state()
     }
 
+    /// Puts every per-particle array in the tree's Morton order, so neighbour and gravity walks
+    /// touch memory in order (and a future domain is a contiguous range of the curve).
+    fn reorder(&mut self, order: &[usize]) {
+        let p = &mut self.particles;
+        p.positions_m = permute(&p.positions_m, order);
+        p.velocities_m_s = permute(&p.velocities_m_s, order);
+        p.masses_kg = permute(&p.masses_kg, order);
+        p.internal_energies_j_kg = permute(&p.internal_energies_j_kg, order);
+        p.densities_kg_m3 = permute(&p.densities_kg_m3, order);
+        p.pressures_pa = permute(&p.pressures_pa, order);
+        p.smoothing_lengths_m = permute(&p.smoothing_lengths_m, order);
+        p.ids = permute(&p.ids, order);
+        p.material_ids = permute(&p.material_ids, order);
+        for v in [
+            &mut p.temperatures_k,
+            &mut p.potentials_j_kg,
+            &mut p.isentrope_labels_j_kg,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            *v = permute(v, order);
+        }
+        self.eos_index = permute(&self.eos_index, order);
+        self.acc_m_s2 = permute(&self.acc_m_s2, order);
+        self.du_dt = permute(&self.du_dt, order);
+        self.sound_speed_m_s = permute(&self.sound_speed_m_s, order);
+        self.max_mu = permute(&self.max_mu, order);
+    }
+
     /// A NaN or infinity anywhere, or a negative internal energy, stops the run.
     fn check_state(&self) -> Result<(), RunError> {
         let p = &self.particles;
         for i in 0..p.len() {
-            let finite = p.positions_m[i].iter().chain(&p.velocities_m_s[i]).chain(&self.acc_m_s2[i]).all(|v| v.is_finite())
+            let finite = p.positions_m[i]
+                .iter()
+                .chain(&p.velocities_m_s[i])
+                .chain(&self.acc_m_s2[i])
+                .all(|v| v.is_finite())
                 && p.internal_energies_j_kg[i].is_finite()
                 && self.du_dt[i].is_finite();
             let what = if !finite {
@@ -286,12 +340,19 @@ impl Simulation {
     /// Kinetic, internal and potential energy (J).
     pub fn energies(&self) -> (f64, f64, f64) {
         let p = &self.particles;
-        let kin: f64 = (0..p.len()).map(|i| 0.5 * p.masses_kg[i] * norm(p.velocities_m_s[i]).powi(2)).sum();
-        let int: f64 = (0..p.len()).map(|i| p.masses_kg[i] * p.internal_energies_j_kg[i]).sum();
-        let pot: f64 = p
-            .potentials_j_kg
-            .as_ref()
-            .map_or(0.0, |phi| 0.5 * phi.iter().zip(&p.masses_kg).map(|(f, m)| f * m).sum::<f64>());
+        let kin: f64 = (0..p.len())
+            .map(|i| 0.5 * p.masses_kg[i] * norm(p.velocities_m_s[i]).powi(2))
+            .sum();
+        let int: f64 = (0..p.len())
+            .map(|i| p.masses_kg[i] * p.internal_energies_j_kg[i])
+            .sum();
+        let pot: f64 = p.potentials_j_kg.as_ref().map_or(0.0, |phi| {
+            0.5 * phi
+                .iter()
+                .zip(&p.masses_kg)
+                .map(|(f, m)| f * m)
+                .sum::<f64>()
+        });
         (kin, int, pot)
     }
 

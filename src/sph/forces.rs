@@ -7,9 +7,9 @@
 //! with W̄_ij = ½[W(r_ij, H_i) + W(r_ij, H_j)]. Both sums run over the same pairs with
 //! antisymmetric gradients, so momentum and total energy are conserved to round-off.
 
+use super::per_leaf;
 use crate::kernel::Kernel;
 use crate::tree::Tree;
-use rayon::prelude::*;
 
 /// Artificial viscosity parameters.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -32,10 +32,9 @@ impl Default for Viscosity {
     }
 }
 
-/// Inputs of one force evaluation (original particle order, SI units).
+/// Inputs of one force evaluation (tree order, SI units).
 pub struct HydroInput<'a> {
     pub tree: &'a Tree,
-    pub positions_m: &'a [[f64; 3]],
     pub velocities_m_s: &'a [[f64; 3]],
     pub masses_kg: &'a [f64],
     /// Kernel support radii H (m).
@@ -72,32 +71,35 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// Balsara factors f_i = |∇·v| / (|∇·v| + |∇×v| + 1e-4 c_i/h_i), with the SPH divergence and
 /// curl of the particle's own kernel and h = H/2.
 pub fn balsara_factors(inp: &HydroInput) -> Vec<f64> {
-    let node_h = inp.tree.node_max(inp.h_m);
-    (0..inp.positions_m.len())
-        .into_par_iter()
-        .map(|i| {
-            let (x, hi) = (inp.positions_m[i], inp.h_m[i]);
+    let x = &inp.tree.positions;
+    per_leaf(
+        inp.tree,
+        |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
+        None,
+        |i, cands| {
+            let hi = inp.h_m[i];
             let (mut div, mut curl) = (0.0, [0.0; 3]);
-            inp.tree.for_each_pair(&x, hi, inp.h_m, &node_h, |j, q2| {
+            for &j in cands {
+                let rij = sub(x[i], x[j]);
+                let q2 = dot(rij, rij);
+                if q2 == 0.0 || q2 >= hi * hi {
+                    continue;
+                }
                 let r = q2.sqrt();
                 let dw = inp.kernel.dw_dr(r, hi);
-                if dw == 0.0 {
-                    return;
-                }
-                let rij = sub(x, inp.positions_m[j]);
                 let vij = sub(inp.velocities_m_s[i], inp.velocities_m_s[j]);
                 let g = dw / r;
                 div -= inp.masses_kg[j] * g * dot(vij, rij);
                 curl[0] -= inp.masses_kg[j] * g * (vij[1] * rij[2] - vij[2] * rij[1]);
                 curl[1] -= inp.masses_kg[j] * g * (vij[2] * rij[0] - vij[0] * rij[2]);
                 curl[2] -= inp.masses_kg[j] * g * (vij[0] * rij[1] - vij[1] * rij[0]);
-            });
+            }
             let rho = inp.rho_kg_m3[i];
             let div = (div / rho).abs();
             let curl = dot(curl, curl).sqrt() / rho;
             div / (div + curl + 1e-4 * inp.c_m_s[i] / (0.5 * hi))
-        })
-        .collect()
+        },
+    )
 }
 
 /// Evaluates the hydrodynamic accelerations and heating rates.
@@ -107,21 +109,26 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
         Some(v) if v.balsara => Some(balsara_factors(inp)),
         _ => None,
     };
-    let rows: Vec<([f64; 3], f64, f64, f64)> = (0..inp.positions_m.len())
-        .into_par_iter()
-        .map(|i| {
-            let (x, hi) = (inp.positions_m[i], inp.h_m[i]);
+    let x = &inp.tree.positions;
+    let rows: Vec<([f64; 3], f64, f64, f64)> = per_leaf(
+        inp.tree,
+        |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
+        Some(&node_h),
+        |i, cands| {
+            let hi = inp.h_m[i];
             let pi_rho2 = inp.p_pa[i] / (inp.rho_kg_m3[i] * inp.rho_kg_m3[i]);
             let (mut a, mut du_p, mut du_v, mut max_mu) = ([0.0; 3], 0.0, 0.0, 0.0f64);
-            inp.tree.for_each_pair(&x, hi, inp.h_m, &node_h, |j, q2| {
-                let r = q2.sqrt();
+            for &j in cands {
+                let rij = sub(x[i], x[j]);
+                let q2 = dot(rij, rij);
                 let hj = inp.h_m[j];
+                let reach = hi.max(hj);
+                if q2 == 0.0 || q2 >= reach * reach {
+                    continue;
+                }
+                let r = q2.sqrt();
                 // ∇_i W̄_ij = ½ [W'(r, H_i) + W'(r, H_j)] r̂_ij.
                 let dw = 0.5 * (inp.kernel.dw_dr(r, hi) + inp.kernel.dw_dr(r, hj));
-                if dw == 0.0 {
-                    return;
-                }
-                let rij = sub(x, inp.positions_m[j]);
                 let vij = sub(inp.velocities_m_s[i], inp.velocities_m_s[j]);
                 let grad = [dw * rij[0] / r, dw * rij[1] / r, dw * rij[2] / r];
                 let mj = inp.masses_kg[j];
@@ -149,10 +156,10 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
                 let vg = dot(vij, grad);
                 du_p += mj * vg;
                 du_v += 0.5 * mj * pi_ij * vg;
-            });
+            }
             (a, pi_rho2 * du_p, du_v, max_mu)
-        })
-        .collect();
+        },
+    );
     HydroOutput {
         acc_m_s2: rows.iter().map(|r| r.0).collect(),
         du_dt_pressure: rows.iter().map(|r| r.1).collect(),

@@ -5,7 +5,7 @@
 pub mod forces;
 
 use crate::kernel::{Kernel, SurfaceFit};
-use crate::tree::Tree;
+use crate::tree::{permute, Tree};
 use rayon::prelude::*;
 
 /// Per-particle density estimates (original particle order).
@@ -21,60 +21,112 @@ pub struct DensityEstimate {
     pub f_imb: Vec<f64>,
 }
 
+/// Runs `per_particle(i, candidates)` for every particle i in tree order, walking the tree
+/// once per leaf: `candidates` are the tree-order indices of all particles within
+/// `leaf_reach(leaf particles)` (plus `node_reach` of each visited node, when given) of the
+/// leaf's cell. Results come back in tree order. Particle arrays must be in tree order.
+pub(crate) fn per_leaf<T: Send>(
+    tree: &Tree,
+    leaf_reach: impl Fn(std::ops::Range<usize>) -> f64 + Sync,
+    node_reach: Option<&[f64]>,
+    per_particle: impl Fn(usize, &[usize]) -> T + Sync,
+) -> Vec<T> {
+    let leaves = tree.leaf_nodes();
+    let chunks: Vec<Vec<T>> = leaves
+        .par_iter()
+        .map_init(Vec::new, |cands, &leaf| {
+            let node = &tree.nodes[leaf];
+            tree.near_leaf(leaf, leaf_reach(node.start..node.end), node_reach, cands);
+            (node.start..node.end)
+                .map(|i| per_particle(i, cands))
+                .collect()
+        })
+        .collect();
+    chunks.into_iter().flatten().collect()
+}
+
 /// The support radius of particle at `x` holding exactly `neighbours` particles (itself
-/// included): midway between the n-th and (n+1)-th nearest. `guess` (m) starts the search;
-/// the radius grows until enough particles are found. Needs more particles than neighbours.
+/// included): midway between the n-th and (n+1)-th nearest, growing the search from `guess`.
 fn support_radius(tree: &Tree, x: &[f64; 3], neighbours: usize, guess: f64) -> f64 {
     let mut radius = guess.max(f64::MIN_POSITIVE);
     let mut d2 = Vec::with_capacity(2 * neighbours);
     loop {
         d2.clear();
         tree.for_each_within(x, radius, |_, q2| d2.push(q2));
-        if d2.len() > neighbours {
-            let (_, &mut nth, rest) = d2.select_nth_unstable_by(neighbours - 1, f64::total_cmp);
-            let next = rest.iter().copied().fold(f64::INFINITY, f64::min);
-            return 0.5 * (nth.sqrt() + next.sqrt());
+        if let Some(h) = midway(&mut d2, neighbours, radius) {
+            return h;
         }
         radius *= 1.5;
     }
 }
 
-/// Support radii H_i (m) with exactly `neighbours` particles inside (the particle counted),
-/// solved per particle from `guess_m`.
-pub fn smoothing_lengths(tree: &Tree, positions_m: &[[f64; 3]], guess_m: &[f64], neighbours: usize) -> Vec<f64> {
-    assert!(positions_m.len() > neighbours, "more particles than neighbours are needed");
-    positions_m
-        .par_iter()
-        .zip(guess_m)
-        .map(|(x, &g)| support_radius(tree, x, neighbours, 1.05 * g))
-        .collect()
+/// Midway between the n-th and (n+1)-th smallest of the squared distances `d2`, if both lie
+/// within `radius` (so no closer particle can be missing).
+fn midway(d2: &mut [f64], neighbours: usize, radius: f64) -> Option<f64> {
+    if d2.len() <= neighbours {
+        return None;
+    }
+    let (_, &mut nth, rest) = d2.select_nth_unstable_by(neighbours - 1, f64::total_cmp);
+    let next = rest.iter().copied().fold(f64::INFINITY, f64::min);
+    (next < radius * radius).then(|| 0.5 * (nth.sqrt() + next.sqrt()))
 }
 
-/// Density and kernel imbalance of every particle for support radii `h_m` (eq. 7, eqs. 3–6).
+/// Support radii H_i (m, tree order) with exactly `neighbours` particles inside (the particle
+/// counted), solved per particle from `guess_m` (tree order).
+pub fn smoothing_lengths(tree: &Tree, guess_m: &[f64], neighbours: usize) -> Vec<f64> {
+    let x = &tree.positions;
+    assert!(
+        x.len() > neighbours,
+        "more particles than neighbours are needed"
+    );
+    per_leaf(
+        tree,
+        |range| 1.1 * guess_m[range].iter().copied().fold(0.0, f64::max),
+        None,
+        |i, cands| {
+            let reach = 1.1 * guess_m[i];
+            let mut d2: Vec<f64> = cands.iter().map(|&j| dist2(&x[i], &x[j])).collect();
+            midway(&mut d2, neighbours, reach)
+                .unwrap_or_else(|| support_radius(tree, &x[i], neighbours, 1.5 * reach))
+        },
+    )
+}
+
+fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
+}
+
+/// Density, corrected density and kernel imbalance of every particle (tree order) for
+/// support radii `h_m` (eq. 7, eqs. 3–6).
 pub fn densities(
     tree: &Tree,
-    positions_m: &[[f64; 3]],
     masses_kg: &[f64],
     h_m: &[f64],
     kernel: Kernel,
     fit: &SurfaceFit,
 ) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    let rows: Vec<(f64, f64, f64)> = positions_m
-        .par_iter()
-        .zip(h_m)
-        .map(|(x, &h)| {
+    let x = &tree.positions;
+    let rows: Vec<(f64, f64, f64)> = per_leaf(
+        tree,
+        |range| h_m[range].iter().copied().fold(0.0, f64::max),
+        None,
+        |i, cands| {
+            let h = h_m[i];
             let (mut rho, mut f) = (0.0, [0.0; 3]);
-            tree.for_each_within(x, h, |j, q2| {
-                let w = masses_kg[j] * kernel.w(q2.sqrt(), h);
-                rho += w;
-                for c in 0..3 {
-                    f[c] += (x[c] - positions_m[j][c]) * w;
+            for &j in cands {
+                let q2 = dist2(&x[i], &x[j]);
+                if q2 < h * h {
+                    let w = masses_kg[j] * kernel.w(q2.sqrt(), h);
+                    rho += w;
+                    for c in 0..3 {
+                        f[c] += (x[i][c] - x[j][c]) * w;
+                    }
                 }
-            });
+            }
             let f_imb = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt() / (h * rho);
             (rho, rho / fit.v_fac(f_imb), f_imb)
-        })
-        .collect();
+        },
+    );
     (
         rows.iter().map(|r| r.0).collect(),
         rows.iter().map(|r| r.1).collect(),
@@ -103,13 +155,22 @@ pub fn gather_density(
         let volume: f64 = (0..3).map(|k| (hi[k] - lo[k]).max(1e-30)).product();
         (volume * neighbours as f64 / positions_m.len() as f64).cbrt() * 0.5
     };
-    let h = smoothing_lengths(&tree, positions_m, &vec![guess; positions_m.len()], neighbours);
+    let masses = permute(masses_kg, &tree.order);
+    let h = smoothing_lengths(&tree, &vec![guess; positions_m.len()], neighbours);
     let fit = SurfaceFit::derive(kernel);
-    let (rho, rho_c, f_imb) = densities(&tree, positions_m, masses_kg, &h, kernel, &fit);
+    let (rho, rho_c, f_imb) = densities(&tree, &masses, &h, kernel, &fit);
+    // Back to the caller's order.
+    let back = |v: Vec<f64>| {
+        let mut out = vec![0.0; v.len()];
+        for (s, &i) in tree.order.iter().enumerate() {
+            out[i] = v[s];
+        }
+        out
+    };
     DensityEstimate {
-        rho_kg_m3: rho,
-        rho_corrected_kg_m3: rho_c,
-        h_m: h,
-        f_imb,
+        rho_kg_m3: back(rho),
+        rho_corrected_kg_m3: back(rho_c),
+        h_m: back(h),
+        f_imb: back(f_imb),
     }
 }

@@ -143,6 +143,60 @@ impl Tree {
 }
 
 impl Tree {
+    /// True when the particles are already in the tree's Morton order.
+    pub fn is_identity_order(&self) -> bool {
+        self.order.iter().enumerate().all(|(i, &j)| i == j)
+    }
+
+    /// Declares the caller's arrays reordered to Morton order (see [`permute`]): from now on
+    /// particle index and tree order coincide.
+    pub fn adopt_order(&mut self) {
+        self.order = (0..self.order.len()).collect();
+    }
+
+    /// Indices of the leaf nodes, in Morton order.
+    pub fn leaf_nodes(&self) -> Vec<usize> {
+        let mut leaves: Vec<usize> = (0..self.nodes.len())
+            .filter(|&n| self.nodes[n].is_leaf())
+            .collect();
+        leaves.sort_by_key(|&n| self.nodes[n].start);
+        leaves
+    }
+
+    /// Tree-order indices of the particles in every leaf whose cell comes within
+    /// `reach` (+ `node_reach[n]` of the visited node, when given) of leaf `leaf`'s cell, into
+    /// `out` (cleared first). One walk serves all the leaf's particles.
+    pub fn near_leaf(
+        &self,
+        leaf: usize,
+        reach: f64,
+        node_reach: Option<&[f64]>,
+        out: &mut Vec<usize>,
+    ) {
+        out.clear();
+        let l = &self.nodes[leaf];
+        let mut stack = vec![0usize];
+        while let Some(n) = stack.pop() {
+            let node = &self.nodes[n];
+            let r = node_reach.map_or(reach, |nr| reach.max(nr[n]));
+            let d2: f64 = (0..3)
+                .map(|k| {
+                    ((l.centre[k] - node.centre[k]).abs() - l.half - node.half)
+                        .max(0.0)
+                        .powi(2)
+                })
+                .sum();
+            if d2 >= r * r {
+                continue;
+            }
+            if node.is_leaf() {
+                out.extend(node.start..node.end);
+            } else {
+                stack.extend(node.child_indices());
+            }
+        }
+    }
+
     /// The largest of `values` (original order) over each node's particles.
     pub fn node_max(&self, values: &[f64]) -> Vec<f64> {
         let mut out = vec![f64::NEG_INFINITY; self.nodes.len()];
@@ -200,6 +254,12 @@ impl Tree {
             }
         }
     }
+}
+
+/// `values` rearranged to the tree order `order` (`order[s]` is the original index of the
+/// particle at tree position s).
+pub fn permute<T: Clone>(values: &[T], order: &[usize]) -> Vec<T> {
+    order.iter().map(|&i| values[i].clone()).collect()
 }
 
 /// Splits node `n` (whose particles share the key bits above `shift`) into its octants.

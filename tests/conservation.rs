@@ -1,0 +1,138 @@
+//! Conservation in the engine (release mode, CI-sized): momentum and angular momentum to
+//! round-off with symmetric (direct) gravity, and the energy drift of an isolated planet in
+//! equilibrium with tree gravity.
+
+use gi::eos::MaterialTable;
+use gi::ic::{generate, IcOptions, Method};
+use gi::integrate::{Gravity, Physics, Simulation};
+use gi::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
+use gi_analysis::snapshot::Particles;
+
+fn granite_planet(n: usize) -> Particles {
+    let t = MaterialTable::builtin();
+    let spec = PlanetSpec {
+        layers: vec![LayerSpec {
+            material: t.by_name("granite").unwrap().clone(),
+            mass_fraction: 1.0,
+            thermal: Thermal::Isentropic,
+        }],
+        mass_kg: 0.997 * EARTH_MASS_KG,
+        surface: Surface::PressureTemperature {
+            pressure_pa: 1e5,
+            temperature_k: 2000.0,
+        },
+        radial_steps: 2000,
+    };
+    let profile = solve(&spec).unwrap().profile;
+    let opts = IcOptions {
+        method: Method::Ballic,
+        particles: n,
+        seed: 5,
+        central_particle: false,
+        lattice_uniform_energy: false,
+        first_id: 0,
+    };
+    generate(&profile, &opts).unwrap().0
+}
+
+fn total_energy(sim: &Simulation) -> f64 {
+    let (k, i, p) = sim.energies();
+    k + i + p
+}
+
+#[test]
+fn momentum_and_angular_momentum_are_conserved_to_round_off() {
+    let mut p = granite_planet(2000);
+    // Spin the planet and stir it, so both momenta and the viscosity are exercised.
+    let omega = 2e-4;
+    for (i, (x, v)) in p
+        .positions_m
+        .iter()
+        .zip(p.velocities_m_s.iter_mut())
+        .enumerate()
+    {
+        let wobble = [
+            ((i * 7) % 11) as f64 - 5.0,
+            ((i * 5) % 13) as f64 - 6.0,
+            ((i * 3) % 7) as f64 - 3.0,
+        ];
+        *v = [
+            -omega * x[1] + 30.0 * wobble[0],
+            omega * x[0] + 30.0 * wobble[1],
+            30.0 * wobble[2],
+        ];
+    }
+    let physics = Physics {
+        gravity: Some(Gravity::Direct),
+        ..Physics::default()
+    };
+    let mut sim = Simulation::new(p, &MaterialTable::builtin(), physics).unwrap();
+    let (p0, l0) = sim.momenta();
+    let scale_p: f64 = sim
+        .particles
+        .masses_kg
+        .iter()
+        .zip(&sim.particles.velocities_m_s)
+        .map(|(m, v)| m * (v[0].abs() + v[1].abs() + v[2].abs()))
+        .sum();
+    let scale_l: f64 = (0..sim.particles.len())
+        .map(|i| {
+            let (x, v) = (
+                sim.particles.positions_m[i],
+                sim.particles.velocities_m_s[i],
+            );
+            sim.particles.masses_kg[i]
+                * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
+                * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+        })
+        .sum();
+    for _ in 0..10 {
+        let dt = sim.time_step();
+        sim.step(dt).unwrap();
+    }
+    let (p1, l1) = sim.momenta();
+    for k in 0..3 {
+        assert!(
+            (p1[k] - p0[k]).abs() < 1e-12 * scale_p,
+            "momentum {k}: {} → {}",
+            p0[k],
+            p1[k]
+        );
+        assert!(
+            (l1[k] - l0[k]).abs() < 1e-12 * scale_l,
+            "angular momentum {k}: {} → {}",
+            l0[k],
+            l1[k]
+        );
+    }
+    // The stirring was damped: viscosity turned kinetic into internal energy.
+    assert!(sim.du_dt.iter().any(|&d| d > 0.0));
+}
+
+#[test]
+fn isolated_planet_energy_drift_over_two_hours_is_small() {
+    let mut sim = Simulation::new(
+        granite_planet(10_000),
+        &MaterialTable::builtin(),
+        Physics::default(),
+    )
+    .unwrap();
+    let e0 = total_energy(&sim);
+    let (k0, _, p0) = sim.energies();
+    let mut steps = 0;
+    let mut v_rms_max: f64 = 0.0;
+    while sim.time_s < 2.0 * 3600.0 {
+        let dt = sim.time_step();
+        sim.step(dt).unwrap();
+        steps += 1;
+        let (k, _, _) = sim.energies();
+        let m: f64 = sim.particles.masses_kg.iter().sum();
+        v_rms_max = v_rms_max.max((2.0 * k / m).sqrt());
+    }
+    let drift = (total_energy(&sim) - e0) / e0.abs();
+    println!(
+        "{steps} global steps to {:.0} s: relative energy drift {drift:.3e} (E_kin0 {k0:.3e} J, E_pot0 {p0:.3e} J), max v_rms {v_rms_max:.1} m/s, floors {:?}",
+        sim.time_s, sim.floors
+    );
+    assert!(drift.abs() < 1e-3, "energy drift {drift:e}");
+}
