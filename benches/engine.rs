@@ -1,0 +1,122 @@
+//! `cargo bench --bench engine`: the engine's phases for a 0.997 M⊕ granite BALLIC planet at
+//! N = 1e4, 1e5 and 1e6 on 1 and 2 threads. Throughput is particles per second, so the time
+//! per particle is its inverse; parallel efficiency is t(1 thread) / (2 t(2 threads)).
+//! Phases: tree build, smoothing lengths + density (with the surface correction), hydro
+//! forces (viscosity on), gravity (moments + walk at the default θ), one whole KDK step.
+//! Set GI_BENCH_MAX_N to skip the larger planets (e.g. GI_BENCH_MAX_N=100000).
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use gi::eos::MaterialTable;
+use gi::gravity::{GravityTree, DEFAULT_OPENING_ANGLE};
+use gi::ic::{generate, IcOptions, Method};
+use gi::integrate::{Physics, Simulation};
+use gi::kernel::{Kernel, SurfaceFit};
+use gi::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
+use gi::sph::forces::{hydro_forces, HydroInput, Viscosity};
+use gi::sph::{densities, smoothing_lengths};
+use gi::tree::Tree;
+use std::hint::black_box;
+
+fn planet_sim(n: usize) -> Simulation {
+    let t = MaterialTable::builtin();
+    let spec = PlanetSpec {
+        layers: vec![LayerSpec {
+            material: t.by_name("granite").unwrap().clone(),
+            mass_fraction: 1.0,
+            thermal: Thermal::Isentropic,
+        }],
+        mass_kg: 0.997 * EARTH_MASS_KG,
+        surface: Surface::PressureTemperature {
+            pressure_pa: 1e5,
+            temperature_k: 2000.0,
+        },
+        radial_steps: 2000,
+    };
+    let profile = solve(&spec).unwrap().profile;
+    let opts = IcOptions {
+        method: Method::Ballic,
+        particles: n,
+        seed: 1,
+        central_particle: false,
+        lattice_uniform_energy: false,
+        first_id: 0,
+    };
+    Simulation::new(generate(&profile, &opts).unwrap().0, &t, Physics::default()).unwrap()
+}
+
+fn bench_engine(c: &mut Criterion) {
+    let max_n: usize = std::env::var("GI_BENCH_MAX_N")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1_000_000);
+    let fit = SurfaceFit::derive(Kernel::WendlandC2);
+    for n in [10_000usize, 100_000, 1_000_000]
+        .into_iter()
+        .filter(|&n| n <= max_n)
+    {
+        let mut sim = planet_sim(n);
+        let p = sim.particles.clone();
+        let c_s = sim.sound_speed_m_s.clone();
+        let mut g = c.benchmark_group(format!("engine_n{n}"));
+        g.sample_size(10);
+        g.throughput(Throughput::Elements(p.len() as u64));
+        for threads in [1usize, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let tree = Tree::build(&p.positions_m);
+            g.bench_function(BenchmarkId::new("tree_build", threads), |b| {
+                b.iter(|| pool.install(|| Tree::build(black_box(&p.positions_m))))
+            });
+            g.bench_function(
+                BenchmarkId::new("smoothing_length_and_density", threads),
+                |b| {
+                    b.iter(|| {
+                        pool.install(|| {
+                            let h = smoothing_lengths(&tree, &p.smoothing_lengths_m, 80);
+                            densities(&tree, &p.masses_kg, &h, Kernel::WendlandC2, &fit)
+                        })
+                    })
+                },
+            );
+            g.bench_function(BenchmarkId::new("hydro_forces", threads), |b| {
+                b.iter(|| {
+                    pool.install(|| {
+                        hydro_forces(&HydroInput {
+                            tree: &tree,
+                            velocities_m_s: &p.velocities_m_s,
+                            masses_kg: &p.masses_kg,
+                            h_m: &p.smoothing_lengths_m,
+                            rho_kg_m3: &p.densities_kg_m3,
+                            p_pa: &p.pressures_pa,
+                            c_m_s: &c_s,
+                            kernel: Kernel::WendlandC2,
+                            viscosity: Some(Viscosity::default()),
+                        })
+                    })
+                })
+            });
+            let soft: Vec<f64> = p.smoothing_lengths_m.iter().map(|h| 0.5 * h).collect();
+            g.bench_function(BenchmarkId::new("gravity", threads), |b| {
+                b.iter(|| {
+                    pool.install(|| {
+                        GravityTree::new(&tree, &p.masses_kg, &soft)
+                            .accelerations(DEFAULT_OPENING_ANGLE)
+                    })
+                })
+            });
+            g.bench_function(BenchmarkId::new("whole_step", threads), |b| {
+                b.iter(|| pool.install(|| sim.step(1.0).unwrap()))
+            });
+        }
+        g.finish();
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots();
+    targets = bench_engine
+}
+criterion_main!(benches);
