@@ -13,7 +13,7 @@ use gi::integrate::{Physics, Simulation};
 use gi::kernel::{Kernel, SurfaceFit};
 use gi::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
 use gi::sph::forces::{hydro_forces, HydroInput, Viscosity};
-use gi::sph::{densities, smoothing_lengths};
+use gi::sph::smoothing_lengths_and_densities;
 use gi::tree::Tree;
 use std::hint::black_box;
 
@@ -65,7 +65,9 @@ fn bench_engine(c: &mut Criterion) {
                 .num_threads(threads)
                 .build()
                 .unwrap();
+            // The simulation keeps its particles in Morton order: the tree's order is theirs.
             let tree = Tree::build(&p.positions_m);
+            assert!(tree.is_identity_order());
             g.bench_function(BenchmarkId::new("tree_build", threads), |b| {
                 b.iter(|| pool.install(|| Tree::build(black_box(&p.positions_m))))
             });
@@ -74,8 +76,14 @@ fn bench_engine(c: &mut Criterion) {
                 |b| {
                     b.iter(|| {
                         pool.install(|| {
-                            let h = smoothing_lengths(&tree, &p.smoothing_lengths_m, 80);
-                            densities(&tree, &p.masses_kg, &h, Kernel::WendlandC2, &fit)
+                            smoothing_lengths_and_densities(
+                                &tree,
+                                &p.smoothing_lengths_m,
+                                80,
+                                &p.masses_kg,
+                                Kernel::WendlandC2,
+                                &fit,
+                            )
                         })
                     })
                 },

@@ -63,7 +63,7 @@ fn tree_gravity_matches_direct_summation_and_improves_as_theta_falls() {
     let tree = Tree::build(&p.positions_m);
     let g = GravityTree::new(&tree, &p.masses_kg, &soft);
     let mut last = f64::INFINITY;
-    for theta in [0.9, 0.7, DEFAULT_OPENING_ANGLE, 0.3] {
+    for theta in [0.9, 0.7, 0.5, 0.3] {
         let (a, phi) = g.accelerations(theta);
         let err = rms_relative_error(&a, &a_ref);
         let phi_err = (phi
@@ -80,10 +80,13 @@ fn tree_gravity_matches_direct_summation_and_improves_as_theta_falls() {
         );
         assert!(err < last, "the error must fall as θ falls");
         last = err;
-        if theta == DEFAULT_OPENING_ANGLE {
-            assert!(err < 0.005, "default θ: RMS force error {err:e}");
-        }
     }
+    let (a, _) = g.accelerations(DEFAULT_OPENING_ANGLE);
+    let err = rms_relative_error(&a, &a_ref);
+    assert!(
+        err < 0.003,
+        "default θ = {DEFAULT_OPENING_ANGLE}: RMS force error {err:e}"
+    );
 }
 
 #[test]

@@ -16,7 +16,7 @@ use rayon::prelude::*;
 pub use crate::planet::G;
 
 /// The default opening angle θ (see the tests for the force error it gives).
-pub const DEFAULT_OPENING_ANGLE: f64 = 0.5;
+pub const DEFAULT_OPENING_ANGLE: f64 = 0.7;
 
 /// Mass moments of one tree node.
 #[derive(Debug, Clone, Copy, Default)]
@@ -103,51 +103,92 @@ impl<'a> GravityTree<'a> {
     }
 
     /// Accelerations (m/s²) and potentials (J/kg) of every particle (original order) at
-    /// opening angle `theta`.
+    /// opening angle `theta`. The tree is walked once per leaf: a node is taken as a
+    /// multipole for all the leaf's particles when it passes the opening test from the
+    /// nearest point of the leaf's cell, otherwise its particles are summed directly.
     pub fn accelerations(&self, theta: f64) -> (Vec<[f64; 3]>, Vec<f64>) {
         let t = self.tree;
-        let sorted: Vec<([f64; 3], f64)> = (0..t.positions.len())
-            .into_par_iter()
-            .map(|s| self.walk(s, theta))
+        let chunks: Vec<Vec<([f64; 3], f64)>> = t
+            .leaf_nodes()
+            .par_iter()
+            .map_init(
+                || (Vec::new(), Vec::new()),
+                |(far, near), &leaf| {
+                    self.interaction_lists(leaf, theta, far, near);
+                    let node = &t.nodes[leaf];
+                    (node.start..node.end)
+                        .map(|s| self.field_at(s, far, near))
+                        .collect()
+                },
+            )
             .collect();
-        let mut acc = vec![[0.0; 3]; sorted.len()];
-        let mut pot = vec![0.0; sorted.len()];
-        for (s, (a, p)) in sorted.into_iter().enumerate() {
+        let mut acc = vec![[0.0; 3]; t.positions.len()];
+        let mut pot = vec![0.0; t.positions.len()];
+        for (s, (a, p)) in chunks.into_iter().flatten().enumerate() {
             acc[t.order[s]] = a;
             pot[t.order[s]] = p;
         }
         (acc, pot)
     }
 
-    fn walk(&self, s: usize, theta: f64) -> ([f64; 3], f64) {
+    /// The multipole nodes (`far`) and the leaves summed particle by particle (`near`) for
+    /// every particle of `leaf`.
+    fn interaction_lists(
+        &self,
+        leaf: usize,
+        theta: f64,
+        far: &mut Vec<usize>,
+        near: &mut Vec<usize>,
+    ) {
         let t = self.tree;
-        let x = t.positions[s];
-        let eps_i = self.softening[s];
-        let (mut a, mut phi) = ([0.0; 3], 0.0);
+        far.clear();
+        near.clear();
+        let l = &t.nodes[leaf];
+        let eps_leaf = self.moments[leaf].eps_max;
         let mut stack = vec![0usize];
         while let Some(n) = stack.pop() {
             let node = &t.nodes[n];
             let m = &self.moments[n];
-            let r = sub(x, m.com);
-            let d = norm(r);
-            let inside = node.start <= s && s < node.end;
-            if !inside && 2.0 * node.half < theta * d && d > m.bmax + eps_i.max(m.eps_max) {
-                multipole(m, r, d, &mut a, &mut phi);
+            // Distance from the node's centre of mass to the nearest point of the leaf cell.
+            let d2: f64 = (0..3)
+                .map(|k| ((m.com[k] - l.centre[k]).abs() - l.half).max(0.0).powi(2))
+                .sum();
+            let d = d2.sqrt();
+            let encloses = node.start <= l.start && l.end <= node.end;
+            if !encloses && 2.0 * node.half < theta * d && d > m.bmax + eps_leaf.max(m.eps_max) {
+                far.push(n);
             } else if node.is_leaf() {
-                for j in node.start..node.end {
-                    if j != s {
-                        let eps = eps_i.max(self.softening[j]);
-                        pair(
-                            sub(x, t.positions[j]),
-                            self.masses[j],
-                            eps,
-                            &mut a,
-                            &mut phi,
-                        );
-                    }
-                }
+                near.push(n);
             } else {
                 stack.extend(node.child_indices());
+            }
+        }
+    }
+
+    /// The field at tree particle `s` from its leaf's interaction lists.
+    fn field_at(&self, s: usize, far: &[usize], near: &[usize]) -> ([f64; 3], f64) {
+        let t = self.tree;
+        let x = t.positions[s];
+        let eps_i = self.softening[s];
+        let (mut a, mut phi) = ([0.0; 3], 0.0);
+        for &n in far {
+            let m = &self.moments[n];
+            let r = sub(x, m.com);
+            multipole(m, r, norm(r), &mut a, &mut phi);
+        }
+        for &n in near {
+            let node = &t.nodes[n];
+            for j in node.start..node.end {
+                if j != s {
+                    let eps = eps_i.max(self.softening[j]);
+                    pair(
+                        sub(x, t.positions[j]),
+                        self.masses[j],
+                        eps,
+                        &mut a,
+                        &mut phi,
+                    );
+                }
             }
         }
         (a, phi)

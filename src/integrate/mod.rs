@@ -10,7 +10,7 @@ use crate::eos::{Eos, TillotsonEos};
 use crate::gravity::{direct, GravityTree, DEFAULT_OPENING_ANGLE};
 use crate::kernel::{Kernel, SurfaceFit};
 use crate::sph::forces::{hydro_forces, HydroInput, Viscosity};
-use crate::sph::{densities, smoothing_lengths};
+use crate::sph::smoothing_lengths_and_densities;
 use crate::tree::{permute, Tree};
 use gi_analysis::material::MaterialTable;
 use gi_analysis::snapshot::Particles;
@@ -165,18 +165,23 @@ impl Simulation {
         }
         let p = &mut self.particles;
         // Smoothing lengths are needed by hydro, and by gravity for the softening.
-        p.smoothing_lengths_m = smoothing_lengths(&tree, &p.smoothing_lengths_m, ph.neighbours);
+        let d = smoothing_lengths_and_densities(
+            &tree,
+            &p.smoothing_lengths_m,
+            ph.neighbours,
+            &p.masses_kg,
+            ph.kernel,
+            &self.fit,
+        );
+        p.smoothing_lengths_m = d.h_m;
         self.acc_m_s2 = vec![[0.0; 3]; n];
         self.du_dt = vec![0.0; n];
         if ph.hydro {
-            let (rho, rho_c, _) = densities(
-                &tree,
-                &p.masses_kg,
-                &p.smoothing_lengths_m,
-                ph.kernel,
-                &self.fit,
-            );
-            p.densities_kg_m3 = if ph.surface_correction { rho_c } else { rho };
+            p.densities_kg_m3 = if ph.surface_correction {
+                d.rho_corrected_kg_m3
+            } else {
+                d.rho_kg_m3
+            };
             let mut floors = FloorCounts::default();
             for i in 0..n {
                 let s = self.eos[self.eos_index[i]]

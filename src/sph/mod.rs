@@ -71,50 +71,57 @@ fn midway(d2: &mut [f64], neighbours: usize, radius: f64) -> Option<f64> {
     (next < radius * radius).then(|| 0.5 * (nth.sqrt() + next.sqrt()))
 }
 
-/// Support radii H_i (m, tree order) with exactly `neighbours` particles inside (the particle
-/// counted), solved per particle from `guess_m` (tree order).
-pub fn smoothing_lengths(tree: &Tree, guess_m: &[f64], neighbours: usize) -> Vec<f64> {
+/// Support radii, densities and imbalances of every particle (tree order), from one walk.
+#[derive(Debug, Clone)]
+pub struct Densities {
+    /// Kernel support radius H_i with exactly the neighbour number inside (m).
+    pub h_m: Vec<f64>,
+    /// ρ_i = Σ_j m_j W(r_ij, H_i), self term included (kg/m³), eq. 7.
+    pub rho_kg_m3: Vec<f64>,
+    /// ρ_i / v_fac(f_imb) (kg/m³), eqs. 3–6.
+    pub rho_corrected_kg_m3: Vec<f64>,
+    /// The kernel imbalance f_imb of eq. 4.
+    pub f_imb: Vec<f64>,
+}
+
+/// Solves each particle's support radius H_i (exactly `neighbours` particles inside, the
+/// particle counted; searching from `guess_m`) and sums its density and kernel imbalance
+/// over the same candidates, in one walk per leaf (tree order throughout).
+pub fn smoothing_lengths_and_densities(
+    tree: &Tree,
+    guess_m: &[f64],
+    neighbours: usize,
+    masses_kg: &[f64],
+    kernel: Kernel,
+    fit: &SurfaceFit,
+) -> Densities {
     let x = &tree.positions;
     assert!(
         x.len() > neighbours,
         "more particles than neighbours are needed"
     );
-    per_leaf(
+    let rows: Vec<[f64; 4]> = per_leaf(
         tree,
         |range| 1.1 * guess_m[range].iter().copied().fold(0.0, f64::max),
         None,
         |i, cands| {
             let reach = 1.1 * guess_m[i];
             let mut d2: Vec<f64> = cands.iter().map(|&j| dist2(&x[i], &x[j])).collect();
-            midway(&mut d2, neighbours, reach)
-                .unwrap_or_else(|| support_radius(tree, &x[i], neighbours, 1.5 * reach))
-        },
-    )
-}
-
-fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
-}
-
-/// Density, corrected density and kernel imbalance of every particle (tree order) for
-/// support radii `h_m` (eq. 7, eqs. 3–6).
-pub fn densities(
-    tree: &Tree,
-    masses_kg: &[f64],
-    h_m: &[f64],
-    kernel: Kernel,
-    fit: &SurfaceFit,
-) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    let x = &tree.positions;
-    let rows: Vec<(f64, f64, f64)> = per_leaf(
-        tree,
-        |range| h_m[range].iter().copied().fold(0.0, f64::max),
-        None,
-        |i, cands| {
-            let h = h_m[i];
+            let h = midway(&mut d2.clone(), neighbours, reach);
+            let (h, from) = match h {
+                Some(h) => (h, None),
+                // Too few candidates: search this particle alone, wider.
+                None => {
+                    let h = support_radius(tree, &x[i], neighbours, 1.5 * reach);
+                    let mut far = Vec::new();
+                    tree.for_each_within(&x[i], h, |j, _| far.push(j));
+                    d2 = far.iter().map(|&j| dist2(&x[i], &x[j])).collect();
+                    (h, Some(far))
+                }
+            };
+            let list = from.as_deref().unwrap_or(cands);
             let (mut rho, mut f) = (0.0, [0.0; 3]);
-            for &j in cands {
-                let q2 = dist2(&x[i], &x[j]);
+            for (&j, &q2) in list.iter().zip(&d2) {
                 if q2 < h * h {
                     let w = masses_kg[j] * kernel.w(q2.sqrt(), h);
                     rho += w;
@@ -124,14 +131,19 @@ pub fn densities(
                 }
             }
             let f_imb = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt() / (h * rho);
-            (rho, rho / fit.v_fac(f_imb), f_imb)
+            [h, rho, rho / fit.v_fac(f_imb), f_imb]
         },
     );
-    (
-        rows.iter().map(|r| r.0).collect(),
-        rows.iter().map(|r| r.1).collect(),
-        rows.iter().map(|r| r.2).collect(),
-    )
+    Densities {
+        h_m: rows.iter().map(|r| r[0]).collect(),
+        rho_kg_m3: rows.iter().map(|r| r[1]).collect(),
+        rho_corrected_kg_m3: rows.iter().map(|r| r[2]).collect(),
+        f_imb: rows.iter().map(|r| r[3]).collect(),
+    }
+}
+
+fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
 }
 
 /// Gather densities with `neighbours` particles (the particle itself included) inside each
@@ -142,7 +154,11 @@ pub fn gather_density(
     kernel: Kernel,
     neighbours: usize,
 ) -> DensityEstimate {
-    let tree = Tree::build(positions_m);
+    let mut tree = Tree::build(positions_m);
+    let masses = permute(masses_kg, &tree.order);
+    let order = tree.order.clone();
+    // From here on every index is a tree index (positions and masses in tree order).
+    tree.adopt_order();
     // A first guess from the mean density of the whole set is enough: the search grows.
     let guess = {
         let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
@@ -155,22 +171,27 @@ pub fn gather_density(
         let volume: f64 = (0..3).map(|k| (hi[k] - lo[k]).max(1e-30)).product();
         (volume * neighbours as f64 / positions_m.len() as f64).cbrt() * 0.5
     };
-    let masses = permute(masses_kg, &tree.order);
-    let h = smoothing_lengths(&tree, &vec![guess; positions_m.len()], neighbours);
     let fit = SurfaceFit::derive(kernel);
-    let (rho, rho_c, f_imb) = densities(&tree, &masses, &h, kernel, &fit);
+    let d = smoothing_lengths_and_densities(
+        &tree,
+        &vec![guess; positions_m.len()],
+        neighbours,
+        &masses,
+        kernel,
+        &fit,
+    );
     // Back to the caller's order.
     let back = |v: Vec<f64>| {
         let mut out = vec![0.0; v.len()];
-        for (s, &i) in tree.order.iter().enumerate() {
+        for (s, &i) in order.iter().enumerate() {
             out[i] = v[s];
         }
         out
     };
     DensityEstimate {
-        rho_kg_m3: back(rho),
-        rho_corrected_kg_m3: back(rho_c),
-        h_m: back(h),
-        f_imb: back(f_imb),
+        rho_kg_m3: back(d.rho_kg_m3),
+        rho_corrected_kg_m3: back(d.rho_corrected_kg_m3),
+        h_m: back(d.h_m),
+        f_imb: back(d.f_imb),
     }
 }
