@@ -5,11 +5,13 @@
 
 mod cold_curve;
 mod ideal_gas;
+mod isentrope;
 mod tillotson;
 
 pub use cold_curve::{integrate_isentrope, ColdCurve};
 pub use gi_analysis::material::{MaterialTable, Region, Tillotson};
 pub use ideal_gas::IdealGas;
+pub use isentrope::IsentropeTable;
 pub use tillotson::{PressureDerivatives, TillotsonEos, DEFAULT_MIN_SOUND_SPEED_M_S};
 
 /// Pressure and sound speed of one state, with flags saying whether a floor acted, so the

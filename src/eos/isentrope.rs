@@ -1,0 +1,175 @@
+//! Isentrope tables for the entropy-conserving scheme ISPH (`../shared/PHYSICS.md` §6; the
+//! paper's §4, Figs. 6–7).
+//!
+//! An isentrope is labelled by v, its specific energy at the reference density ρ0, and
+//! follows du/dρ = P(ρ, u)/ρ² (eq. 13, with the pressure the dynamics uses: tension floored),
+//! so v = 0 is the cold curve. The table holds u and du/d ln ρ on a grid of
+//! [`DENSITY_NODES`] densities, log-spaced over [`DENSITY_RANGE`] × ρ0, and [`LABEL_NODES`]
+//! labels spaced uniformly in √v over [0, v_max] (denser near the cold curve, where
+//! isentropes bend most), with natural cubic-spline second derivatives in the label
+//! coordinate. u(ρ, v) is the spline in v at the two neighbouring density nodes, joined by a
+//! cubic Hermite in ln ρ. A particle's label is the Brent root of u(ρ, v) = u in [0, v_max].
+//! The interpolation error against direct integration is measured in the tests: below
+//! 3e-5 relative for granite and iron with 400 × 200 nodes (the label resolution dominates:
+//! 100 labels give 1.3e-3).
+
+use super::cold_curve::integrate_isentrope;
+use super::TillotsonEos;
+
+/// Density nodes of the table.
+pub const DENSITY_NODES: usize = 400;
+/// Label nodes of the table.
+pub const LABEL_NODES: usize = 200;
+/// Densities tabulated, as multiples of ρ0.
+pub const DENSITY_RANGE: (f64, f64) = (1e-3, 30.0);
+/// RK4 steps between density nodes.
+const SUBSTEPS: usize = 8;
+
+/// The isentrope table of one material.
+#[derive(Debug, Clone)]
+pub struct IsentropeTable {
+    x_lo: f64,
+    dx: f64,
+    v_max: f64,
+    /// Label coordinate s = √(v / v_max) at the nodes, uniform in [0, 1].
+    ds: f64,
+    /// u and du/d ln ρ at [density][label], and their second derivatives in s.
+    u: Vec<f64>,
+    du: Vec<f64>,
+    u_ss: Vec<f64>,
+    du_ss: Vec<f64>,
+}
+
+/// Second derivatives of the natural cubic spline through `y` at uniform spacing `h`.
+fn spline_second_derivatives(y: &[f64], h: f64) -> Vec<f64> {
+    let n = y.len();
+    let mut m = vec![0.0; n];
+    if n < 3 {
+        return m;
+    }
+    // Thomas algorithm for the tridiagonal system h/6 m_{i-1} + 2h/3 m_i + h/6 m_{i+1} = Δ²y/h.
+    let mut c = vec![0.0; n];
+    let mut d = vec![0.0; n];
+    for i in 1..n - 1 {
+        let rhs = (y[i + 1] - 2.0 * y[i] + y[i - 1]) / h;
+        let denom = 2.0 * h / 3.0 - h / 6.0 * c[i - 1];
+        c[i] = (h / 6.0) / denom;
+        d[i] = (rhs - h / 6.0 * d[i - 1]) / denom;
+    }
+    for i in (1..n - 1).rev() {
+        m[i] = d[i] - c[i] * m[i + 1];
+    }
+    m
+}
+
+/// The natural cubic spline through `y` (second derivatives `m`, spacing `h`) at `t` ∈ [0, n−1]·h.
+fn spline_eval(y: &[f64], m: &[f64], h: f64, t: f64) -> f64 {
+    let k = ((t / h).floor() as usize).min(y.len() - 2);
+    let a = (k as f64 + 1.0) - t / h;
+    let b = 1.0 - a;
+    a * y[k] + b * y[k + 1] + ((a * a * a - a) * m[k] + (b * b * b - b) * m[k + 1]) * h * h / 6.0
+}
+
+impl IsentropeTable {
+    /// Tabulates isentropes of `eos` with labels from 0 to `v_max` (J/kg).
+    pub fn new(eos: &TillotsonEos, v_max: f64) -> Self {
+        let rho0 = eos.params().rho0_kg_m3;
+        let (lo, hi) = DENSITY_RANGE;
+        let x_lo = (lo * rho0).ln();
+        let dx = (hi / lo).ln() / (DENSITY_NODES - 1) as f64;
+        // The node nearest ρ0 starts each integration.
+        let i0 = ((rho0.ln() - x_lo) / dx).round() as usize;
+        let ds = 1.0 / (LABEL_NODES - 1) as f64;
+        let mut u = vec![0.0; DENSITY_NODES * LABEL_NODES];
+        let mut du = vec![0.0; DENSITY_NODES * LABEL_NODES];
+        let rho_at = |i: usize| (x_lo + i as f64 * dx).exp();
+        for k in 0..LABEL_NODES {
+            let v = v_max * (k as f64 * ds).powi(2);
+            let start = integrate_isentrope(eos, rho0, v, rho_at(i0), SUBSTEPS);
+            u[i0 * LABEL_NODES + k] = start;
+            for (range, step) in [((i0 + 1)..DENSITY_NODES, -1isize), (0..i0, 1)] {
+                let idx: Vec<usize> = if step < 0 { range.collect() } else { range.rev().collect() };
+                for i in idx {
+                    let from = (i as isize + step) as usize;
+                    u[i * LABEL_NODES + k] =
+                        integrate_isentrope(eos, rho_at(from), u[from * LABEL_NODES + k], rho_at(i), SUBSTEPS);
+                }
+            }
+            for i in 0..DENSITY_NODES {
+                let rho = rho_at(i);
+                du[i * LABEL_NODES + k] = crate::eos::Eos::pressure(eos, rho, u[i * LABEL_NODES + k]) / rho;
+            }
+        }
+        let mut u_ss = vec![0.0; u.len()];
+        let mut du_ss = vec![0.0; du.len()];
+        for i in 0..DENSITY_NODES {
+            let row = i * LABEL_NODES..(i + 1) * LABEL_NODES;
+            u_ss[row.clone()].copy_from_slice(&spline_second_derivatives(&u[row.clone()], ds));
+            du_ss[row.clone()].copy_from_slice(&spline_second_derivatives(&du[row.clone()], ds));
+        }
+        IsentropeTable {
+            x_lo,
+            dx,
+            v_max,
+            ds,
+            u,
+            du,
+            u_ss,
+            du_ss,
+        }
+    }
+
+    /// The largest label tabulated (J/kg).
+    pub fn v_max(&self) -> f64 {
+        self.v_max
+    }
+
+    /// The tabulated density range (kg/m³).
+    pub fn density_range(&self) -> (f64, f64) {
+        (
+            self.x_lo.exp(),
+            (self.x_lo + (DENSITY_NODES - 1) as f64 * self.dx).exp(),
+        )
+    }
+
+    /// u(ρ, v) in J/kg; `None` outside the table (the caller must not extrapolate silently).
+    pub fn energy(&self, rho: f64, v: f64) -> Option<f64> {
+        let t = (rho.ln() - self.x_lo) / self.dx;
+        if !(0.0..=(DENSITY_NODES - 1) as f64).contains(&t) || !(0.0..=self.v_max).contains(&v) {
+            return None;
+        }
+        let i = (t.floor() as usize).min(DENSITY_NODES - 2);
+        let w = t - i as f64;
+        let s = (v / self.v_max).sqrt();
+        let at = |i: usize| {
+            let row = i * LABEL_NODES..(i + 1) * LABEL_NODES;
+            (
+                spline_eval(&self.u[row.clone()], &self.u_ss[row.clone()], self.ds, s),
+                spline_eval(&self.du[row.clone()], &self.du_ss[row], self.ds, s),
+            )
+        };
+        let ((u0, d0), (u1, d1)) = (at(i), at(i + 1));
+        let (w2, w3) = (w * w, w * w * w);
+        Some(
+            (2.0 * w3 - 3.0 * w2 + 1.0) * u0
+                + (w3 - 2.0 * w2 + w) * self.dx * d0
+                + (-2.0 * w3 + 3.0 * w2) * u1
+                + (w3 - w2) * self.dx * d1,
+        )
+    }
+
+    /// The label v of the isentrope through (ρ, u): Brent's root of u(ρ, v) = u on
+    /// [0, v_max]. `None` when (ρ, u) lies outside the table (beyond v_max, or below the cold
+    /// curve, which ISPH never produces but a classic run or a bad initial state may).
+    pub fn label(&self, rho: f64, u: f64) -> Option<f64> {
+        let f = |v: f64| self.energy(rho, v).map_or(f64::NAN, |e| e - u);
+        let (f0, f1) = (f(0.0), f(self.v_max));
+        if !(f0 <= 0.0 && f1 >= 0.0) {
+            return None;
+        }
+        if f0 == 0.0 {
+            return Some(0.0);
+        }
+        crate::roots::brent(f, 0.0, self.v_max, 1e-13)
+    }
+}
