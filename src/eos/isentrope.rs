@@ -11,7 +11,10 @@
 //! cubic Hermite in ln ρ. A particle's label is the Brent root of u(ρ, v) = u in [0, v_max].
 //! The interpolation error against direct integration is measured in the tests: below
 //! 3e-5 relative for granite and iron with 400 × 200 nodes (the label resolution dominates:
-//! 100 labels give 1.3e-3).
+//! 100 labels give 1.3e-3), except near the kink an isentrope has where the tension floor
+//! switches on below ρ0 (u(ρ, v) is then only continuous, in ρ and in v), where it reaches
+//! 8e-4 for granite and 3.4e-3 for iron on low isentropes (u ≲ 0.1 u_s): kink-aware nodes are
+//! the known improvement.
 
 use super::cold_curve::integrate_isentrope;
 use super::TillotsonEos;
@@ -88,16 +91,26 @@ impl IsentropeTable {
             let start = integrate_isentrope(eos, rho0, v, rho_at(i0), SUBSTEPS);
             u[i0 * LABEL_NODES + k] = start;
             for (range, step) in [((i0 + 1)..DENSITY_NODES, -1isize), (0..i0, 1)] {
-                let idx: Vec<usize> = if step < 0 { range.collect() } else { range.rev().collect() };
+                let idx: Vec<usize> = if step < 0 {
+                    range.collect()
+                } else {
+                    range.rev().collect()
+                };
                 for i in idx {
                     let from = (i as isize + step) as usize;
-                    u[i * LABEL_NODES + k] =
-                        integrate_isentrope(eos, rho_at(from), u[from * LABEL_NODES + k], rho_at(i), SUBSTEPS);
+                    u[i * LABEL_NODES + k] = integrate_isentrope(
+                        eos,
+                        rho_at(from),
+                        u[from * LABEL_NODES + k],
+                        rho_at(i),
+                        SUBSTEPS,
+                    );
                 }
             }
             for i in 0..DENSITY_NODES {
                 let rho = rho_at(i);
-                du[i * LABEL_NODES + k] = crate::eos::Eos::pressure(eos, rho, u[i * LABEL_NODES + k]) / rho;
+                du[i * LABEL_NODES + k] =
+                    crate::eos::Eos::pressure(eos, rho, u[i * LABEL_NODES + k]) / rho;
             }
         }
         let mut u_ss = vec![0.0; u.len()];

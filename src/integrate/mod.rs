@@ -6,7 +6,7 @@
 //! viscosity term, Δt_C = C h/(c + 1.2(α c + β max μ)) (Monaghan 1992, h = H/2), and the
 //! acceleration condition √(η ε / |a|) (ε the softening).
 
-use crate::eos::{Eos, TillotsonEos};
+use crate::eos::{Eos, IsentropeTable, TillotsonEos};
 use crate::gravity::{direct, GravityTree, DEFAULT_OPENING_ANGLE};
 use crate::kernel::{Kernel, SurfaceFit};
 use crate::sph::forces::{hydro_forces, HydroInput, Viscosity};
@@ -14,6 +14,10 @@ use crate::sph::smoothing_lengths_and_densities;
 use crate::tree::{permute, Tree};
 use gi_analysis::material::MaterialTable;
 use gi_analysis::snapshot::Particles;
+
+/// ISPH tabulates isentropes up to this multiple of u_s' (granite: 3.6e8 J/kg, beyond a
+/// 20 km/s impact's ½v²); a particle heated past it stops the run with a clear error.
+pub const ISPH_LABEL_MAX_FACTOR: f64 = 20.0;
 
 /// How self-gravity is computed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,6 +34,17 @@ impl Default for Gravity {
             theta: DEFAULT_OPENING_ANGLE,
         }
     }
+}
+
+/// How the internal energy evolves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EnergyScheme {
+    /// Classic SPH: u is integrated with the full du/dt (pressure work and viscous heating).
+    Classic,
+    /// ISPH (the paper's §4): u moves along the particle's isentrope as its density changes,
+    /// and only viscous heating moves it to another isentrope; it cannot fall below the cold
+    /// curve.
+    Isph,
 }
 
 /// The physics a run includes; what is off is never computed.
@@ -52,6 +67,10 @@ pub struct Physics {
     pub courant: f64,
     /// Acceleration criterion factor η.
     pub accel_eta: f64,
+    /// Classic or entropy-conserving energy equation.
+    pub energy: EnergyScheme,
+    /// Velocity damping timescale τ (s) for relaxation runs: v ← v e^(−Δt/τ) at each kick.
+    pub damping_timescale_s: Option<f64>,
 }
 
 impl Default for Physics {
@@ -66,6 +85,8 @@ impl Default for Physics {
             neighbours: 80,
             courant: 0.3,
             accel_eta: 0.3,
+            energy: EnergyScheme::Classic,
+            damping_timescale_s: None,
         }
     }
 }
@@ -85,6 +106,8 @@ pub enum RunError {
     },
     #[error("material ID {0} of a particle is not in the material table")]
     UnknownMaterial(i32),
+    #[error("ISPH needs hydrodynamics: the scene turns hydro off")]
+    IsphWithoutHydro,
 }
 
 /// Counts of floors acting (physics, not errors, but visible).
@@ -102,6 +125,8 @@ pub struct Simulation {
     /// EOS of each particle's material, by index into `eos`.
     eos: Vec<TillotsonEos>,
     eos_index: Vec<usize>,
+    /// Isentrope tables by material (ISPH only; never built otherwise).
+    isentropes: Vec<IsentropeTable>,
     fit: SurfaceFit,
     pub acc_m_s2: Vec<[f64; 3]>,
     pub du_dt: Vec<f64>,
@@ -136,12 +161,26 @@ impl Simulation {
             .map(|id| ids.binary_search(id).expect("collected above"))
             .collect();
         let n = particles.len();
+        if physics.energy == EnergyScheme::Isph && !physics.hydro {
+            return Err(RunError::IsphWithoutHydro);
+        }
+        let isentropes = match physics.energy {
+            EnergyScheme::Isph => eos
+                .iter()
+                .map(|e| IsentropeTable::new(e, ISPH_LABEL_MAX_FACTOR * e.params().us2_j_kg))
+                .collect(),
+            EnergyScheme::Classic => Vec::new(),
+        };
+        let mut particles = particles;
+        // Labels are (re)computed from the initial state.
+        particles.isentrope_labels_j_kg = None;
         let mut sim = Simulation {
             particles,
             physics,
             time_s: 0.0,
             eos,
             eos_index,
+            isentropes,
             fit: SurfaceFit::derive(physics.kernel),
             acc_m_s2: vec![[0.0; 3]; n],
             du_dt: vec![0.0; n],
@@ -163,25 +202,28 @@ impl Simulation {
             self.reorder(&tree.order);
             tree.adopt_order();
         }
-        let p = &mut self.particles;
         // Smoothing lengths are needed by hydro, and by gravity for the softening.
         let d = smoothing_lengths_and_densities(
             &tree,
-            &p.smoothing_lengths_m,
+            &self.particles.smoothing_lengths_m,
             ph.neighbours,
-            &p.masses_kg,
+            &self.particles.masses_kg,
             ph.kernel,
             &self.fit,
         );
-        p.smoothing_lengths_m = d.h_m;
+        self.particles.smoothing_lengths_m = d.h_m;
         self.acc_m_s2 = vec![[0.0; 3]; n];
         self.du_dt = vec![0.0; n];
         if ph.hydro {
-            p.densities_kg_m3 = if ph.surface_correction {
+            self.particles.densities_kg_m3 = if ph.surface_correction {
                 d.rho_corrected_kg_m3
             } else {
                 d.rho_kg_m3
             };
+            if ph.energy == EnergyScheme::Isph {
+                self.follow_isentropes()?;
+            }
+            let p = &mut self.particles;
             let mut floors = FloorCounts::default();
             for i in 0..n {
                 let s = self.eos[self.eos_index[i]]
@@ -206,11 +248,16 @@ impl Simulation {
             });
             self.acc_m_s2 = out.acc_m_s2;
             for i in 0..n {
-                self.du_dt[i] = out.du_dt_pressure[i] + out.du_dt_viscous[i];
+                // ISPH moves u along isentropes itself; only viscous heating is integrated.
+                self.du_dt[i] = match ph.energy {
+                    EnergyScheme::Classic => out.du_dt_pressure[i] + out.du_dt_viscous[i],
+                    EnergyScheme::Isph => out.du_dt_viscous[i],
+                };
             }
             self.max_mu = out.max_mu_m_s;
         }
         if let Some(g) = ph.gravity {
+            let p = &mut self.particles;
             let soft: Vec<f64> = p
                 .smoothing_lengths_m
                 .iter()
@@ -230,6 +277,71 @@ impl Simulation {
             p.potentials_j_kg = Some(phi);
         }
         self.check_state()
+    }
+
+    /// ISPH: with labels known, puts u on each particle's isentrope at its new density;
+    /// without (the first evaluation), finds the labels of the current (ρ, u).
+    fn follow_isentropes(&mut self) -> Result<(), RunError> {
+        let p = &mut self.particles;
+        let tables = &self.isentropes;
+        let idx = &self.eos_index;
+        let result: Result<Vec<f64>, usize> = match &p.isentrope_labels_j_kg {
+            Some(labels) => (0..p.len())
+                .map(|i| {
+                    tables[idx[i]]
+                        .energy(p.densities_kg_m3[i], labels[i])
+                        .ok_or(i)
+                })
+                .collect(),
+            None => (0..p.len())
+                .map(|i| {
+                    tables[idx[i]]
+                        .label(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
+                        .ok_or(i)
+                })
+                .collect(),
+        };
+        let values = result.map_err(|i| self.bad_state(i, "a state outside its isentrope table (below the cold curve, or heated past the table's largest label)"))?;
+        let p = &mut self.particles;
+        if p.isentrope_labels_j_kg.is_some() {
+            p.internal_energies_j_kg = values;
+        } else {
+            p.isentrope_labels_j_kg = Some(values);
+        }
+        Ok(())
+    }
+
+    /// ISPH: after a kick changed u (viscous heating), the particle sits on a new isentrope.
+    fn relabel(&mut self) -> Result<(), RunError> {
+        let p = &self.particles;
+        let labels: Result<Vec<f64>, usize> = (0..p.len())
+            .map(|i| {
+                self.isentropes[self.eos_index[i]]
+                    .label(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
+                    .ok_or(i)
+            })
+            .collect();
+        let labels = labels.map_err(|i| {
+            self.bad_state(
+                i,
+                "a state outside its isentrope table after viscous heating",
+            )
+        })?;
+        self.particles.isentrope_labels_j_kg = Some(labels);
+        Ok(())
+    }
+
+    fn bad_state(&self, i: usize, what: &str) -> RunError {
+        let p = &self.particles;
+        RunError::BadState {
+            id: p.ids[i],
+            index: i,
+            what: what.into(),
+            x: p.positions_m[i],
+            v: p.velocities_m_s[i],
+            u: p.internal_energies_j_kg[i],
+            rho: p.densities_kg_m3[i],
+        }
     }
 
     /// Puts every per-particle array in the tree's Morton order, so neighbour and gravity walks
@@ -317,19 +429,27 @@ impl Simulation {
         dt
     }
 
-    fn kick(&mut self, dt: f64) {
+    fn kick(&mut self, dt: f64) -> Result<(), RunError> {
+        let damp = self
+            .physics
+            .damping_timescale_s
+            .map_or(1.0, |tau| (-dt / tau).exp());
         let p = &mut self.particles;
         for i in 0..p.len() {
             for k in 0..3 {
-                p.velocities_m_s[i][k] += self.acc_m_s2[i][k] * dt;
+                p.velocities_m_s[i][k] = (p.velocities_m_s[i][k] + self.acc_m_s2[i][k] * dt) * damp;
             }
             p.internal_energies_j_kg[i] += self.du_dt[i] * dt;
         }
+        if self.physics.energy == EnergyScheme::Isph && self.du_dt.iter().any(|&d| d != 0.0) {
+            self.relabel()?;
+        }
+        Ok(())
     }
 
     /// One KDK step of length `dt` (s).
     pub fn step(&mut self, dt: f64) -> Result<(), RunError> {
-        self.kick(0.5 * dt);
+        self.kick(0.5 * dt)?;
         let p = &mut self.particles;
         for i in 0..p.len() {
             for k in 0..3 {
@@ -337,7 +457,7 @@ impl Simulation {
             }
         }
         self.compute_forces()?;
-        self.kick(0.5 * dt);
+        self.kick(0.5 * dt)?;
         self.time_s += dt;
         self.check_state()
     }

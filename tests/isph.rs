@@ -1,0 +1,104 @@
+//! ISPH in a purely adiabatic expansion (no viscosity, no gravity): every particle's u stays
+//! on the isentrope through its initial state to the table's interpolation error and never
+//! falls below the cold curve; classic SPH, integrating du/dt, wanders off (the paper's
+//! Fig. 8).
+
+use gi::eos::{integrate_isentrope, Eos, MaterialTable, TillotsonEos};
+use gi::integrate::{EnergyScheme, Physics, Simulation};
+use gi_analysis::snapshot::Particles;
+use std::collections::HashMap;
+
+/// A compressed, warm granite ball on a cubic lattice, expanding homologously.
+fn expanding_ball(eos: &TillotsonEos) -> Particles {
+    let (radius, spacing) = (1.0e6, 1.0e5);
+    let rho = 1.3 * eos.params().rho0_kg_m3;
+    let u = eos.cold_energy(rho) + eos.params().cv_j_kg_k * 1000.0;
+    let k = (radius / spacing) as i64;
+    let mut x = Vec::new();
+    for i in -k..=k {
+        for j in -k..=k {
+            for l in -k..=k {
+                let p = [i as f64 * spacing, j as f64 * spacing, l as f64 * spacing];
+                if (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() <= radius {
+                    x.push(p);
+                }
+            }
+        }
+    }
+    let n = x.len();
+    Particles {
+        velocities_m_s: x
+            .iter()
+            .map(|p| [0, 1, 2].map(|c| 300.0 * p[c] / radius))
+            .collect(),
+        positions_m: x,
+        masses_kg: vec![rho * spacing.powi(3); n],
+        internal_energies_j_kg: vec![u; n],
+        densities_kg_m3: vec![rho; n],
+        pressures_pa: vec![0.0; n],
+        smoothing_lengths_m: vec![3.0 * spacing; n],
+        ids: (0..n as u64).collect(),
+        material_ids: vec![eos.params().id; n],
+        temperatures_k: None,
+        potentials_j_kg: None,
+        isentrope_labels_j_kg: None,
+    }
+}
+
+/// Largest |u − u_isentrope(ρ)| / u over particles at `t_end_s`, with u_isentrope through
+/// each particle's initial (ρ, u); and whether any u fell below the cold curve.
+fn run(energy: EnergyScheme, t_end_s: f64) -> (f64, bool) {
+    let table = MaterialTable::builtin();
+    let eos = TillotsonEos::new(table.by_name("granite").unwrap().clone());
+    let physics = Physics {
+        gravity: None,
+        viscosity: None,
+        energy,
+        ..Physics::default()
+    };
+    let mut sim = Simulation::new(expanding_ball(&eos), &table, physics).unwrap();
+    let start: HashMap<u64, (f64, f64)> = (0..sim.particles.len())
+        .map(|i| {
+            let p = &sim.particles;
+            (
+                p.ids[i],
+                (p.densities_kg_m3[i], p.internal_energies_j_kg[i]),
+            )
+        })
+        .collect();
+    while sim.time_s < t_end_s {
+        let dt = sim.time_step().min(t_end_s - sim.time_s);
+        sim.step(dt).unwrap();
+    }
+    let mean_rho = sim.particles.densities_kg_m3.iter().sum::<f64>() / sim.particles.len() as f64;
+    assert!(
+        mean_rho < 0.9 * 1.3 * 2700.0,
+        "the ball must have expanded (mean ρ {mean_rho})"
+    );
+    let p = &sim.particles;
+    let mut worst: f64 = 0.0;
+    let mut below = false;
+    for i in 0..p.len() {
+        let (rho0, u0) = start[&p.ids[i]];
+        let (rho, u) = (p.densities_kg_m3[i], p.internal_energies_j_kg[i]);
+        let expected = integrate_isentrope(&eos, rho0, u0, rho, 400);
+        worst = worst.max((u - expected).abs() / expected);
+        below |= u < eos.cold_energy(rho) * (1.0 - 1e-9);
+    }
+    (worst, below)
+}
+
+#[test]
+fn isph_keeps_u_on_the_isentrope_and_classic_sph_does_not() {
+    let (isph, isph_below) = run(EnergyScheme::Isph, 100.0);
+    let (classic, _) = run(EnergyScheme::Classic, 100.0);
+    println!("largest departure from the isentrope: ISPH {isph:.2e}, classic SPH {classic:.2e}");
+    assert!(!isph_below, "ISPH put a particle below the cold curve");
+    // The table's error is largest where an isentrope has a kink (the tension floor switching
+    // on below ρ0); tests/isentrope.rs bounds it there by 1e-3.
+    assert!(isph < 1e-3, "ISPH departs from the isentrope by {isph:e}");
+    assert!(
+        classic > 10.0 * isph,
+        "classic {classic:e} vs ISPH {isph:e}"
+    );
+}
