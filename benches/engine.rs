@@ -11,7 +11,7 @@ use gi::gravity::{GravityTree, DEFAULT_OPENING_ANGLE};
 use gi::ic::{generate, IcOptions, Method};
 use gi::integrate::{Physics, Simulation};
 use gi::kernel::{Kernel, SurfaceFit};
-use gi::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
+use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use gi::sph::forces::{hydro_forces, HydroInput, Viscosity};
 use gi::sph::smoothing_lengths_and_densities;
 use gi::tree::Tree;
@@ -19,29 +19,17 @@ use std::hint::black_box;
 
 fn planet_sim(n: usize) -> Simulation {
     let t = MaterialTable::builtin();
-    let spec = PlanetSpec {
-        layers: vec![LayerSpec {
-            material: t.by_name("granite").unwrap().clone(),
-            mass_fraction: 1.0,
-            thermal: Thermal::Isentropic,
-        }],
-        mass_kg: 0.997 * EARTH_MASS_KG,
-        surface: Surface::PressureTemperature {
-            pressure_pa: 1e5,
-            temperature_k: 2000.0,
-        },
-        radial_steps: 2000,
-    };
-    let profile = solve(&spec).unwrap().profile;
-    let opts = IcOptions {
-        method: Method::Ballic,
-        particles: n,
-        seed: 1,
-        central_particle: false,
-        lattice_uniform_energy: false,
-        first_id: 0,
-    };
-    Simulation::new(generate(&profile, &opts).unwrap().0, &t, Physics::default()).unwrap()
+    let granite = t.by_name("granite").unwrap().clone();
+    let profile = solve(&PlanetSpec::isentropic(
+        &[(granite, 1.0)],
+        0.997 * EARTH_MASS_KG,
+    ))
+    .unwrap()
+    .profile;
+    let particles = generate(&profile, &IcOptions::new(Method::Ballic, n))
+        .unwrap()
+        .0;
+    Simulation::new(particles, &t, Physics::default()).unwrap()
 }
 
 fn bench_engine(c: &mut Criterion) {

@@ -6,40 +6,24 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use gi::eos::MaterialTable;
 use gi::ic::{generate, IcOptions, Method};
-use gi::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
+use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use std::hint::black_box;
 
 fn spec(layers: &[(&str, f64)], mass_earth: f64) -> PlanetSpec {
     let t = MaterialTable::builtin();
-    PlanetSpec {
-        layers: layers
-            .iter()
-            .map(|(m, f)| LayerSpec {
-                material: t.by_name(m).unwrap().clone(),
-                mass_fraction: *f,
-                thermal: Thermal::Isentropic,
-            })
-            .collect(),
-        mass_kg: mass_earth * EARTH_MASS_KG,
-        surface: Surface::PressureTemperature {
-            pressure_pa: 1e5,
-            temperature_k: 2000.0,
-        },
-        radial_steps: 4000,
-    }
+    let layers: Vec<_> = layers
+        .iter()
+        .map(|(m, f)| (t.by_name(m).unwrap().clone(), *f))
+        .collect();
+    PlanetSpec::isentropic(&layers, mass_earth * EARTH_MASS_KG)
 }
 
 fn build(spec: &PlanetSpec, n: usize) -> usize {
     let planet = solve(spec).unwrap();
-    let opts = IcOptions {
-        method: Method::Ballic,
-        particles: n,
-        seed: 1,
-        central_particle: false,
-        lattice_uniform_energy: false,
-        first_id: 0,
-    };
-    generate(&planet.profile, &opts).unwrap().0.len()
+    generate(&planet.profile, &IcOptions::new(Method::Ballic, n))
+        .unwrap()
+        .0
+        .len()
 }
 
 fn bench_planet(c: &mut Criterion) {

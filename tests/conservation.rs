@@ -5,32 +5,16 @@
 use gi::eos::MaterialTable;
 use gi::ic::{generate, IcOptions, Method};
 use gi::integrate::{Gravity, Physics, Simulation};
-use gi::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
+use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use gi_analysis::snapshot::Particles;
 
 fn granite_planet(n: usize) -> Particles {
-    let t = MaterialTable::builtin();
-    let spec = PlanetSpec {
-        layers: vec![LayerSpec {
-            material: t.by_name("granite").unwrap().clone(),
-            mass_fraction: 1.0,
-            thermal: Thermal::Isentropic,
-        }],
-        mass_kg: 0.997 * EARTH_MASS_KG,
-        surface: Surface::PressureTemperature {
-            pressure_pa: 1e5,
-            temperature_k: 2000.0,
-        },
-        radial_steps: 2000,
-    };
+    let granite = MaterialTable::builtin().by_name("granite").unwrap().clone();
+    let spec = PlanetSpec::isentropic(&[(granite, 1.0)], 0.997 * EARTH_MASS_KG);
     let profile = solve(&spec).unwrap().profile;
     let opts = IcOptions {
-        method: Method::Ballic,
-        particles: n,
         seed: 5,
-        central_particle: false,
-        lattice_uniform_energy: false,
-        first_id: 0,
+        ..IcOptions::new(Method::Ballic, n)
     };
     generate(&profile, &opts).unwrap().0
 }

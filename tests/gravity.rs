@@ -4,40 +4,22 @@
 use gi::eos::MaterialTable;
 use gi::gravity::{direct, GravityTree, DEFAULT_OPENING_ANGLE};
 use gi::ic::{generate, IcOptions, Method};
-use gi::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
+use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use gi::tree::Tree;
 use gi_analysis::snapshot::Particles;
 
 fn planet(n: usize) -> Particles {
     let t = MaterialTable::builtin();
-    let spec = PlanetSpec {
-        layers: vec![
-            LayerSpec {
-                material: t.by_name("iron").unwrap().clone(),
-                mass_fraction: 0.3,
-                thermal: Thermal::Isentropic,
-            },
-            LayerSpec {
-                material: t.by_name("granite").unwrap().clone(),
-                mass_fraction: 0.7,
-                thermal: Thermal::Isentropic,
-            },
-        ],
-        mass_kg: EARTH_MASS_KG,
-        surface: Surface::PressureTemperature {
-            pressure_pa: 1e5,
-            temperature_k: 2000.0,
-        },
-        radial_steps: 2000,
-    };
-    let profile = solve(&spec).unwrap().profile;
+    let layers = [
+        (t.by_name("iron").unwrap().clone(), 0.3),
+        (t.by_name("granite").unwrap().clone(), 0.7),
+    ];
+    let profile = solve(&PlanetSpec::isentropic(&layers, EARTH_MASS_KG))
+        .unwrap()
+        .profile;
     let opts = IcOptions {
-        method: Method::Ballic,
-        particles: n,
         seed: 3,
-        central_particle: false,
-        lattice_uniform_energy: false,
-        first_id: 0,
+        ..IcOptions::new(Method::Ballic, n)
     };
     generate(&profile, &opts).unwrap().0
 }

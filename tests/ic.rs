@@ -3,39 +3,22 @@
 
 use gi::eos::MaterialTable;
 use gi::ic::{generate, IcOptions, Method};
-use gi::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
+use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use gi_analysis::profile::RadialProfile;
 
 fn profile(layers: &[(&str, f64)]) -> RadialProfile {
     let table = MaterialTable::builtin();
-    let spec = PlanetSpec {
-        layers: layers
-            .iter()
-            .map(|(m, f)| LayerSpec {
-                material: table.by_name(m).unwrap().clone(),
-                mass_fraction: *f,
-                thermal: Thermal::Isentropic,
-            })
-            .collect(),
-        mass_kg: 0.997 * EARTH_MASS_KG,
-        surface: Surface::PressureTemperature {
-            pressure_pa: 1e5,
-            temperature_k: 2000.0,
-        },
-        radial_steps: 4000,
-    };
-    solve(&spec).unwrap().profile
+    let layers: Vec<_> = layers
+        .iter()
+        .map(|(m, f)| (table.by_name(m).unwrap().clone(), *f))
+        .collect();
+    solve(&PlanetSpec::isentropic(&layers, 0.997 * EARTH_MASS_KG))
+        .unwrap()
+        .profile
 }
 
 fn opts(method: Method, n: usize) -> IcOptions {
-    IcOptions {
-        method,
-        particles: n,
-        seed: 1,
-        central_particle: false,
-        lattice_uniform_energy: false,
-        first_id: 0,
-    }
+    IcOptions::new(method, n)
 }
 
 #[test]

@@ -57,6 +57,21 @@ pub struct IcOptions {
     pub first_id: u64,
 }
 
+impl IcOptions {
+    /// `particles` placed by `method`, seed 1, no central particle, u from the profile, IDs
+    /// from 0.
+    pub fn new(method: Method, particles: usize) -> Self {
+        IcOptions {
+            method,
+            particles,
+            seed: 1,
+            central_particle: false,
+            lattice_uniform_energy: false,
+            first_id: 0,
+        }
+    }
+}
+
 /// One shell: its radius, HEALPix resolution and material.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shell {

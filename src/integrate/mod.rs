@@ -282,37 +282,25 @@ impl Simulation {
     /// ISPH: with labels known, puts u on each particle's isentrope at its new density;
     /// without (the first evaluation), finds the labels of the current (ρ, u).
     fn follow_isentropes(&mut self) -> Result<(), RunError> {
-        let p = &mut self.particles;
-        let tables = &self.isentropes;
-        let idx = &self.eos_index;
-        let result: Result<Vec<f64>, usize> = match &p.isentrope_labels_j_kg {
-            Some(labels) => (0..p.len())
-                .map(|i| {
-                    tables[idx[i]]
-                        .energy(p.densities_kg_m3[i], labels[i])
-                        .ok_or(i)
-                })
-                .collect(),
-            None => (0..p.len())
-                .map(|i| {
-                    tables[idx[i]]
-                        .label(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
-                        .ok_or(i)
-                })
-                .collect(),
+        let Some(labels) = &self.particles.isentrope_labels_j_kg else {
+            return self.relabel("a state outside its isentrope table (below the cold curve, or hotter than its largest label)");
         };
-        let values = result.map_err(|i| self.bad_state(i, "a state outside its isentrope table (below the cold curve, or heated past the table's largest label)"))?;
-        let p = &mut self.particles;
-        if p.isentrope_labels_j_kg.is_some() {
-            p.internal_energies_j_kg = values;
-        } else {
-            p.isentrope_labels_j_kg = Some(values);
-        }
+        let p = &self.particles;
+        let u: Result<Vec<f64>, usize> = (0..p.len())
+            .map(|i| {
+                self.isentropes[self.eos_index[i]]
+                    .energy(p.densities_kg_m3[i], labels[i])
+                    .ok_or(i)
+            })
+            .collect();
+        self.particles.internal_energies_j_kg =
+            u.map_err(|i| self.bad_state(i, "a density outside its isentrope table"))?;
         Ok(())
     }
 
-    /// ISPH: after a kick changed u (viscous heating), the particle sits on a new isentrope.
-    fn relabel(&mut self) -> Result<(), RunError> {
+    /// ISPH: the label of every particle's current (ρ, u), e.g. after viscous heating moved
+    /// it to another isentrope.
+    fn relabel(&mut self, failure: &str) -> Result<(), RunError> {
         let p = &self.particles;
         let labels: Result<Vec<f64>, usize> = (0..p.len())
             .map(|i| {
@@ -321,12 +309,7 @@ impl Simulation {
                     .ok_or(i)
             })
             .collect();
-        let labels = labels.map_err(|i| {
-            self.bad_state(
-                i,
-                "a state outside its isentrope table after viscous heating",
-            )
-        })?;
+        let labels = labels.map_err(|i| self.bad_state(i, failure))?;
         self.particles.isentrope_labels_j_kg = Some(labels);
         Ok(())
     }
@@ -393,15 +376,7 @@ impl Simulation {
                 None
             };
             if let Some(what) = what {
-                return Err(RunError::BadState {
-                    id: p.ids[i],
-                    index: i,
-                    what: what.into(),
-                    x: p.positions_m[i],
-                    v: p.velocities_m_s[i],
-                    u: p.internal_energies_j_kg[i],
-                    rho: p.densities_kg_m3[i],
-                });
+                return Err(self.bad_state(i, what));
             }
         }
         Ok(())
@@ -442,7 +417,7 @@ impl Simulation {
             p.internal_energies_j_kg[i] += self.du_dt[i] * dt;
         }
         if self.physics.energy == EnergyScheme::Isph && self.du_dt.iter().any(|&d| d != 0.0) {
-            self.relabel()?;
+            self.relabel("a state outside its isentrope table after viscous heating")?;
         }
         Ok(())
     }

@@ -72,6 +72,29 @@ pub struct PlanetSpec {
     pub radial_steps: usize,
 }
 
+impl PlanetSpec {
+    /// Isentropic layers (material, mass fraction), centre first, with the surface at 1e5 Pa
+    /// and 2000 K and 4000 radial steps: the paper's targets and impactors.
+    pub fn isentropic(layers: &[(Tillotson, f64)], mass_kg: f64) -> Self {
+        PlanetSpec {
+            layers: layers
+                .iter()
+                .map(|(material, mass_fraction)| LayerSpec {
+                    material: material.clone(),
+                    mass_fraction: *mass_fraction,
+                    thermal: Thermal::Isentropic,
+                })
+                .collect(),
+            mass_kg,
+            surface: Surface::PressureTemperature {
+                pressure_pa: 1e5,
+                temperature_k: 2000.0,
+            },
+            radial_steps: 4000,
+        }
+    }
+}
+
 /// A solved planet.
 #[derive(Debug, Clone)]
 pub struct Planet {
