@@ -76,7 +76,7 @@ pub fn balsara_factors(inp: &HydroInput) -> Vec<f64> {
         inp.tree,
         |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
         None,
-        |i, cands| {
+        |i, cands, _| {
             let hi = inp.h_m[i];
             let (mut div, mut curl) = (0.0, [0.0; 3]);
             for &j in cands {
@@ -114,7 +114,7 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
         inp.tree,
         |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
         Some(&node_h),
-        |i, cands| {
+        |i, cands, _| {
             let hi = inp.h_m[i];
             let pi_rho2 = inp.p_pa[i] / (inp.rho_kg_m3[i] * inp.rho_kg_m3[i]);
             let (mut a, mut du_p, mut du_v, mut max_mu) = ([0.0; 3], 0.0, 0.0, 0.0f64);

@@ -29,20 +29,30 @@ pub(crate) fn per_leaf<T: Send>(
     tree: &Tree,
     leaf_reach: impl Fn(std::ops::Range<usize>) -> f64 + Sync,
     node_reach: Option<&[f64]>,
-    per_particle: impl Fn(usize, &[usize]) -> T + Sync,
+    per_particle: impl Fn(usize, &[usize], &mut Scratch) -> T + Sync,
 ) -> Vec<T> {
     let leaves = tree.leaf_nodes();
     let chunks: Vec<Vec<T>> = leaves
         .par_iter()
-        .map_init(Vec::new, |cands, &leaf| {
-            let node = &tree.nodes[leaf];
-            tree.near_leaf(leaf, leaf_reach(node.start..node.end), node_reach, cands);
-            (node.start..node.end)
-                .map(|i| per_particle(i, cands))
-                .collect()
-        })
+        .map_init(
+            || (Vec::new(), Scratch::default()),
+            |(cands, scratch), &leaf| {
+                let node = &tree.nodes[leaf];
+                tree.near_leaf(leaf, leaf_reach(node.start..node.end), node_reach, cands);
+                (node.start..node.end)
+                    .map(|i| per_particle(i, cands, scratch))
+                    .collect()
+            },
+        )
         .collect();
     chunks.into_iter().flatten().collect()
+}
+
+/// Per-thread buffers a per-particle computation may reuse instead of allocating.
+#[derive(Default)]
+pub(crate) struct Scratch {
+    pub a: Vec<f64>,
+    pub b: Vec<f64>,
 }
 
 /// The support radius of particle at `x` holding exactly `neighbours` particles (itself
@@ -104,24 +114,28 @@ pub fn smoothing_lengths_and_densities(
         tree,
         |range| 1.1 * guess_m[range].iter().copied().fold(0.0, f64::max),
         None,
-        |i, cands| {
+        |i, cands, scratch| {
             let reach = 1.1 * guess_m[i];
-            let mut d2: Vec<f64> = cands.iter().map(|&j| dist2(&x[i], &x[j])).collect();
-            let h = midway(&mut d2.clone(), neighbours, reach);
-            let (h, from) = match h {
+            let Scratch { a: d2, b: work } = scratch;
+            d2.clear();
+            d2.extend(cands.iter().map(|&j| dist2(&x[i], &x[j])));
+            work.clear();
+            work.extend_from_slice(d2);
+            let (h, from) = match midway(work, neighbours, reach) {
                 Some(h) => (h, None),
                 // Too few candidates: search this particle alone, wider.
                 None => {
                     let h = support_radius(tree, &x[i], neighbours, 1.5 * reach);
                     let mut far = Vec::new();
                     tree.for_each_within(&x[i], h, |j, _| far.push(j));
-                    d2 = far.iter().map(|&j| dist2(&x[i], &x[j])).collect();
+                    d2.clear();
+                    d2.extend(far.iter().map(|&j| dist2(&x[i], &x[j])));
                     (h, Some(far))
                 }
             };
             let list = from.as_deref().unwrap_or(cands);
             let (mut rho, mut f) = (0.0, [0.0; 3]);
-            for (&j, &q2) in list.iter().zip(&d2) {
+            for (&j, &q2) in list.iter().zip(d2.iter()) {
                 if q2 < h * h {
                     let w = masses_kg[j] * kernel.w(q2.sqrt(), h);
                     rho += w;
