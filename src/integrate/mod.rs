@@ -47,13 +47,32 @@ pub enum EnergyScheme {
     Isph,
 }
 
+/// The gravitational softening length (support radius, m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Softening {
+    /// This fraction of each particle's kernel support H.
+    TiedToSmoothingLength(f64),
+    /// The same length (m) for every particle: a run without hydro then needs no smoothing
+    /// lengths at all.
+    Fixed(f64),
+}
+
+impl Softening {
+    fn length(self, h_m: f64) -> f64 {
+        match self {
+            Softening::TiedToSmoothingLength(f) => f * h_m,
+            Softening::Fixed(eps) => eps,
+        }
+    }
+}
+
 /// The physics a run includes; what is off is never computed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Physics {
     /// Self-gravity, or `None`.
     pub gravity: Option<Gravity>,
-    /// Softening support radius as a fraction of the kernel support H.
-    pub softening_factor: f64,
+    /// Gravitational softening (support radius of the spline softening).
+    pub softening: Softening,
     /// Pressure forces and pressure work (SPH), or none at all.
     pub hydro: bool,
     /// Artificial viscosity, or `None`.
@@ -77,7 +96,7 @@ impl Default for Physics {
     fn default() -> Self {
         Physics {
             gravity: Some(Gravity::default()),
-            softening_factor: 0.5,
+            softening: Softening::TiedToSmoothingLength(0.5),
             hydro: true,
             viscosity: Some(Viscosity::default()),
             surface_correction: true,
@@ -202,19 +221,29 @@ impl Simulation {
             self.reorder(&tree.order);
             tree.adopt_order();
         }
-        // Smoothing lengths are needed by hydro, and by gravity for the softening.
-        let d = smoothing_lengths_and_densities(
-            &tree,
-            &self.particles.smoothing_lengths_m,
-            ph.neighbours,
-            &self.particles.masses_kg,
-            ph.kernel,
-            &self.fit,
-        );
-        self.particles.smoothing_lengths_m = d.h_m;
         self.acc_m_s2 = vec![[0.0; 3]; n];
         self.du_dt = vec![0.0; n];
-        if ph.hydro {
+        // Smoothing lengths are needed by hydro, and by gravity softened with them; a run
+        // with neither makes no pass over the neighbours.
+        let needs_h = ph.hydro
+            || matches!(
+                (ph.gravity, ph.softening),
+                (Some(_), Softening::TiedToSmoothingLength(_))
+            );
+        let mut d = needs_h.then(|| {
+            smoothing_lengths_and_densities(
+                &tree,
+                &self.particles.smoothing_lengths_m,
+                ph.neighbours,
+                &self.particles.masses_kg,
+                ph.kernel,
+                &self.fit,
+            )
+        });
+        if let Some(d) = &mut d {
+            self.particles.smoothing_lengths_m = std::mem::take(&mut d.h_m);
+        }
+        if let (true, Some(d)) = (ph.hydro, d) {
             self.particles.densities_kg_m3 = if ph.surface_correction {
                 d.rho_corrected_kg_m3
             } else {
@@ -261,7 +290,7 @@ impl Simulation {
             let soft: Vec<f64> = p
                 .smoothing_lengths_m
                 .iter()
-                .map(|h| ph.softening_factor * h)
+                .map(|&h| ph.softening.length(h))
                 .collect();
             let (a, phi) = match g {
                 Gravity::Tree { theta } => {
@@ -397,7 +426,7 @@ impl Simulation {
             }
             let a = norm(self.acc_m_s2[i]);
             if a > 0.0 {
-                let eps = ph.softening_factor * p.smoothing_lengths_m[i];
+                let eps = ph.softening.length(p.smoothing_lengths_m[i]);
                 dt = dt.min((ph.accel_eta * eps / a).sqrt());
             }
         }

@@ -1,0 +1,92 @@
+//! Effects are runtime choices, and an effect that is off is not computed: a gravity-only
+//! two-body orbit needs no smoothing lengths, and with everything off particles coast.
+
+use gi::eos::MaterialTable;
+use gi::integrate::{Gravity, Physics, Simulation, Softening};
+use gi::planet::G;
+use gi_analysis::snapshot::Particles;
+
+fn two_particles(separation_m: f64, mass_kg: f64) -> Particles {
+    // A circular orbit about the centre of mass.
+    let v = (G * mass_kg / (2.0 * separation_m)).sqrt();
+    let half = 0.5 * separation_m;
+    Particles {
+        positions_m: vec![[-half, 0.0, 0.0], [half, 0.0, 0.0]],
+        velocities_m_s: vec![[0.0, -v, 0.0], [0.0, v, 0.0]],
+        masses_kg: vec![mass_kg; 2],
+        internal_energies_j_kg: vec![0.0; 2],
+        densities_kg_m3: vec![2700.0; 2],
+        pressures_pa: vec![0.0; 2],
+        smoothing_lengths_m: vec![123.0; 2],
+        ids: vec![1, 2],
+        material_ids: vec![101; 2],
+        temperatures_k: None,
+        potentials_j_kg: None,
+        isentrope_labels_j_kg: None,
+    }
+}
+
+#[test]
+fn gravity_only_orbit_keeps_its_radius_and_skips_hydro() {
+    let (a, m) = (1e7, 1e24);
+    let physics = Physics {
+        gravity: Some(Gravity::Direct),
+        softening: Softening::Fixed(1e4),
+        hydro: false,
+        viscosity: None,
+        accel_eta: 0.01,
+        ..Physics::default()
+    };
+    let mut sim = Simulation::new(two_particles(a, m), &MaterialTable::builtin(), physics).unwrap();
+    let period = 2.0 * std::f64::consts::PI * (a.powi(3) / (2.0 * G * m)).sqrt();
+    let e0 = {
+        let (k, _, p) = sim.energies();
+        k + p
+    };
+    while sim.time_s < period {
+        let dt = sim.time_step().min(period - sim.time_s);
+        sim.step(dt).unwrap();
+    }
+    let x = &sim.particles.positions_m;
+    let sep = ((x[0][0] - x[1][0]).powi(2) + (x[0][1] - x[1][1]).powi(2)).sqrt();
+    assert!(
+        (sep / a - 1.0).abs() < 1e-4,
+        "separation after one period {sep:e}"
+    );
+    // Back where it started after one period (leapfrog phase error only).
+    let back = ((x[1][0] - 0.5 * a).powi(2) + x[1][1].powi(2)).sqrt() / a;
+    assert!(
+        back < 1e-2,
+        "particle 2 is {back:e} of the separation from its start"
+    );
+    let (k, _, p) = sim.energies();
+    assert!(((k + p) / e0 - 1.0).abs() < 1e-6);
+    // No hydro and a fixed softening: smoothing lengths and densities were never touched.
+    assert_eq!(sim.particles.smoothing_lengths_m, vec![123.0; 2]);
+    assert_eq!(sim.particles.densities_kg_m3, vec![2700.0; 2]);
+}
+
+#[test]
+fn with_every_effect_off_particles_coast() {
+    let physics = Physics {
+        gravity: None,
+        hydro: false,
+        viscosity: None,
+        ..Physics::default()
+    };
+    let p0 = two_particles(1e7, 1e24);
+    let mut sim = Simulation::new(p0.clone(), &MaterialTable::builtin(), physics).unwrap();
+    assert_eq!(sim.time_step(), f64::INFINITY, "nothing limits the step");
+    sim.step(100.0).unwrap();
+    for i in 0..2 {
+        let id = sim.particles.ids[i] as usize - 1;
+        for k in 0..3 {
+            let expected = p0.positions_m[id][k] + 100.0 * p0.velocities_m_s[id][k];
+            assert_eq!(sim.particles.positions_m[i][k], expected);
+        }
+    }
+    assert!(
+        sim.particles.potentials_j_kg.is_none(),
+        "gravity off: no potentials computed"
+    );
+}
