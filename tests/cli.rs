@@ -10,6 +10,13 @@ fn gi(args: &[&str]) -> Output {
         .expect("running gi")
 }
 
+/// Runs gi, requires success, and returns its standard output.
+fn gi_stdout(args: &[&str]) -> String {
+    let o = gi(args);
+    assert!(o.status.success(), "gi {args:?}: {}", stderr(&o));
+    stdout(&o)
+}
+
 /// Runs gi, requires success, and parses its standard output as JSON.
 fn gi_json(args: &[&str]) -> serde_json::Value {
     let o = gi(args);
@@ -61,7 +68,7 @@ fn eos_json_reports_the_state_in_si() {
 
 #[test]
 fn eos_human_output_names_units() {
-    let o = gi(&[
+    let s = gi_stdout(&[
         "eos",
         "--material",
         "granite",
@@ -70,8 +77,6 @@ fn eos_human_output_names_units() {
         "--energy",
         "1e7",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let s = stdout(&o);
     for needle in ["Pa", "m/s", " K", "region       III"] {
         assert!(s.contains(needle), "missing {needle:?} in\n{s}");
     }
@@ -79,7 +84,7 @@ fn eos_human_output_names_units() {
 
 #[test]
 fn eos_csv_table_covers_the_grid_and_every_region() {
-    let o = gi(&[
+    let s = gi_stdout(&[
         "eos",
         "--material",
         "granite",
@@ -91,8 +96,6 @@ fn eos_csv_table_covers_the_grid_and_every_region() {
         "--points",
         "50",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let s = stdout(&o);
     let mut lines = s.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(header[0], "density_kg_m3");
