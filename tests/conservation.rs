@@ -120,3 +120,32 @@ fn isolated_planet_energy_drift_over_two_hours_is_small() {
     );
     assert!(drift.abs() < 1e-3, "energy drift {drift:e}");
 }
+
+#[test]
+fn block_time_steps_conserve_energy_and_span_several_rungs() {
+    let mut sim = Simulation::new(
+        granite_planet(5_000),
+        &MaterialTable::builtin(),
+        Physics::default(),
+    )
+    .unwrap();
+    let e0 = total_energy(&sim);
+    let (mut blocks, mut longest) = (0, 0.0f64);
+    while sim.time_s < 0.5 * 3600.0 {
+        let delta = sim.step_block(4).unwrap();
+        longest = longest.max(delta);
+        blocks += 1;
+    }
+    let drift = (total_energy(&sim) - e0) / e0.abs();
+    println!("{blocks} block steps (longest {longest:.1} s) to {:.0} s: relative energy drift {drift:.3e}", sim.time_s);
+    assert!(
+        drift.abs() < 1e-3,
+        "energy drift with block steps {drift:e}"
+    );
+    // The planet's time steps differ by more than a factor two, so blocks hold several rungs.
+    assert!(
+        longest > 2.0 * sim.time_step(),
+        "block {longest} vs smallest step {}",
+        sim.time_step()
+    );
+}

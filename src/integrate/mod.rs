@@ -411,35 +411,43 @@ impl Simulation {
         Ok(())
     }
 
-    /// The global time step (s).
-    pub fn time_step(&self) -> f64 {
+    /// The time step particle `i` allows (s).
+    fn particle_time_step(&self, i: usize) -> f64 {
         let ph = self.physics;
         let p = &self.particles;
         let mut dt = f64::INFINITY;
-        for i in 0..p.len() {
+        if ph.hydro {
             let h = 0.5 * p.smoothing_lengths_m[i];
-            if ph.hydro {
-                let c = self.sound_speed_m_s[i];
-                let (alpha, beta) = ph.viscosity.map_or((0.0, 0.0), |v| (v.alpha, v.beta));
-                let signal = c + 1.2 * (alpha * c + beta * self.max_mu[i]);
-                dt = dt.min(ph.courant * h / signal);
-            }
-            let a = norm(self.acc_m_s2[i]);
-            if a > 0.0 {
-                let eps = ph.softening.length(p.smoothing_lengths_m[i]);
-                dt = dt.min((ph.accel_eta * eps / a).sqrt());
-            }
+            let c = self.sound_speed_m_s[i];
+            let (alpha, beta) = ph.viscosity.map_or((0.0, 0.0), |v| (v.alpha, v.beta));
+            let signal = c + 1.2 * (alpha * c + beta * self.max_mu[i]);
+            dt = dt.min(ph.courant * h / signal);
+        }
+        let a = norm(self.acc_m_s2[i]);
+        if a > 0.0 {
+            let eps = ph.softening.length(p.smoothing_lengths_m[i]);
+            dt = dt.min((ph.accel_eta * eps / a).sqrt());
         }
         dt
     }
 
-    fn kick(&mut self, dt: f64) -> Result<(), RunError> {
-        let damp = self
-            .physics
-            .damping_timescale_s
-            .map_or(1.0, |tau| (-dt / tau).exp());
+    /// The global time step (s): the smallest any particle allows.
+    pub fn time_step(&self) -> f64 {
+        (0..self.particles.len())
+            .map(|i| self.particle_time_step(i))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Kicks particle i by `dt(i)` (s; 0 leaves it alone).
+    fn kick(&mut self, dt: impl Fn(usize) -> f64) -> Result<(), RunError> {
+        let tau = self.physics.damping_timescale_s;
         let p = &mut self.particles;
         for i in 0..p.len() {
+            let dt = dt(i);
+            if dt == 0.0 {
+                continue;
+            }
+            let damp = tau.map_or(1.0, |tau| (-dt / tau).exp());
             for k in 0..3 {
                 p.velocities_m_s[i][k] = (p.velocities_m_s[i][k] + self.acc_m_s2[i][k] * dt) * damp;
             }
@@ -451,19 +459,79 @@ impl Simulation {
         Ok(())
     }
 
-    /// One KDK step of length `dt` (s).
-    pub fn step(&mut self, dt: f64) -> Result<(), RunError> {
-        self.kick(0.5 * dt)?;
+    fn drift(&mut self, dt: f64) {
         let p = &mut self.particles;
-        for i in 0..p.len() {
+        for (x, v) in p.positions_m.iter_mut().zip(&p.velocities_m_s) {
             for k in 0..3 {
-                p.positions_m[i][k] += p.velocities_m_s[i][k] * dt;
+                x[k] += v[k] * dt;
             }
         }
+    }
+
+    /// One KDK step of length `dt` (s).
+    pub fn step(&mut self, dt: f64) -> Result<(), RunError> {
+        self.kick(|_| 0.5 * dt)?;
+        self.drift(dt);
         self.compute_forces()?;
-        self.kick(0.5 * dt)?;
+        self.kick(|_| 0.5 * dt)?;
         self.time_s += dt;
         self.check_state()
+    }
+
+    /// One step of hierarchical block time steps (powers of two): the step Δ = δ 2^K, with δ
+    /// the smallest particle time step and K ≤ `max_rungs` (and K as small as the spread of
+    /// time steps allows), is cut into 2^K substeps of δ. Particle i is put on rung k_i, the
+    /// smallest with Δ/2^(k_i) within its own time step; all particles drift together each
+    /// substep, and each kicks only at the start and end of its own steps (KDK per rung), with
+    /// the acceleration of that moment. Rungs are reassigned at the next block step.
+    /// Returns Δ (s). Forces are still evaluated for every particle at every substep;
+    /// evaluating only the active ones is what makes block steps cheaper, and is next.
+    pub fn step_block(&mut self, max_rungs: u32) -> Result<f64, RunError> {
+        let n = self.particles.len();
+        let dts: Vec<f64> = (0..n).map(|i| self.particle_time_step(i)).collect();
+        let dt_min = dts.iter().copied().fold(f64::INFINITY, f64::min);
+        let dt_max = dts.iter().copied().fold(0.0, f64::max);
+        let k_max = ((dt_max / dt_min).log2().floor().max(0.0) as u32).min(max_rungs);
+        let substeps = 1u64 << k_max;
+        let delta = dt_min * substeps as f64;
+        // Rungs travel with the particles through the reordering in `compute_forces`: keep
+        // them by ID.
+        let rung_of: std::collections::HashMap<u64, u32> = (0..n)
+            .map(|i| {
+                let k = (delta / dts[i]).log2().ceil().clamp(0.0, k_max as f64) as u32;
+                (self.particles.ids[i], k)
+            })
+            .collect();
+        let step_of = |rung: u32| delta / (1u64 << rung) as f64;
+        let rung = |sim: &Simulation, i: usize| rung_of[&sim.particles.ids[i]];
+        let half: Vec<f64> = (0..n).map(|i| 0.5 * step_of(rung(self, i))).collect();
+        self.kick(|i| half[i])?;
+        for s in 1..=substeps {
+            self.drift(dt_min);
+            self.compute_forces()?;
+            // Particles whose step ends now: closing half kick, and (before the block's end)
+            // the opening half kick of their next step.
+            let ends: Vec<f64> = (0..self.particles.len())
+                .map(|i| {
+                    let k = rung(self, i);
+                    let period = substeps >> k;
+                    if s % period == 0 {
+                        let h = 0.5 * step_of(k);
+                        if s == substeps {
+                            h
+                        } else {
+                            2.0 * h
+                        }
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            self.kick(|i| ends[i])?;
+        }
+        self.time_s += delta;
+        self.check_state()?;
+        Ok(delta)
     }
 
     /// Kinetic, internal and potential energy (J).
