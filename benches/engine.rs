@@ -71,6 +71,7 @@ fn bench_engine(c: &mut Criterion) {
                                 &p.masses_kg,
                                 Kernel::WendlandC2,
                                 &fit,
+                                None,
                             )
                         })
                     })
@@ -89,6 +90,7 @@ fn bench_engine(c: &mut Criterion) {
                             c_m_s: &c_s,
                             kernel: Kernel::WendlandC2,
                             viscosity: Some(Viscosity::default()),
+                            active: None,
                         })
                     })
                 })
@@ -98,7 +100,7 @@ fn bench_engine(c: &mut Criterion) {
                 b.iter(|| {
                     pool.install(|| {
                         GravityTree::new(&tree, &p.masses_kg, &soft)
-                            .accelerations(DEFAULT_OPENING_ANGLE)
+                            .accelerations(DEFAULT_OPENING_ANGLE, None)
                     })
                 })
             });

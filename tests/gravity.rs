@@ -46,7 +46,7 @@ fn tree_gravity_matches_direct_summation_and_improves_as_theta_falls() {
     let g = GravityTree::new(&tree, &p.masses_kg, &soft);
     let mut last = f64::INFINITY;
     for theta in [0.9, 0.7, 0.5, 0.3] {
-        let (a, phi) = g.accelerations(theta);
+        let (a, phi) = g.accelerations(theta, None);
         let err = rms_relative_error(&a, &a_ref);
         let phi_err = (phi
             .iter()
@@ -63,7 +63,7 @@ fn tree_gravity_matches_direct_summation_and_improves_as_theta_falls() {
         assert!(err < last, "the error must fall as θ falls");
         last = err;
     }
-    let (a, _) = g.accelerations(DEFAULT_OPENING_ANGLE);
+    let (a, _) = g.accelerations(DEFAULT_OPENING_ANGLE, None);
     let err = rms_relative_error(&a, &a_ref);
     assert!(
         err < 0.003,

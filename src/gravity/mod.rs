@@ -106,18 +106,31 @@ impl<'a> GravityTree<'a> {
     /// opening angle `theta`. The tree is walked once per leaf: a node is taken as a
     /// multipole for all the leaf's particles when it passes the opening test from the
     /// nearest point of the leaf's cell, otherwise its particles are summed directly.
-    pub fn accelerations(&self, theta: f64) -> (Vec<[f64; 3]>, Vec<f64>) {
+    /// With `active` (tree order), only those particles' fields are computed (the others
+    /// get zeros) and leaves without one are not walked.
+    pub fn accelerations(&self, theta: f64, active: Option<&[bool]>) -> (Vec<[f64; 3]>, Vec<f64>) {
         let t = self.tree;
+        let is_active = |s: usize| active.is_none_or(|a| a[t.order[s]]);
         let chunks: Vec<Vec<([f64; 3], f64)>> = t
             .leaf_nodes()
             .par_iter()
             .map_init(
                 || (Vec::new(), Vec::new()),
                 |(far, near), &leaf| {
-                    self.interaction_lists(leaf, theta, far, near);
                     let node = &t.nodes[leaf];
-                    (node.start..node.end)
-                        .map(|s| self.field_at(s, far, near))
+                    let range = node.start..node.end;
+                    if !range.clone().any(is_active) {
+                        return range.map(|_| ([0.0; 3], 0.0)).collect();
+                    }
+                    self.interaction_lists(leaf, theta, far, near);
+                    range
+                        .map(|s| {
+                            if is_active(s) {
+                                self.field_at(s, far, near)
+                            } else {
+                                ([0.0; 3], 0.0)
+                            }
+                        })
                         .collect()
                 },
             )

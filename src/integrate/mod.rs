@@ -152,6 +152,8 @@ pub struct Simulation {
     pub sound_speed_m_s: Vec<f64>,
     max_mu: Vec<f64>,
     pub floors: FloorCounts,
+    /// Each particle's block time-step rung (0 with global steps).
+    rungs: Vec<u32>,
 }
 
 fn norm(a: [f64; 3]) -> f64 {
@@ -206,6 +208,7 @@ impl Simulation {
             sound_speed_m_s: vec![0.0; n],
             max_mu: vec![0.0; n],
             floors: FloorCounts::default(),
+            rungs: vec![0; n],
         };
         sim.compute_forces()?;
         Ok(sim)
@@ -214,6 +217,13 @@ impl Simulation {
     /// Smoothing lengths, densities, EOS, hydrodynamic forces and gravity at the current
     /// positions.
     pub fn compute_forces(&mut self) -> Result<(), RunError> {
+        self.compute_forces_for(|_| true)
+    }
+
+    /// As [`Simulation::compute_forces`], for the particles whose rung satisfies `active`
+    /// only; the others keep their smoothing lengths, densities, pressures, accelerations
+    /// and heating rates. The tree is rebuilt (and the particles reordered) every time.
+    fn compute_forces_for(&mut self, active: impl Fn(u32) -> bool) -> Result<(), RunError> {
         let n = self.particles.len();
         let ph = self.physics;
         let mut tree = Tree::build(&self.particles.positions_m);
@@ -221,8 +231,9 @@ impl Simulation {
             self.reorder(&tree.order);
             tree.adopt_order();
         }
-        self.acc_m_s2 = vec![[0.0; 3]; n];
-        self.du_dt = vec![0.0; n];
+        let mask: Vec<bool> = self.rungs.iter().map(|&r| active(r)).collect();
+        let all = mask.iter().all(|&a| a);
+        let mask_opt = (!all).then_some(mask.as_slice());
         // Smoothing lengths are needed by hydro, and by gravity softened with them; a run
         // with neither makes no pass over the neighbours.
         let needs_h = ph.hydro
@@ -230,7 +241,7 @@ impl Simulation {
                 (ph.gravity, ph.softening),
                 (Some(_), Softening::TiedToSmoothingLength(_))
             );
-        let mut d = needs_h.then(|| {
+        let d = needs_h.then(|| {
             smoothing_lengths_and_densities(
                 &tree,
                 &self.particles.smoothing_lengths_m,
@@ -238,23 +249,30 @@ impl Simulation {
                 &self.particles.masses_kg,
                 ph.kernel,
                 &self.fit,
+                mask_opt,
             )
         });
-        if let Some(d) = &mut d {
-            self.particles.smoothing_lengths_m = std::mem::take(&mut d.h_m);
+        let mut acc = vec![[0.0; 3]; n];
+        if let Some(d) = &d {
+            let p = &mut self.particles;
+            for i in (0..n).filter(|&i| mask[i]) {
+                p.smoothing_lengths_m[i] = d.h_m[i];
+                if ph.hydro {
+                    p.densities_kg_m3[i] = if ph.surface_correction {
+                        d.rho_corrected_kg_m3[i]
+                    } else {
+                        d.rho_kg_m3[i]
+                    };
+                }
+            }
         }
-        if let (true, Some(d)) = (ph.hydro, d) {
-            self.particles.densities_kg_m3 = if ph.surface_correction {
-                d.rho_corrected_kg_m3
-            } else {
-                d.rho_kg_m3
-            };
+        if ph.hydro {
             if ph.energy == EnergyScheme::Isph {
                 self.follow_isentropes()?;
             }
             let p = &mut self.particles;
             let mut floors = FloorCounts::default();
-            for i in 0..n {
+            for i in (0..n).filter(|&i| mask[i]) {
                 let s = self.eos[self.eos_index[i]]
                     .state(p.densities_kg_m3[i], p.internal_energies_j_kg[i]);
                 p.pressures_pa[i] = s.pressure_pa;
@@ -274,16 +292,17 @@ impl Simulation {
                 c_m_s: &self.sound_speed_m_s,
                 kernel: ph.kernel,
                 viscosity: ph.viscosity,
+                active: mask_opt,
             });
-            self.acc_m_s2 = out.acc_m_s2;
-            for i in 0..n {
+            for i in (0..n).filter(|&i| mask[i]) {
+                acc[i] = out.acc_m_s2[i];
                 // ISPH moves u along isentropes itself; only viscous heating is integrated.
                 self.du_dt[i] = match ph.energy {
                     EnergyScheme::Classic => out.du_dt_pressure[i] + out.du_dt_viscous[i],
                     EnergyScheme::Isph => out.du_dt_viscous[i],
                 };
+                self.max_mu[i] = out.max_mu_m_s[i];
             }
-            self.max_mu = out.max_mu_m_s;
         }
         if let Some(g) = ph.gravity {
             let p = &mut self.particles;
@@ -294,16 +313,20 @@ impl Simulation {
                 .collect();
             let (a, phi) = match g {
                 Gravity::Tree { theta } => {
-                    GravityTree::new(&tree, &p.masses_kg, &soft).accelerations(theta)
+                    GravityTree::new(&tree, &p.masses_kg, &soft).accelerations(theta, mask_opt)
                 }
                 Gravity::Direct => direct(&p.positions_m, &p.masses_kg, &soft),
             };
-            for (acc, g) in self.acc_m_s2.iter_mut().zip(&a) {
-                for (ak, gk) in acc.iter_mut().zip(g) {
-                    *ak += gk;
+            let pot = p.potentials_j_kg.get_or_insert_with(|| vec![0.0; n]);
+            for i in (0..n).filter(|&i| mask[i]) {
+                for k in 0..3 {
+                    acc[i][k] += a[i][k];
                 }
+                pot[i] = phi[i];
             }
-            p.potentials_j_kg = Some(phi);
+        }
+        for i in (0..n).filter(|&i| mask[i]) {
+            self.acc_m_s2[i] = acc[i];
         }
         self.check_state()
     }
@@ -384,6 +407,7 @@ impl Simulation {
         self.du_dt = permute(&self.du_dt, order);
         self.sound_speed_m_s = permute(&self.sound_speed_m_s, order);
         self.max_mu = permute(&self.max_mu, order);
+        self.rungs = permute(&self.rungs, order);
     }
 
     /// A NaN or infinity anywhere, or a negative internal energy, stops the run.
@@ -484,8 +508,9 @@ impl Simulation {
     /// smallest with Δ/2^(k_i) within its own time step; all particles drift together each
     /// substep, and each kicks only at the start and end of its own steps (KDK per rung), with
     /// the acceleration of that moment. Rungs are reassigned at the next block step.
-    /// Returns Δ (s). Forces are still evaluated for every particle at every substep;
-    /// evaluating only the active ones is what makes block steps cheaper, and is next.
+    /// Returns Δ (s). At each substep only the particles whose step ends are evaluated
+    /// (their neighbours enter with their last state), which is what makes block steps
+    /// cheaper than global ones.
     pub fn step_block(&mut self, max_rungs: u32) -> Result<f64, RunError> {
         let n = self.particles.len();
         let dts: Vec<f64> = (0..n).map(|i| self.particle_time_step(i)).collect();
@@ -494,41 +519,31 @@ impl Simulation {
         let k_max = ((dt_max / dt_min).log2().floor().max(0.0) as u32).min(max_rungs);
         let substeps = 1u64 << k_max;
         let delta = dt_min * substeps as f64;
-        // Rungs travel with the particles through the reordering in `compute_forces`: keep
-        // them by ID.
-        let rung_of: std::collections::HashMap<u64, u32> = (0..n)
-            .map(|i| {
-                let k = (delta / dts[i]).log2().ceil().clamp(0.0, k_max as f64) as u32;
-                (self.particles.ids[i], k)
-            })
+        self.rungs = dts
+            .iter()
+            .map(|&dt| (delta / dt).log2().ceil().clamp(0.0, k_max as f64) as u32)
             .collect();
         let step_of = |rung: u32| delta / (1u64 << rung) as f64;
-        let rung = |sim: &Simulation, i: usize| rung_of[&sim.particles.ids[i]];
-        let half: Vec<f64> = (0..n).map(|i| 0.5 * step_of(rung(self, i))).collect();
+        let half: Vec<f64> = self.rungs.iter().map(|&k| 0.5 * step_of(k)).collect();
         self.kick(|i| half[i])?;
         for s in 1..=substeps {
             self.drift(dt_min);
-            self.compute_forces()?;
+            let ends_now = |k: u32| s % (substeps >> k) == 0;
+            self.compute_forces_for(ends_now)?;
             // Particles whose step ends now: closing half kick, and (before the block's end)
-            // the opening half kick of their next step.
-            let ends: Vec<f64> = (0..self.particles.len())
-                .map(|i| {
-                    let k = rung(self, i);
-                    let period = substeps >> k;
-                    if s % period == 0 {
-                        let h = 0.5 * step_of(k);
-                        if s == substeps {
-                            h
-                        } else {
-                            2.0 * h
-                        }
-                    } else {
-                        0.0
-                    }
+            // the opening half kick of their next step, with the same acceleration.
+            let kicks: Vec<f64> = self
+                .rungs
+                .iter()
+                .map(|&k| match (ends_now(k), s == substeps) {
+                    (false, _) => 0.0,
+                    (true, true) => 0.5 * step_of(k),
+                    (true, false) => step_of(k),
                 })
                 .collect();
-            self.kick(|i| ends[i])?;
+            self.kick(|i| kicks[i])?;
         }
+        self.rungs = vec![0; n];
         self.time_s += delta;
         self.check_state()?;
         Ok(delta)

@@ -45,6 +45,8 @@ pub struct HydroInput<'a> {
     pub kernel: Kernel,
     /// `None` turns artificial viscosity off.
     pub viscosity: Option<Viscosity>,
+    /// Only these particles' forces are wanted (block time steps); `None`: all.
+    pub active: Option<&'a [bool]>,
 }
 
 /// Outputs of one force evaluation.
@@ -75,6 +77,8 @@ pub fn balsara_factors(inp: &HydroInput) -> Vec<f64> {
     per_leaf(
         inp.tree,
         |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
+        None,
+        // Neighbours' switches enter Π_ij, so every particle's factor is needed.
         None,
         |i, cands, _| {
             let hi = inp.h_m[i];
@@ -114,6 +118,7 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
         inp.tree,
         |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
         Some(&node_h),
+        inp.active,
         |i, cands, _| {
             let hi = inp.h_m[i];
             let pi_rho2 = inp.p_pa[i] / (inp.rho_kg_m3[i] * inp.rho_kg_m3[i]);

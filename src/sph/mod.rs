@@ -25,22 +25,36 @@ pub struct DensityEstimate {
 /// once per leaf: `candidates` are the tree-order indices of all particles within
 /// `leaf_reach(leaf particles)` (plus `node_reach` of each visited node, when given) of the
 /// leaf's cell. Results come back in tree order. Particle arrays must be in tree order.
-pub(crate) fn per_leaf<T: Send>(
+/// With `active`, only the active particles are computed (the others get `T::default()`)
+/// and leaves without one are not walked.
+pub(crate) fn per_leaf<T: Send + Default>(
     tree: &Tree,
     leaf_reach: impl Fn(std::ops::Range<usize>) -> f64 + Sync,
     node_reach: Option<&[f64]>,
+    active: Option<&[bool]>,
     per_particle: impl Fn(usize, &[usize], &mut Scratch) -> T + Sync,
 ) -> Vec<T> {
     let leaves = tree.leaf_nodes();
+    let is_active = |i: usize| active.is_none_or(|a| a[i]);
     let chunks: Vec<Vec<T>> = leaves
         .par_iter()
         .map_init(
             || (Vec::new(), Scratch::default()),
             |(cands, scratch), &leaf| {
                 let node = &tree.nodes[leaf];
-                tree.near_leaf(leaf, leaf_reach(node.start..node.end), node_reach, cands);
-                (node.start..node.end)
-                    .map(|i| per_particle(i, cands, scratch))
+                let range = node.start..node.end;
+                if !range.clone().any(is_active) {
+                    return range.map(|_| T::default()).collect();
+                }
+                tree.near_leaf(leaf, leaf_reach(range.clone()), node_reach, cands);
+                range
+                    .map(|i| {
+                        if is_active(i) {
+                            per_particle(i, cands, scratch)
+                        } else {
+                            T::default()
+                        }
+                    })
                     .collect()
             },
         )
@@ -104,6 +118,7 @@ pub fn smoothing_lengths_and_densities(
     masses_kg: &[f64],
     kernel: Kernel,
     fit: &SurfaceFit,
+    active: Option<&[bool]>,
 ) -> Densities {
     let x = &tree.positions;
     assert!(
@@ -114,6 +129,7 @@ pub fn smoothing_lengths_and_densities(
         tree,
         |range| 1.1 * guess_m[range].iter().copied().fold(0.0, f64::max),
         None,
+        active,
         |i, cands, scratch| {
             let reach = 1.1 * guess_m[i];
             let Scratch { a: d2, b: work } = scratch;
@@ -193,6 +209,7 @@ pub fn gather_density(
         &masses,
         kernel,
         &fit,
+        None,
     );
     // Back to the caller's order.
     let back = |v: Vec<f64>| {
