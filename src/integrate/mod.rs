@@ -127,6 +127,8 @@ pub enum RunError {
     UnknownMaterial(i32),
     #[error("ISPH needs hydrodynamics: the scene turns hydro off")]
     IsphWithoutHydro,
+    #[error("nothing limits the time step (no hydro and no acceleration): block steps need one; use a fixed step")]
+    NoTimeStep,
 }
 
 /// Counts of floors acting (physics, not errors, but visible).
@@ -515,7 +517,15 @@ impl Simulation {
         let n = self.particles.len();
         let dts: Vec<f64> = (0..n).map(|i| self.particle_time_step(i)).collect();
         let dt_min = dts.iter().copied().fold(f64::INFINITY, f64::min);
-        let dt_max = dts.iter().copied().fold(0.0, f64::max);
+        if !dt_min.is_finite() {
+            return Err(RunError::NoTimeStep);
+        }
+        // Particles nothing limits ride on the longest finite step.
+        let dt_max = dts
+            .iter()
+            .copied()
+            .filter(|d| d.is_finite())
+            .fold(0.0, f64::max);
         let k_max = ((dt_max / dt_min).log2().floor().max(0.0) as u32).min(max_rungs);
         let substeps = 1u64 << k_max;
         let delta = dt_min * substeps as f64;
