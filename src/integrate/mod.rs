@@ -270,7 +270,7 @@ impl Simulation {
         }
         if ph.hydro {
             if ph.energy == EnergyScheme::Isph {
-                self.follow_isentropes()?;
+                self.follow_isentropes(&mask)?;
             }
             let p = &mut self.particles;
             let mut floors = FloorCounts::default();
@@ -335,35 +335,36 @@ impl Simulation {
 
     /// ISPH: with labels known, puts u on each particle's isentrope at its new density;
     /// without (the first evaluation), finds the labels of the current (ρ, u).
-    fn follow_isentropes(&mut self) -> Result<(), RunError> {
+    /// Only the particles in `mask` (those whose density was just recomputed) move.
+    fn follow_isentropes(&mut self, mask: &[bool]) -> Result<(), RunError> {
         let Some(labels) = &self.particles.isentrope_labels_j_kg else {
-            return self.relabel("a state outside its isentrope table (below the cold curve, or hotter than its largest label)");
+            return self.relabel(|_| true, "a state outside its isentrope table (below the cold curve, or hotter than its largest label)");
         };
         let p = &self.particles;
-        let u: Result<Vec<f64>, usize> = (0..p.len())
-            .map(|i| {
-                self.isentropes[self.eos_index[i]]
-                    .energy(p.densities_kg_m3[i], labels[i])
-                    .ok_or(i)
-            })
-            .collect();
-        self.particles.internal_energies_j_kg =
-            u.map_err(|i| self.bad_state(i, "a density outside its isentrope table"))?;
+        let mut u = p.internal_energies_j_kg.clone();
+        for i in (0..p.len()).filter(|&i| mask[i]) {
+            u[i] = self.isentropes[self.eos_index[i]]
+                .energy(p.densities_kg_m3[i], labels[i])
+                .ok_or_else(|| self.bad_state(i, "a density outside its isentrope table"))?;
+        }
+        self.particles.internal_energies_j_kg = u;
         Ok(())
     }
 
-    /// ISPH: the label of every particle's current (ρ, u), e.g. after viscous heating moved
-    /// it to another isentrope.
-    fn relabel(&mut self, failure: &str) -> Result<(), RunError> {
+    /// ISPH: the label of the current (ρ, u) of each particle `which` selects, e.g. after
+    /// viscous heating moved it to another isentrope; the others keep theirs (with no labels
+    /// yet, every particle must be selected).
+    fn relabel(&mut self, which: impl Fn(usize) -> bool, failure: &str) -> Result<(), RunError> {
         let p = &self.particles;
-        let labels: Result<Vec<f64>, usize> = (0..p.len())
-            .map(|i| {
-                self.isentropes[self.eos_index[i]]
-                    .label(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
-                    .ok_or(i)
-            })
-            .collect();
-        let labels = labels.map_err(|i| self.bad_state(i, failure))?;
+        let mut labels = p
+            .isentrope_labels_j_kg
+            .clone()
+            .unwrap_or_else(|| vec![f64::NAN; p.len()]);
+        for i in (0..p.len()).filter(|&i| which(i)) {
+            labels[i] = self.isentropes[self.eos_index[i]]
+                .label(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
+                .ok_or_else(|| self.bad_state(i, failure))?;
+        }
         self.particles.isentrope_labels_j_kg = Some(labels);
         Ok(())
     }
@@ -479,8 +480,17 @@ impl Simulation {
             }
             p.internal_energies_j_kg[i] += self.du_dt[i] * dt;
         }
-        if self.physics.energy == EnergyScheme::Isph && self.du_dt.iter().any(|&d| d != 0.0) {
-            self.relabel("a state outside its isentrope table after viscous heating")?;
+        if self.physics.energy == EnergyScheme::Isph {
+            // Only particles viscous heating just moved need a new label.
+            let moved: Vec<bool> = (0..self.du_dt.len())
+                .map(|i| dt(i) != 0.0 && self.du_dt[i] != 0.0)
+                .collect();
+            if moved.contains(&true) {
+                self.relabel(
+                    |i| moved[i],
+                    "a state outside its isentrope table after viscous heating",
+                )?;
+            }
         }
         Ok(())
     }
