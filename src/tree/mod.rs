@@ -55,6 +55,8 @@ pub struct Tree {
     pub order: Vec<usize>,
     /// Positions in Morton order (m), for cache-friendly walks.
     pub positions: Vec<[f64; 3]>,
+    /// Leaf node indices in Morton order, found once at build for every walk to share.
+    leaves: Vec<usize>,
 }
 
 /// Spreads the low 21 bits of `v` to every third bit.
@@ -105,10 +107,13 @@ impl Tree {
         };
         let mut nodes = vec![root];
         split(&mut nodes, 0, &keys, 3 * BITS);
+        let mut leaves: Vec<usize> = (0..nodes.len()).filter(|&n| nodes[n].is_leaf()).collect();
+        leaves.sort_by_key(|&n| nodes[n].start);
         Tree {
             nodes,
             order,
             positions: sorted,
+            leaves,
         }
     }
 
@@ -155,12 +160,8 @@ impl Tree {
     }
 
     /// Indices of the leaf nodes, in Morton order.
-    pub fn leaf_nodes(&self) -> Vec<usize> {
-        let mut leaves: Vec<usize> = (0..self.nodes.len())
-            .filter(|&n| self.nodes[n].is_leaf())
-            .collect();
-        leaves.sort_by_key(|&n| self.nodes[n].start);
-        leaves
+    pub fn leaf_nodes(&self) -> &[usize] {
+        &self.leaves
     }
 
     /// Tree-order indices of the particles in every leaf whose cell comes within
