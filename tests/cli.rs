@@ -19,9 +19,7 @@ fn gi_stdout(args: &[&str]) -> String {
 
 /// Runs gi, requires success, and parses its standard output as JSON.
 fn gi_json(args: &[&str]) -> serde_json::Value {
-    let o = gi(args);
-    assert!(o.status.success(), "gi {args:?}: {}", stderr(&o));
-    serde_json::from_str(&stdout(&o)).expect("gi printed JSON")
+    serde_json::from_str(&gi_stdout(args)).expect("gi printed JSON")
 }
 
 fn stdout(o: &Output) -> String {

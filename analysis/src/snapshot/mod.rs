@@ -275,14 +275,25 @@ pub fn enclosing_box(positions_m: &[[f64; 3]]) -> [f64; 3] {
     half.map(|h| 2.2 * h)
 }
 
+/// The stored names of a profile's float columns, in the order of the fields below.
+const PROFILE_COLUMNS: [&str; 6] = ["r_m", "m_kg", "rho_kg_m3", "P_Pa", "u_J_kg", "T_K"];
+
 /// The float columns of a profile with their stored names (one list for writer and reader).
 fn profile_columns(p: &RadialProfile) -> [(&'static str, &Vec<f64>); 6] {
-    [
-        ("r_m", &p.r_m),
-        ("m_kg", &p.m_kg),
-        ("rho_kg_m3", &p.rho_kg_m3),
-        ("P_Pa", &p.p_pa),
-        ("u_J_kg", &p.u_j_kg),
-        ("T_K", &p.t_k),
-    ]
+    let cols = [&p.r_m, &p.m_kg, &p.rho_kg_m3, &p.p_pa, &p.u_j_kg, &p.t_k];
+    std::array::from_fn(|k| (PROFILE_COLUMNS[k], cols[k]))
+}
+
+/// As [`profile_columns`], to fill a profile being read.
+fn profile_columns_mut(
+    p: &mut RadialProfile,
+) -> impl Iterator<Item = (&'static str, &mut Vec<f64>)> {
+    PROFILE_COLUMNS.into_iter().zip([
+        &mut p.r_m,
+        &mut p.m_kg,
+        &mut p.rho_kg_m3,
+        &mut p.p_pa,
+        &mut p.u_j_kg,
+        &mut p.t_k,
+    ])
 }

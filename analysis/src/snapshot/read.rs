@@ -406,19 +406,9 @@ fn read_profile(
             .map_err(ctx.hdf5(format!("reading /Profile/{name}")))
     };
     let mut p = crate::profile::RadialProfile::default();
-    let names: Vec<&str> = super::profile_columns(&p).iter().map(|(n, _)| *n).collect();
-    let mut cols = Vec::new();
-    for name in names {
-        cols.push(column(name)?);
+    for (name, col) in super::profile_columns_mut(&mut p) {
+        *col = column(name)?;
     }
-    let mut cols = cols.into_iter();
-    let mut next = || cols.next().unwrap_or_default();
-    p.r_m = next();
-    p.m_kg = next();
-    p.rho_kg_m3 = next();
-    p.p_pa = next();
-    p.u_j_kg = next();
-    p.t_k = next();
     if !g.link_exists("material") {
         return Err(ctx.missing("dataset /Profile/material"));
     }
