@@ -16,6 +16,8 @@ pub mod integrate;
 pub mod kernel;
 pub mod planet;
 pub mod roots;
+pub mod run;
+pub mod scene;
 pub mod sph;
 pub mod tree;
 

@@ -5,6 +5,7 @@ mod eos;
 mod ic_quality;
 mod info;
 mod planet;
+mod sim;
 
 use clap::{Parser, Subcommand};
 
@@ -24,8 +25,8 @@ pub enum Command {
     Eos(eos::EosArgs),
     /// Summarise a snapshot (gi or SWIFT): header, materials, field ranges in SI.
     Info(info::InfoArgs),
-    /// Run a scene (not yet available).
-    Sim(Pending),
+    /// Run a scene (TOML), or the built-in small Moon-forming impact.
+    Sim(sim::SimArgs),
     /// Build a planet in hydrostatic equilibrium and its particles (masses in Earth masses).
     Planet(planet::PlanetArgs),
     /// Compare the SPH density of initial conditions with their profile (the paper's Fig. 4).
@@ -78,7 +79,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Eos(args) => eos::run(args),
         Command::Info(args) => info::run(args),
-        Command::Sim(_) => pending("sim"),
+        Command::Sim(args) => sim::run(args),
         Command::Planet(args) => planet::run(args),
         Command::IcQuality(args) => ic_quality::run(args),
         Command::Analyze(_) => pending("analyze"),

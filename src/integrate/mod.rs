@@ -127,6 +127,8 @@ pub enum RunError {
     UnknownMaterial(i32),
     #[error("ISPH needs hydrodynamics: the scene turns hydro off")]
     IsphWithoutHydro,
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
     #[error("nothing limits the time step (no hydro and no acceleration): block steps need one; use a fixed step")]
     NoTimeStep,
 }
@@ -156,6 +158,58 @@ pub struct Simulation {
     pub floors: FloorCounts,
     /// Each particle's block time-step rung (0 with global steps).
     rungs: Vec<u32>,
+    /// Particles on each rung (0 = the longest step) in the last step.
+    pub rung_counts: Vec<u64>,
+}
+
+/// What a checkpoint needs besides the particles to continue a run bit for bit: the
+/// accelerations, heating rates and signal speeds the next opening kick and time step use.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntegratorState {
+    pub time_s: f64,
+    pub acc_m_s2: Vec<[f64; 3]>,
+    pub du_dt: Vec<f64>,
+    pub sound_speed_m_s: Vec<f64>,
+    pub max_mu: Vec<f64>,
+    pub floors: FloorCounts,
+}
+
+/// The EOS of each material present, and each particle's index into them.
+fn eos_of(
+    particles: &Particles,
+    table: &MaterialTable,
+) -> Result<(Vec<TillotsonEos>, Vec<usize>), RunError> {
+    let mut ids: Vec<i32> = particles.material_ids.clone();
+    ids.sort_unstable();
+    ids.dedup();
+    let eos = ids
+        .iter()
+        .map(|&id| {
+            let m = table.by_id(id).map_err(|_| RunError::UnknownMaterial(id))?;
+            Ok(TillotsonEos::new(m.clone()))
+        })
+        .collect::<Result<Vec<_>, RunError>>()?;
+    let eos_index = particles
+        .material_ids
+        .iter()
+        .map(|id| ids.binary_search(id).expect("collected above"))
+        .collect();
+    Ok((eos, eos_index))
+}
+
+/// ISPH's isentrope table of each material (none for classic SPH).
+fn isentrope_tables(
+    eos: &[TillotsonEos],
+    physics: Physics,
+) -> Result<Vec<IsentropeTable>, RunError> {
+    match physics.energy {
+        EnergyScheme::Isph if !physics.hydro => Err(RunError::IsphWithoutHydro),
+        EnergyScheme::Isph => Ok(eos
+            .iter()
+            .map(|e| IsentropeTable::new(e, ISPH_LABEL_MAX_FACTOR * e.params().us2_j_kg))
+            .collect()),
+        EnergyScheme::Classic => Ok(Vec::new()),
+    }
 }
 
 fn norm(a: [f64; 3]) -> f64 {
@@ -170,30 +224,9 @@ impl Simulation {
         table: &MaterialTable,
         physics: Physics,
     ) -> Result<Self, RunError> {
-        let mut ids: Vec<i32> = particles.material_ids.clone();
-        ids.sort_unstable();
-        ids.dedup();
-        let mut eos = Vec::new();
-        for &id in &ids {
-            let m = table.by_id(id).map_err(|_| RunError::UnknownMaterial(id))?;
-            eos.push(TillotsonEos::new(m.clone()));
-        }
-        let eos_index = particles
-            .material_ids
-            .iter()
-            .map(|id| ids.binary_search(id).expect("collected above"))
-            .collect();
         let n = particles.len();
-        if physics.energy == EnergyScheme::Isph && !physics.hydro {
-            return Err(RunError::IsphWithoutHydro);
-        }
-        let isentropes = match physics.energy {
-            EnergyScheme::Isph => eos
-                .iter()
-                .map(|e| IsentropeTable::new(e, ISPH_LABEL_MAX_FACTOR * e.params().us2_j_kg))
-                .collect(),
-            EnergyScheme::Classic => Vec::new(),
-        };
+        let (eos, eos_index) = eos_of(&particles, table)?;
+        let isentropes = isentrope_tables(&eos, physics)?;
         let mut particles = particles;
         // Labels are (re)computed from the initial state.
         particles.isentrope_labels_j_kg = None;
@@ -211,9 +244,68 @@ impl Simulation {
             max_mu: vec![0.0; n],
             floors: FloorCounts::default(),
             rungs: vec![0; n],
+            rung_counts: Vec::new(),
         };
         sim.compute_forces()?;
         Ok(sim)
+    }
+
+    /// The integrator state a checkpoint stores with the particles.
+    pub fn integrator_state(&self) -> IntegratorState {
+        IntegratorState {
+            time_s: self.time_s,
+            acc_m_s2: self.acc_m_s2.clone(),
+            du_dt: self.du_dt.clone(),
+            sound_speed_m_s: self.sound_speed_m_s.clone(),
+            max_mu: self.max_mu.clone(),
+            floors: self.floors,
+        }
+    }
+
+    /// Continues a run from a checkpoint: the particles (in their stored order, with their
+    /// ISPH labels) and the integrator state, without re-evaluating the forces, so the next
+    /// steps are those the interrupted run would have taken.
+    pub fn resume(
+        particles: Particles,
+        table: &MaterialTable,
+        physics: Physics,
+        state: IntegratorState,
+    ) -> Result<Self, RunError> {
+        let n = particles.len();
+        let lengths = [
+            state.acc_m_s2.len(),
+            state.du_dt.len(),
+            state.sound_speed_m_s.len(),
+            state.max_mu.len(),
+        ];
+        if lengths.iter().any(|&l| l != n) {
+            return Err(RunError::Checkpoint(format!(
+                "integrator state has {lengths:?} entries for {n} particles"
+            )));
+        }
+        if physics.energy == EnergyScheme::Isph && particles.isentrope_labels_j_kg.is_none() {
+            return Err(RunError::Checkpoint(
+                "an ISPH run's checkpoint lacks the isentrope labels".into(),
+            ));
+        }
+        let (eos, eos_index) = eos_of(&particles, table)?;
+        let isentropes = isentrope_tables(&eos, physics)?;
+        Ok(Simulation {
+            particles,
+            physics,
+            time_s: state.time_s,
+            eos,
+            eos_index,
+            isentropes,
+            fit: SurfaceFit::derive(physics.kernel),
+            acc_m_s2: state.acc_m_s2,
+            du_dt: state.du_dt,
+            sound_speed_m_s: state.sound_speed_m_s,
+            max_mu: state.max_mu,
+            floors: state.floors,
+            rungs: vec![0; n],
+            rung_counts: Vec::new(),
+        })
     }
 
     /// Smoothing lengths, densities, EOS, hydrodynamic forces and gravity at the current
@@ -511,6 +603,7 @@ impl Simulation {
         self.compute_forces()?;
         self.kick(|_| 0.5 * dt)?;
         self.time_s += dt;
+        self.rung_counts = vec![self.particles.len() as u64];
         self.check_state()
     }
 
@@ -524,8 +617,16 @@ impl Simulation {
     /// (their neighbours enter with their last state), which is what makes block steps
     /// cheaper than global ones.
     pub fn step_block(&mut self, max_rungs: u32) -> Result<f64, RunError> {
+        self.step_block_within(max_rungs, f64::INFINITY)
+    }
+
+    /// As [`Simulation::step_block`], with the block no longer than `max_delta_s` (s), e.g.
+    /// to end exactly on a snapshot time.
+    pub fn step_block_within(&mut self, max_rungs: u32, max_delta_s: f64) -> Result<f64, RunError> {
         let n = self.particles.len();
-        let dts: Vec<f64> = (0..n).map(|i| self.particle_time_step(i)).collect();
+        let dts: Vec<f64> = (0..n)
+            .map(|i| self.particle_time_step(i).min(max_delta_s))
+            .collect();
         let dt_min = dts.iter().copied().fold(f64::INFINITY, f64::min);
         if !dt_min.is_finite() {
             return Err(RunError::NoTimeStep);
@@ -543,6 +644,10 @@ impl Simulation {
             .iter()
             .map(|&dt| (delta / dt).log2().ceil().clamp(0.0, k_max as f64) as u32)
             .collect();
+        self.rung_counts = vec![0; k_max as usize + 1];
+        for &k in &self.rungs {
+            self.rung_counts[k as usize] += 1;
+        }
         let step_of = |rung: u32| delta / (1u64 << rung) as f64;
         let half: Vec<f64> = self.rungs.iter().map(|&k| 0.5 * step_of(k)).collect();
         self.kick(|i| half[i])?;
@@ -567,6 +672,17 @@ impl Simulation {
         self.time_s += delta;
         self.check_state()?;
         Ok(delta)
+    }
+
+    /// Each particle's temperature (K) from its material's EOS.
+    pub fn temperatures(&self) -> Vec<f64> {
+        let p = &self.particles;
+        (0..p.len())
+            .map(|i| {
+                self.eos[self.eos_index[i]]
+                    .temperature(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
+            })
+            .collect()
     }
 
     /// Kinetic, internal and potential energy (J).

@@ -70,6 +70,30 @@ impl Particles {
         self.masses_kg.is_empty()
     }
 
+    /// Appends `other`'s particles. An optional field survives only when both sets have it.
+    pub fn append(&mut self, other: Particles) {
+        self.positions_m.extend(other.positions_m);
+        self.velocities_m_s.extend(other.velocities_m_s);
+        self.masses_kg.extend(other.masses_kg);
+        self.internal_energies_j_kg
+            .extend(other.internal_energies_j_kg);
+        self.densities_kg_m3.extend(other.densities_kg_m3);
+        self.pressures_pa.extend(other.pressures_pa);
+        self.smoothing_lengths_m.extend(other.smoothing_lengths_m);
+        self.ids.extend(other.ids);
+        self.material_ids.extend(other.material_ids);
+        for (mine, theirs) in [
+            (&mut self.temperatures_k, other.temperatures_k),
+            (&mut self.potentials_j_kg, other.potentials_j_kg),
+            (&mut self.isentrope_labels_j_kg, other.isentrope_labels_j_kg),
+        ] {
+            *mine = mine.take().zip(theirs).map(|(mut a, b)| {
+                a.extend(b);
+                a
+            });
+        }
+    }
+
     /// Checks that every field has one entry per particle, every float is finite, masses are
     /// positive and particle IDs are unique. Errors name `path`, the field and the first bad
     /// particle index.
@@ -256,6 +280,17 @@ impl Snapshot {
         options: &WriteOptions,
     ) -> Result<(), SnapshotError> {
         write::write_atomic(self, path, options)
+    }
+
+    /// As [`Snapshot::write`], with `extra` adding groups of its own (e.g. a checkpoint's
+    /// integrator state) to the file before it takes its final name.
+    pub fn write_with(
+        &self,
+        path: &std::path::Path,
+        options: &WriteOptions,
+        extra: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
+    ) -> Result<(), SnapshotError> {
+        write::write_atomic_with(self, path, options, extra)
     }
 
     /// Reads and validates a snapshot written by gi or by SWIFT.

@@ -114,7 +114,8 @@ pub const PARTICLE_IDS: FieldSpec = FieldSpec {
     dimension: NONE,
     a_exponent: 0.0,
     unit_si: "-",
-    description: "Unique IDs of the particles",
+    description:
+        "Unique IDs of the particles; body k of a gi scene has IDs in [k*1e12, (k+1)*1e12)",
 };
 pub const MATERIAL_IDS: FieldSpec = FieldSpec {
     name: "MaterialIDs",
@@ -226,4 +227,14 @@ fn power(sym: &str, e: f32) -> String {
     } else {
         format!("{sym}^{e}")
     }
+}
+
+/// Particles of body k of a scene (0 the first, e.g. the target; 1 the impactor) carry IDs
+/// in [k·BODY_ID_STRIDE, (k+1)·BODY_ID_STRIDE): the origin of every particle can be read
+/// from its ID alone, by any reader.
+pub const BODY_ID_STRIDE: u64 = 1_000_000_000_000;
+
+/// The scene body (0, 1, ...) a particle ID belongs to, by [`BODY_ID_STRIDE`].
+pub fn body_of_id(id: u64) -> u64 {
+    id / BODY_ID_STRIDE
 }

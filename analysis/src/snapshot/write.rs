@@ -30,8 +30,17 @@ pub(super) fn write_atomic(
     path: &Path,
     options: &WriteOptions,
 ) -> Result<(), SnapshotError> {
+    write_atomic_with(snap, path, options, |_| Ok(()))
+}
+
+pub(super) fn write_atomic_with(
+    snap: &Snapshot,
+    path: &Path,
+    options: &WriteOptions,
+    extra: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
+) -> Result<(), SnapshotError> {
     snap.particles.validate(path)?;
-    atomically(path, |tmp| write_file(snap, tmp, options))
+    atomically(path, |tmp| write_file(snap, tmp, options, extra))
 }
 
 /// Runs `write` on a temporary name beside `path`, makes the result durable, and renames it
@@ -66,7 +75,12 @@ pub(super) fn temporary_name(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
-fn write_file(snap: &Snapshot, path: &Path, options: &WriteOptions) -> Result<(), SnapshotError> {
+fn write_file(
+    snap: &Snapshot,
+    path: &Path,
+    options: &WriteOptions,
+    extra: impl FnOnce(&hdf5::File) -> hdf5::Result<()>,
+) -> Result<(), SnapshotError> {
     let err = |context: &str| {
         let context = context.to_string();
         move |e: hdf5::Error| SnapshotError::Hdf5 {
@@ -90,6 +104,7 @@ fn write_file(snap: &Snapshot, path: &Path, options: &WriteOptions) -> Result<()
     if let Some(profile) = &snap.profile {
         write_profile(&file, profile).map_err(err("writing /Profile"))?;
     }
+    extra(&file).map_err(err("writing extra groups"))?;
     file.close().map_err(err("closing file"))
 }
 

@@ -1,0 +1,84 @@
+//! `gi sim`: run a scene.
+
+use crate::run::{restart, start, RunOptions, RunSummary};
+use crate::scene::{LoadedScene, BUILTIN_SCENE};
+use anyhow::bail;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// Run a scene (TOML): snapshots snap_NNNN.h5, log.csv of conserved quantities per step, and a
+/// checkpoint in --out.
+///
+/// Without a scene, runs the built-in small Moon-forming impact (the paper's simulation 1 at
+/// 22,000 particles, 3 simulated hours). Ctrl-C writes a checkpoint and stops; `gi sim
+/// --restart DIR` continues from it bit for bit.
+#[derive(Debug, clap::Args)]
+pub struct SimArgs {
+    /// Scene file (TOML); the built-in impact when absent.
+    scene: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR", default_value = "out/sim")]
+    out: PathBuf,
+    /// Print the resolved scene with every default filled in, and exit.
+    #[arg(long)]
+    dry_run: bool,
+    /// Continue the run in DIR from its checkpoint.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "dry_run"])]
+    restart: Option<PathBuf>,
+    /// End at this simulated time (s) instead of the scene's end_time_s.
+    #[arg(long, value_name = "S")]
+    until: Option<f64>,
+}
+
+pub fn run(args: SimArgs) -> anyhow::Result<()> {
+    if let Some(t) = args.until {
+        if !(t.is_finite() && t > 0.0) {
+            bail!("--until must be a simulated time > 0 s, got {t}");
+        }
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    ctrlc::set_handler(move || {
+        eprintln!("\ninterrupt: finishing this step and writing a checkpoint");
+        flag.store(true, Ordering::SeqCst);
+    })?;
+    let opts = RunOptions {
+        out_dir: args.out.clone(),
+        progress: true,
+        until_s: args.until,
+        stop: Some(stop),
+    };
+    let summary = match &args.restart {
+        Some(dir) => restart(dir, &opts)?,
+        None => {
+            let loaded = match &args.scene {
+                Some(path) => LoadedScene::from_file(path)?,
+                None => LoadedScene::from_str(BUILTIN_SCENE, "<built-in scene>", ".".into())?,
+            };
+            if args.dry_run {
+                print!("{}", loaded.resolved_toml());
+                return Ok(());
+            }
+            start(&loaded, &opts)?
+        }
+    };
+    report(&summary, &opts);
+    if summary.interrupted {
+        std::process::exit(130);
+    }
+    Ok(())
+}
+
+fn report(s: &RunSummary, opts: &RunOptions) {
+    println!(
+        "{}: t = {:.1} s after {} steps in {:.1} s wall; {} snapshots written, energy drift {:+.3e}; log {}",
+        if s.interrupted { "interrupted" } else { "done" },
+        s.time_s,
+        s.steps,
+        s.wall_s,
+        s.snapshots.len(),
+        s.energy_drift,
+        opts.out_dir.join("log.csv").display()
+    );
+}

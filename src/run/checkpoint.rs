@@ -1,0 +1,136 @@
+//! Checkpoints: a complete snapshot (every optional field, the resolved scene) plus the
+//! integrator state in `/Checkpoint`, written atomically, from which `gi sim --restart`
+//! continues bit for bit.
+
+use crate::integrate::{FloorCounts, IntegratorState, Simulation};
+use anyhow::Context;
+use gi_analysis::material::MaterialTable;
+use gi_analysis::profile::RadialProfile;
+use gi_analysis::snapshot::{Particles, Snapshot, WriteOptions};
+use hdf5::Group;
+use ndarray::{Array1, Array2};
+use std::path::Path;
+
+/// The file name of a run directory's checkpoint.
+pub const CHECKPOINT_FILE: &str = "checkpoint.h5";
+
+/// Where the loop stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Progress {
+    /// Steps taken (block steps or global steps).
+    pub steps: u64,
+    /// Index of the next snapshot to write.
+    pub next_snapshot: u32,
+}
+
+/// A checkpoint read back.
+pub struct Checkpoint {
+    pub particles: Particles,
+    pub materials: MaterialTable,
+    pub scene_toml: String,
+    pub profile: Option<RadialProfile>,
+    pub state: IntegratorState,
+    pub progress: Progress,
+}
+
+/// Writes `sim` and `progress` to `path`, atomically.
+pub fn write(
+    path: &Path,
+    sim: &Simulation,
+    table: &MaterialTable,
+    scene_toml: &str,
+    profile: Option<&RadialProfile>,
+    progress: Progress,
+) -> anyhow::Result<()> {
+    let mut particles = sim.particles.clone();
+    particles.temperatures_k = Some(sim.temperatures());
+    let mut snap = Snapshot::new(sim.time_s, particles, table);
+    snap.scene_toml = Some(scene_toml.to_string());
+    snap.profile = profile.cloned();
+    let state = sim.integrator_state();
+    snap.write_with(path, &WriteOptions::default(), |file| {
+        let g = file.create_group("Checkpoint")?;
+        let n = state.acc_m_s2.len();
+        let acc = Array2::from_shape_vec((n, 3), state.acc_m_s2.as_flattened().to_vec())
+            .map_err(|e| hdf5::Error::from(e.to_string()))?;
+        g.new_dataset_builder()
+            .with_data(&acc)
+            .create("Accelerations")?;
+        for (name, v) in [
+            ("DuDt", &state.du_dt),
+            ("SoundSpeeds", &state.sound_speed_m_s),
+            ("MaxMu", &state.max_mu),
+        ] {
+            g.new_dataset_builder()
+                .with_data(&Array1::from(v.clone()))
+                .create(name)?;
+        }
+        let scalar = |name: &str, v: u64| -> hdf5::Result<()> {
+            g.new_attr::<u64>().create(name)?.write_scalar(&v)
+        };
+        scalar("Steps", progress.steps)?;
+        scalar("NextSnapshot", progress.next_snapshot as u64)?;
+        scalar("PressureFloorEvents", state.floors.pressure_floor)?;
+        scalar("MinSoundSpeedEvents", state.floors.min_sound_speed)?;
+        g.new_attr::<f64>()
+            .create("Time")?
+            .write_scalar(&state.time_s)
+    })?;
+    Ok(())
+}
+
+fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> {
+    let acc = g.dataset("Accelerations")?.read_raw::<f64>()?;
+    if acc.len() != 3 * n {
+        return Err(format!(
+            "/Checkpoint/Accelerations has {} rows for {n} particles",
+            acc.len() / 3
+        )
+        .into());
+    }
+    let vec = |name: &str| g.dataset(name)?.read_raw::<f64>();
+    let scalar = |name: &str| g.attr(name)?.read_scalar::<u64>();
+    Ok((
+        IntegratorState {
+            time_s: g.attr("Time")?.read_scalar::<f64>()?,
+            acc_m_s2: acc.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+            du_dt: vec("DuDt")?,
+            sound_speed_m_s: vec("SoundSpeeds")?,
+            max_mu: vec("MaxMu")?,
+            floors: FloorCounts {
+                pressure_floor: scalar("PressureFloorEvents")?,
+                min_sound_speed: scalar("MinSoundSpeedEvents")?,
+            },
+        },
+        Progress {
+            steps: scalar("Steps")?,
+            next_snapshot: scalar("NextSnapshot")? as u32,
+        },
+    ))
+}
+
+/// Reads the checkpoint at `path`.
+pub fn read(path: &Path) -> anyhow::Result<Checkpoint> {
+    let snap = Snapshot::read(path)?;
+    let scene_toml = snap
+        .scene_toml
+        .clone()
+        .with_context(|| format!("{}: no /Scene: not a gi checkpoint", path.display()))?;
+    let file = hdf5::File::open(path).with_context(|| format!("opening {}", path.display()))?;
+    let group = file.group("Checkpoint").with_context(|| {
+        format!(
+            "{}: no /Checkpoint group: a snapshot, not a checkpoint",
+            path.display()
+        )
+    })?;
+    let (state, progress) = read_group(&group, snap.particles.len())
+        .with_context(|| format!("{}: reading /Checkpoint", path.display()))?;
+    Ok(Checkpoint {
+        particles: snap.particles,
+        materials: snap.materials,
+        scene_toml,
+        profile: snap.profile,
+        state,
+        progress,
+    })
+}

@@ -1,0 +1,105 @@
+//! The per-step log of conserved quantities, `log.csv`: energies (kinetic, internal,
+//! potential, total; J), linear (kg m/s) and angular momentum (kg m²/s, about the origin),
+//! cumulative counts of pressure-floor and minimum-sound-speed events, and the particles on
+//! each block rung (rung 0 the longest step).
+
+use crate::integrate::Simulation;
+use anyhow::Context;
+use std::io::{BufRead, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+pub const LOG_FILE: &str = "log.csv";
+
+pub struct Log {
+    path: PathBuf,
+    out: BufWriter<std::fs::File>,
+    rungs: u32,
+    first_total_j: Option<f64>,
+    last_total_j: f64,
+}
+
+fn header(rungs: u32) -> String {
+    let mut h = String::from(
+        "step,time_s,dt_s,e_kin_j,e_int_j,e_pot_j,e_tot_j,p_x_kg_m_s,p_y_kg_m_s,p_z_kg_m_s,l_x_kg_m2_s,l_y_kg_m2_s,l_z_kg_m2_s,pressure_floor_events,min_sound_speed_events",
+    );
+    for k in 0..=rungs {
+        h.push_str(&format!(",rung_{k}"));
+    }
+    h
+}
+
+impl Log {
+    /// A new log (an old one at `path` is replaced).
+    pub fn create(path: &Path, rungs: u32) -> anyhow::Result<Log> {
+        let file =
+            std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+        let mut out = BufWriter::new(file);
+        writeln!(out, "{}", header(rungs))?;
+        Ok(Log {
+            path: path.into(),
+            out,
+            rungs,
+            first_total_j: None,
+            last_total_j: 0.0,
+        })
+    }
+
+    /// The log of a restarted run: the rows up to `steps` (those the checkpoint knows) are
+    /// kept, later ones (written after the checkpoint, before the interruption) dropped.
+    pub fn reopen(path: &Path, rungs: u32, steps: u64) -> anyhow::Result<Log> {
+        let text =
+            std::fs::File::open(path).with_context(|| format!("opening {}", path.display()))?;
+        let mut kept = Vec::new();
+        for line in std::io::BufReader::new(text).lines().skip(1) {
+            let line = line?;
+            let step: u64 = line
+                .split(',')
+                .next()
+                .and_then(|s| s.parse().ok())
+                .with_context(|| format!("{}: malformed row '{line}'", path.display()))?;
+            if step <= steps {
+                kept.push(line);
+            }
+        }
+        let mut log = Log::create(path, rungs)?;
+        for line in &kept {
+            writeln!(log.out, "{line}")?;
+        }
+        let total = |line: &str| line.split(',').nth(6).and_then(|s| s.parse::<f64>().ok());
+        log.first_total_j = kept.first().and_then(|l| total(l));
+        log.last_total_j = kept.last().and_then(|l| total(l)).unwrap_or(0.0);
+        Ok(log)
+    }
+
+    /// One row after step `step` of length `dt_s`.
+    pub fn row(&mut self, sim: &Simulation, step: u64, dt_s: f64) -> anyhow::Result<()> {
+        let (kin, int, pot) = sim.energies();
+        let total = kin + int + pot;
+        self.first_total_j.get_or_insert(total);
+        self.last_total_j = total;
+        let (p, l) = sim.momenta();
+        let mut row = format!(
+            "{step},{:.12e},{dt_s:.6e},{kin:.12e},{int:.12e},{pot:.12e},{total:.12e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{}",
+            sim.time_s, p[0], p[1], p[2], l[0], l[1], l[2], sim.floors.pressure_floor, sim.floors.min_sound_speed
+        );
+        for k in 0..=self.rungs as usize {
+            row.push_str(&format!(
+                ",{}",
+                sim.rung_counts.get(k).copied().unwrap_or(0)
+            ));
+        }
+        writeln!(self.out, "{row}").with_context(|| format!("writing {}", self.path.display()))
+    }
+
+    pub fn flush(&mut self) -> anyhow::Result<()> {
+        self.out
+            .flush()
+            .with_context(|| format!("writing {}", self.path.display()))
+    }
+
+    /// (E_last − E_first)/|E_first| of the rows logged.
+    pub fn energy_drift(&self) -> f64 {
+        self.first_total_j
+            .map_or(0.0, |e0| (self.last_total_j - e0) / e0.abs())
+    }
+}

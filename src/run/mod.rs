@@ -1,0 +1,306 @@
+//! Running a scene: the loop behind `gi sim`. It builds the bodies, steps the simulation to
+//! the scene's end time, writes `snap_NNNN.h5` at the scene's cadence (exactly on the
+//! snapshot times), logs conserved quantities every step to `log.csv`, keeps a checkpoint
+//! beside the snapshots, and stops cleanly on a request (Ctrl-C) or a bad particle state,
+//! keeping everything written before.
+
+pub mod checkpoint;
+mod log;
+
+use crate::integrate::{RunError, Simulation};
+use crate::scene::{bodies, LoadedScene, OutputField, Scene, TimeSteps};
+use anyhow::Context;
+use checkpoint::{Progress, CHECKPOINT_FILE};
+use gi_analysis::material::MaterialTable;
+use gi_analysis::snapshot::{Snapshot, WriteOptions};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// The resolved scene each run directory keeps for reference.
+pub const SCENE_FILE: &str = "scene.toml";
+
+/// How a run is driven (not physics: that is the scene's).
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Directory of snapshots, log and checkpoint.
+    pub out_dir: PathBuf,
+    /// Show a progress bar on standard error.
+    pub progress: bool,
+    /// End the run at this simulated time (s) instead of the scene's end time.
+    pub until_s: Option<f64>,
+    /// Set (e.g. by Ctrl-C) to stop after the current step with a checkpoint.
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
+/// What a run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSummary {
+    pub steps: u64,
+    /// Simulated time reached (s).
+    pub time_s: f64,
+    /// Wall-clock time of this invocation (s).
+    pub wall_s: f64,
+    /// Snapshots written by this invocation.
+    pub snapshots: Vec<PathBuf>,
+    /// Stopped on request before the end time.
+    pub interrupted: bool,
+    /// Relative change of the total energy since t = 0 (from the log).
+    pub energy_drift: f64,
+}
+
+/// The file name of snapshot `k`.
+pub fn snapshot_name(k: u32) -> String {
+    format!("snap_{k:04}.h5")
+}
+
+/// Runs a scene from t = 0 into `opts.out_dir`.
+pub fn start(loaded: &LoadedScene, opts: &RunOptions) -> anyhow::Result<RunSummary> {
+    std::fs::create_dir_all(&opts.out_dir)
+        .with_context(|| format!("creating {}", opts.out_dir.display()))?;
+    let init = bodies::build(loaded)?;
+    for w in &init.warnings {
+        eprintln!("warning: {w}");
+    }
+    let scene_toml = loaded.resolved_toml();
+    std::fs::write(opts.out_dir.join(SCENE_FILE), &scene_toml)
+        .with_context(|| format!("writing {}", opts.out_dir.join(SCENE_FILE).display()))?;
+    let scene = &loaded.scene;
+    let sim = Simulation::new(init.particles, &init.table, scene.physics())
+        .with_context(|| format!("{}: initial state", loaded.source))?;
+    let profile = match init.bodies.as_slice() {
+        [only] => only.profile.clone(),
+        _ => None,
+    };
+    let mut driver = Driver {
+        scene,
+        scene_toml,
+        table: init.table,
+        profile,
+        sim,
+        opts,
+        progress: Progress {
+            steps: 0,
+            next_snapshot: 0,
+        },
+        log: log::Log::create(&opts.out_dir.join(log::LOG_FILE), scene.run.max_rungs)?,
+        summary: RunSummary::default(),
+    };
+    driver.write_snapshot()?;
+    driver.write_checkpoint()?;
+    driver.log.row(&driver.sim, 0, 0.0)?;
+    driver.run()
+}
+
+/// Continues the run in `dir` from its checkpoint.
+pub fn restart(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
+    let path = dir.join(CHECKPOINT_FILE);
+    let cp = checkpoint::read(&path)?;
+    let loaded = LoadedScene::from_str(
+        &cp.scene_toml,
+        &format!("{} (/Scene)", path.display()),
+        dir.into(),
+    )?;
+    let scene = &loaded.scene;
+    let mut table = MaterialTable::builtin();
+    for m in cp.materials.materials() {
+        if table.by_id(m.id).is_err() {
+            table.add(m.clone())?;
+        }
+    }
+    let sim = Simulation::resume(cp.particles, &table, scene.physics(), cp.state)
+        .with_context(|| format!("{}: resuming", path.display()))?;
+    let log = log::Log::reopen(
+        &dir.join(log::LOG_FILE),
+        scene.run.max_rungs,
+        cp.progress.steps,
+    )?;
+    let opts = RunOptions {
+        out_dir: dir.to_path_buf(),
+        ..opts.clone()
+    };
+    let mut driver = Driver {
+        scene,
+        scene_toml: cp.scene_toml.clone(),
+        table,
+        profile: cp.profile,
+        sim,
+        opts: &opts,
+        progress: cp.progress,
+        log,
+        summary: RunSummary::default(),
+    };
+    driver.run()
+}
+
+impl Default for RunSummary {
+    fn default() -> Self {
+        RunSummary {
+            steps: 0,
+            time_s: 0.0,
+            wall_s: 0.0,
+            snapshots: Vec::new(),
+            interrupted: false,
+            energy_drift: 0.0,
+        }
+    }
+}
+
+struct Driver<'a> {
+    scene: &'a Scene,
+    scene_toml: String,
+    table: MaterialTable,
+    profile: Option<gi_analysis::profile::RadialProfile>,
+    sim: Simulation,
+    opts: &'a RunOptions,
+    progress: Progress,
+    log: log::Log,
+    summary: RunSummary,
+}
+
+impl Driver<'_> {
+    fn end_time(&self) -> f64 {
+        self.opts.until_s.unwrap_or(self.scene.run.end_time_s)
+    }
+
+    /// Simulated time of snapshot `k` (s).
+    fn snapshot_time(&self, k: u32) -> f64 {
+        (k as f64 * self.scene.run.snapshot_interval_s).min(self.end_time())
+    }
+
+    /// Times closer than this (s) count as equal: what rounding leaves after a step
+    /// sized to end on a snapshot.
+    fn tolerance(&self) -> f64 {
+        1e-9 * self.scene.run.snapshot_interval_s
+    }
+
+    fn run(&mut self) -> anyhow::Result<RunSummary> {
+        let wall = Instant::now();
+        let end = self.end_time();
+        let bar = self.progress_bar(end);
+        let result = self.run_loop(end, &bar, wall);
+        bar.finish_and_clear();
+        self.summary.wall_s = wall.elapsed().as_secs_f64();
+        self.summary.time_s = self.sim.time_s;
+        self.summary.steps = self.progress.steps;
+        self.summary.energy_drift = self.log.energy_drift();
+        result.map(|()| self.summary.clone())
+    }
+
+    fn run_loop(
+        &mut self,
+        end: f64,
+        bar: &indicatif::ProgressBar,
+        wall: Instant,
+    ) -> anyhow::Result<()> {
+        let first_step = self.progress.steps;
+        while self.sim.time_s < end - self.tolerance() {
+            let t_next = self.snapshot_time(self.progress.next_snapshot);
+            let room = t_next - self.sim.time_s;
+            let dt = match self.scene.run.time_steps {
+                TimeSteps::Global => {
+                    let dt = self.sim.time_step().min(room);
+                    self.sim.step(dt).map(|()| dt)
+                }
+                TimeSteps::Block => self.sim.step_block_within(self.scene.run.max_rungs, room),
+            }
+            .map_err(|e| self.stopped(e))?;
+            self.progress.steps += 1;
+            self.log.row(&self.sim, self.progress.steps, dt)?;
+            if self.sim.time_s >= t_next - self.tolerance() {
+                self.write_snapshot()?;
+                self.write_checkpoint()?;
+            }
+            let taken = (self.progress.steps - first_step) as f64;
+            bar.set_position(self.sim.time_s as u64);
+            bar.set_message(format!(
+                "step {} (Δt {:.2e} s), {:.2} steps/s",
+                self.progress.steps,
+                dt,
+                taken / wall.elapsed().as_secs_f64()
+            ));
+            if self
+                .opts
+                .stop
+                .as_ref()
+                .is_some_and(|s| s.load(Ordering::SeqCst))
+            {
+                self.write_checkpoint()?;
+                self.summary.interrupted = true;
+                return Ok(());
+            }
+        }
+        Ok(())
+    }
+
+    /// A run error, with what was kept.
+    fn stopped(&self, e: RunError) -> anyhow::Error {
+        let kept = self.summary.snapshots.last().map_or_else(
+            || "the snapshots written before".to_string(),
+            |p| p.display().to_string(),
+        );
+        anyhow::anyhow!(
+            "run stopped at t = {:.6e} s after {} steps: {e}; the last good snapshot is {kept}, and {} holds the last checkpoint",
+            self.sim.time_s,
+            self.progress.steps,
+            self.opts.out_dir.join(CHECKPOINT_FILE).display()
+        )
+    }
+
+    fn progress_bar(&self, end: f64) -> indicatif::ProgressBar {
+        if !self.opts.progress {
+            return indicatif::ProgressBar::hidden();
+        }
+        let bar = indicatif::ProgressBar::new(end.ceil() as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:30} {pos}/{len} s simulated, {elapsed} wall, ETA {eta} | {msg}",
+            )
+            .expect("a valid template"),
+        );
+        bar.set_position(self.sim.time_s as u64);
+        bar
+    }
+
+    fn write_snapshot(&mut self) -> anyhow::Result<()> {
+        let run = &self.scene.run;
+        let mut particles = self.sim.particles.clone();
+        let wants = |f: OutputField| run.output_fields.contains(&f);
+        if !wants(OutputField::Potential) {
+            particles.potentials_j_kg = None;
+        }
+        if !wants(OutputField::IsentropeLabel) {
+            particles.isentrope_labels_j_kg = None;
+        }
+        particles.temperatures_k = wants(OutputField::Temperature).then(|| self.sim.temperatures());
+        let mut snap = Snapshot::new(self.sim.time_s, particles, &self.table);
+        snap.scene_toml = Some(self.scene_toml.clone());
+        snap.profile = self.profile.clone();
+        let path = self
+            .opts
+            .out_dir
+            .join(snapshot_name(self.progress.next_snapshot));
+        snap.write(
+            &path,
+            &WriteOptions {
+                compression_level: run.compression_level,
+            },
+        )?;
+        self.summary.snapshots.push(path);
+        self.progress.next_snapshot += 1;
+        Ok(())
+    }
+
+    fn write_checkpoint(&mut self) -> anyhow::Result<()> {
+        self.log.flush()?;
+        checkpoint::write(
+            &self.opts.out_dir.join(CHECKPOINT_FILE),
+            &self.sim,
+            &self.table,
+            &self.scene_toml,
+            self.profile.as_ref(),
+            self.progress,
+        )
+    }
+}

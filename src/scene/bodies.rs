@@ -1,0 +1,233 @@
+//! From a scene's `[[body]]` entries to one set of particles: each planet solved and
+//! realised (or read from its file), centred on its own centre of mass, numbered by body
+//! (IDs of body k start at k·BODY_ID_STRIDE), and put in place by the `[impact]` orbit or its
+//! own position and velocity.
+
+use super::impact::{Placement, TwoBody};
+use super::{BodySpec, LoadedScene};
+use crate::eos::MaterialTable;
+use crate::ic::{generate, IcOptions};
+use crate::planet::{solve, LayerSpec, PlanetSpec, Surface, EARTH_MASS_KG};
+use anyhow::Context;
+use gi_analysis::profile::RadialProfile;
+use gi_analysis::snapshot::schema::BODY_ID_STRIDE;
+use gi_analysis::snapshot::{Particles, Snapshot};
+
+/// Radial steps of the hydrostatic solver for scene bodies.
+const RADIAL_STEPS: usize = 4000;
+
+/// One body before placement, centred on its centre of mass at rest.
+#[derive(Debug, Clone)]
+pub struct Body {
+    pub name: String,
+    pub particles: Particles,
+    /// Total mass (kg).
+    pub mass_kg: f64,
+    /// Outer radius (m): the profile's, or the farthest particle's for a file body.
+    pub radius_m: f64,
+    pub profile: Option<RadialProfile>,
+}
+
+/// The scene's particles at t = 0.
+#[derive(Debug, Clone)]
+pub struct InitialState {
+    pub particles: Particles,
+    /// Built-in materials, the scene's own, and those of body files.
+    pub table: MaterialTable,
+    pub bodies: Vec<Body>,
+    pub placement: Option<Placement>,
+    pub warnings: Vec<String>,
+}
+
+/// Builds every body of `loaded` and places them.
+pub fn build(loaded: &LoadedScene) -> anyhow::Result<InitialState> {
+    let scene = &loaded.scene;
+    let mut table = MaterialTable::builtin();
+    if let Some(f) = &scene.materials_file {
+        let path = loaded.resolve_path(f);
+        table
+            .load_toml_file(&path)
+            .with_context(|| format!("{}: materials_file", loaded.source))?;
+    }
+    let mut warnings = Vec::new();
+    let mut bodies = Vec::new();
+    for (k, spec) in scene.bodies.iter().enumerate() {
+        let mut body = match &spec.file {
+            Some(f) => body_from_file(loaded, spec, &loaded.resolve_path(f), &mut table)?,
+            None => body_from_planet(loaded, spec, &table, &mut warnings)?,
+        };
+        renumber(&mut body.particles, k as u64);
+        bodies.push(body);
+    }
+    let placement = match &scene.impact {
+        Some(imp) => {
+            let index = |name: &str| {
+                bodies
+                    .iter()
+                    .position(|b| b.name == name)
+                    .expect("checked when the scene was read")
+            };
+            let (t, i) = (index(&imp.target), index(&imp.impactor));
+            let orbit = TwoBody {
+                target_mass_kg: bodies[t].mass_kg,
+                impactor_mass_kg: bodies[i].mass_kg,
+                target_radius_m: bodies[t].radius_m,
+                impactor_radius_m: bodies[i].radius_m,
+                impact_parameter: imp.impact_parameter,
+                contact_speed_m_s: imp.contact_speed_m_s,
+            };
+            let p = orbit
+                .place(LoadedScene::impact_start(imp))
+                .with_context(|| format!("{}: [impact]", loaded.source))?;
+            shift(
+                &mut bodies[t].particles,
+                p.target_position_m,
+                p.target_velocity_m_s,
+            );
+            shift(
+                &mut bodies[i].particles,
+                p.impactor_position_m,
+                p.impactor_velocity_m_s,
+            );
+            Some(p)
+        }
+        None => {
+            for (b, spec) in bodies.iter_mut().zip(&scene.bodies) {
+                shift(&mut b.particles, spec.position_m, spec.velocity_m_s);
+            }
+            None
+        }
+    };
+    // A scene has at least one body (checked when it was read).
+    let mut particles = bodies[0].particles.clone();
+    for b in &bodies[1..] {
+        particles.append(b.particles.clone());
+    }
+    Ok(InitialState {
+        particles,
+        table,
+        bodies,
+        placement,
+        warnings,
+    })
+}
+
+fn body_from_planet(
+    loaded: &LoadedScene,
+    spec: &BodySpec,
+    table: &MaterialTable,
+    warnings: &mut Vec<String>,
+) -> anyhow::Result<Body> {
+    let ctx = || format!("{}: body '{}'", loaded.source, spec.name);
+    let layers = spec
+        .layers
+        .iter()
+        .map(|l| {
+            Ok(LayerSpec {
+                material: table.by_name(&l.material)?.clone(),
+                mass_fraction: l.mass_fraction,
+                thermal: l.thermal,
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()
+        .with_context(ctx)?;
+    let planet = solve(&PlanetSpec {
+        layers,
+        mass_kg: spec.mass_earth.expect("checked when the scene was read") * EARTH_MASS_KG,
+        surface: Surface::PressureTemperature {
+            pressure_pa: spec.surface_pressure_pa,
+            temperature_k: spec.surface_temperature_k,
+        },
+        radial_steps: RADIAL_STEPS,
+    })
+    .with_context(ctx)?;
+    warnings.extend(
+        planet
+            .warnings
+            .iter()
+            .map(|w| format!("body '{}': {w}", spec.name)),
+    );
+    let opts = IcOptions {
+        seed: spec.seed,
+        ..IcOptions::new(
+            spec.method,
+            spec.particles.expect("checked when the scene was read"),
+        )
+    };
+    let (particles, _) = generate(&planet.profile, &opts).with_context(ctx)?;
+    let mut body = Body {
+        name: spec.name.clone(),
+        mass_kg: particles.masses_kg.iter().sum(),
+        radius_m: planet.profile.radius_m(),
+        profile: Some(planet.profile),
+        particles,
+    };
+    centre(&mut body.particles);
+    Ok(body)
+}
+
+fn body_from_file(
+    loaded: &LoadedScene,
+    spec: &BodySpec,
+    path: &std::path::Path,
+    table: &mut MaterialTable,
+) -> anyhow::Result<Body> {
+    let snap =
+        Snapshot::read(path).with_context(|| format!("{}: body '{}'", loaded.source, spec.name))?;
+    for m in snap.materials.materials() {
+        match table.by_id(m.id) {
+            Ok(known) if known == m => {}
+            Ok(_) => anyhow::bail!(
+                "{}: material {} (ID {}) differs from gi's material of that ID",
+                path.display(),
+                m.name,
+                m.id
+            ),
+            Err(_) => table.add(m.clone())?,
+        }
+    }
+    let mut particles = snap.particles;
+    centre(&mut particles);
+    let radius_m = particles
+        .positions_m
+        .iter()
+        .map(|x| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt())
+        .fold(0.0, f64::max);
+    Ok(Body {
+        name: spec.name.clone(),
+        mass_kg: particles.masses_kg.iter().sum(),
+        radius_m: snap.profile.as_ref().map_or(radius_m, |p| p.radius_m()),
+        profile: snap.profile,
+        particles,
+    })
+}
+
+/// Moves the particles to their centre-of-mass frame (position and velocity).
+fn centre(p: &mut Particles) {
+    let m: f64 = p.masses_kg.iter().sum();
+    let mut x = [0.0; 3];
+    let mut v = [0.0; 3];
+    for i in 0..p.len() {
+        for k in 0..3 {
+            x[k] += p.masses_kg[i] * p.positions_m[i][k] / m;
+            v[k] += p.masses_kg[i] * p.velocities_m_s[i][k] / m;
+        }
+    }
+    shift(p, x.map(|c| -c), v.map(|c| -c));
+}
+
+fn shift(p: &mut Particles, dx: [f64; 3], dv: [f64; 3]) {
+    for (x, v) in p.positions_m.iter_mut().zip(&mut p.velocities_m_s) {
+        for k in 0..3 {
+            x[k] += dx[k];
+            v[k] += dv[k];
+        }
+    }
+}
+
+/// IDs k·BODY_ID_STRIDE + 0, 1, ... for body k (the IDs of a file body are replaced).
+fn renumber(p: &mut Particles, body: u64) {
+    for (i, id) in p.ids.iter_mut().enumerate() {
+        *id = body * BODY_ID_STRIDE + i as u64;
+    }
+}

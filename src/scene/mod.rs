@@ -1,0 +1,624 @@
+//! Scenes: what to simulate and which effects it needs, read from TOML.
+//!
+//! A scene has four parts: `[run]` (end time, snapshot cadence, time stepping), `[physics]`
+//! (every effect, each switchable; what is off is never computed), `[[body]]` (a planet
+//! built from a specification, or an initial-conditions file), and an optional `[impact]`
+//! that puts two bodies on their two-body orbit. Every key is in SI and says its unit in its
+//! name; an unknown key, a value of the wrong type or an impossible value is an error naming
+//! the file, the line and the key. [`Scene::resolved_toml`] writes the scene back with every
+//! default filled in; that text is stored in every snapshot.
+
+pub mod bodies;
+pub mod impact;
+
+use crate::gravity::DEFAULT_OPENING_ANGLE;
+use crate::ic::Method;
+use crate::integrate::{EnergyScheme, Gravity, Physics, Softening};
+use crate::kernel::Kernel;
+use crate::planet::Thermal;
+use crate::sph::forces::Viscosity;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A scene, as read (defaults filled in).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// A title for logs and plots.
+    #[serde(default = "default_name")]
+    pub name: String,
+    /// TOML file of user materials (`[[material]]`), relative to the scene file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub materials_file: Option<PathBuf>,
+    #[serde(default)]
+    pub run: RunSpec,
+    #[serde(default)]
+    pub physics: PhysicsSpec,
+    #[serde(rename = "body")]
+    pub bodies: Vec<BodySpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub impact: Option<ImpactSpec>,
+}
+
+fn default_name() -> String {
+    "scene".into()
+}
+
+/// How time advances and what is written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunSpec {
+    /// Simulated time at which the run ends (s).
+    pub end_time_s: f64,
+    /// Simulated time between snapshots (s); snapshot 0 is the initial state.
+    pub snapshot_interval_s: f64,
+    /// "block" (hierarchical, powers of two) or "global".
+    pub time_steps: TimeSteps,
+    /// Deepest block rung: the longest step is at most 2^max_rungs the shortest.
+    pub max_rungs: u32,
+    /// Optional per-particle fields written to snapshots besides the standard ones:
+    /// "potential", "temperature", "isentrope_label".
+    pub output_fields: Vec<OutputField>,
+    /// Deflate level of snapshots (0 = uncompressed).
+    pub compression_level: u8,
+}
+
+impl Default for RunSpec {
+    fn default() -> Self {
+        RunSpec {
+            end_time_s: 3600.0,
+            snapshot_interval_s: 600.0,
+            time_steps: TimeSteps::Block,
+            max_rungs: 8,
+            output_fields: vec![OutputField::Potential, OutputField::Temperature],
+            compression_level: 0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeSteps {
+    Block,
+    Global,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OutputField {
+    Potential,
+    Temperature,
+    IsentropeLabel,
+}
+
+/// The physical effects, each a runtime choice.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PhysicsSpec {
+    /// "tree", "direct" or "none".
+    pub gravity: GravityKind,
+    /// Tree opening angle θ.
+    pub opening_angle: f64,
+    /// Softening support as a fraction of each particle's kernel support H ...
+    pub softening_fraction_of_h: f64,
+    /// ... or one fixed softening support for all particles (m), overriding the fraction.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub softening_m: Option<f64>,
+    /// Pressure forces and pressure work.
+    pub hydro: bool,
+    /// Monaghan artificial viscosity.
+    pub viscosity: bool,
+    pub viscosity_alpha: f64,
+    pub viscosity_beta: f64,
+    /// The Balsara switch on the viscosity.
+    pub balsara: bool,
+    /// The free-surface density correction (eqs. 3–6).
+    pub surface_correction: bool,
+    /// "classic" (du/dt) or "isph" (u along isentropes, §4).
+    pub energy: EnergyKind,
+    /// "wendland_c2", "wendland_c4", "wendland_c6" or "cubic_spline".
+    pub kernel: Kernel,
+    /// Neighbours inside each support radius, the particle included.
+    pub neighbours: usize,
+    /// Courant factor.
+    pub courant: f64,
+    /// Acceleration time-step factor η.
+    pub accel_eta: f64,
+    /// Velocity damping timescale (s) for relaxation runs; absent = no damping.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damping_timescale_s: Option<f64>,
+}
+
+impl Default for PhysicsSpec {
+    fn default() -> Self {
+        let p = Physics::default();
+        let v = Viscosity::default();
+        PhysicsSpec {
+            gravity: GravityKind::Tree,
+            opening_angle: DEFAULT_OPENING_ANGLE,
+            softening_fraction_of_h: 0.5,
+            softening_m: None,
+            hydro: p.hydro,
+            viscosity: true,
+            viscosity_alpha: v.alpha,
+            viscosity_beta: v.beta,
+            balsara: v.balsara,
+            surface_correction: p.surface_correction,
+            energy: EnergyKind::Classic,
+            kernel: p.kernel,
+            neighbours: p.neighbours,
+            courant: p.courant,
+            accel_eta: p.accel_eta,
+            damping_timescale_s: None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GravityKind {
+    Tree,
+    Direct,
+    None,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EnergyKind {
+    Classic,
+    Isph,
+}
+
+/// One body: a planet from a specification, or particles from a file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodySpec {
+    pub name: String,
+    /// Initial-conditions file (gi or SWIFT), relative to the scene file; replaces the
+    /// planet keys below.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<PathBuf>,
+    /// Total mass in Earth masses (5.972e24 kg).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_earth: Option<f64>,
+    /// Layers from the centre out.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub layers: Vec<LayerEntry>,
+    /// Requested particle number.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub particles: Option<usize>,
+    #[serde(default = "default_surface_pressure")]
+    pub surface_pressure_pa: f64,
+    #[serde(default = "default_surface_temperature")]
+    pub surface_temperature_k: f64,
+    #[serde(default = "default_method")]
+    pub method: Method,
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Centre-of-mass position (m) when there is no `[impact]`.
+    #[serde(default)]
+    pub position_m: [f64; 3],
+    /// Centre-of-mass velocity (m/s) when there is no `[impact]`.
+    #[serde(default)]
+    pub velocity_m_s: [f64; 3],
+}
+
+fn default_surface_pressure() -> f64 {
+    1e5
+}
+fn default_surface_temperature() -> f64 {
+    2000.0
+}
+fn default_method() -> Method {
+    Method::Ballic
+}
+fn default_seed() -> u64 {
+    1
+}
+
+/// One layer of a planet body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LayerEntry {
+    pub material: String,
+    pub mass_fraction: f64,
+    #[serde(default = "default_thermal")]
+    pub thermal: Thermal,
+}
+
+fn default_thermal() -> Thermal {
+    Thermal::Isentropic
+}
+
+/// A two-body impact between two of the bodies.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImpactSpec {
+    /// Name of the target body.
+    pub target: String,
+    /// Name of the impactor body.
+    pub impactor: String,
+    /// b = sin(impact angle).
+    pub impact_parameter: f64,
+    /// Relative speed at contact (m/s).
+    pub contact_speed_m_s: f64,
+    /// Start this long before contact (s) ...
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_before_contact_s: Option<f64>,
+    /// ... or at this centre-to-centre separation (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_separation_m: Option<f64>,
+}
+
+/// A scene that cannot be used, with where it went wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{path}, line {line}: key `{key}`: {message}")]
+    Value {
+        path: String,
+        line: usize,
+        key: String,
+        message: String,
+    },
+    #[error("{path}: {message}")]
+    Invalid { path: String, message: String },
+    #[error("{0}")]
+    Io(String),
+}
+
+/// A parsed scene with where it came from (for relative paths and error lines).
+#[derive(Debug, Clone)]
+pub struct LoadedScene {
+    pub scene: Scene,
+    /// The file it was read from ("<built-in>" for the built-in one).
+    pub source: String,
+    /// Directory relative paths are taken from.
+    pub base_dir: PathBuf,
+    text: String,
+}
+
+impl LoadedScene {
+    /// Reads and checks a scene file.
+    pub fn from_file(path: &Path) -> Result<Self, SceneError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SceneError::Io(format!("{}: {e}", path.display())))?;
+        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Self::from_str(&text, &path.display().to_string(), base)
+    }
+
+    /// Parses and checks scene text; `source` names it in errors.
+    pub fn from_str(text: &str, source: &str, base_dir: PathBuf) -> Result<Self, SceneError> {
+        let scene: Scene = toml::from_str(text).map_err(|e| SceneError::Parse {
+            path: source.into(),
+            message: e.to_string(),
+        })?;
+        let loaded = LoadedScene {
+            scene,
+            source: source.into(),
+            base_dir,
+            text: text.into(),
+        };
+        loaded.check()?;
+        Ok(loaded)
+    }
+
+    /// The scene with every default filled in, as TOML.
+    pub fn resolved_toml(&self) -> String {
+        toml::to_string_pretty(&self.scene).expect("a scene always serialises")
+    }
+
+    /// A path of the scene, relative to its file.
+    pub fn resolve_path(&self, p: &Path) -> PathBuf {
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.base_dir.join(p)
+        }
+    }
+
+    /// An error at `key` of the `occurrence`-th table named `table` (0 for a single table).
+    fn value_error(
+        &self,
+        table: &str,
+        occurrence: usize,
+        key: &str,
+        message: String,
+    ) -> SceneError {
+        SceneError::Value {
+            path: self.source.clone(),
+            line: line_of(&self.text, table, occurrence, key),
+            key: if table.is_empty() {
+                key.into()
+            } else {
+                format!("{table}.{key}")
+            },
+            message,
+        }
+    }
+
+    fn check(&self) -> Result<(), SceneError> {
+        let s = &self.scene;
+        let positive = |table: &str, occ: usize, key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(self.value_error(table, occ, key, format!("must be finite and > 0, got {v}")))
+            }
+        };
+        positive("run", 0, "end_time_s", s.run.end_time_s)?;
+        positive("run", 0, "snapshot_interval_s", s.run.snapshot_interval_s)?;
+        if s.run.max_rungs > 30 {
+            return Err(self.value_error(
+                "run",
+                0,
+                "max_rungs",
+                format!("at most 30, got {}", s.run.max_rungs),
+            ));
+        }
+        if s.run.compression_level > 9 {
+            return Err(self.value_error("run", 0, "compression_level", "0 to 9".into()));
+        }
+        let ph = &s.physics;
+        positive("physics", 0, "opening_angle", ph.opening_angle)?;
+        if ph.opening_angle > 1.2 {
+            return Err(self.value_error(
+                "physics",
+                0,
+                "opening_angle",
+                format!(
+                    "θ = {} is too large for meaningful forces (≤ 1.2)",
+                    ph.opening_angle
+                ),
+            ));
+        }
+        positive(
+            "physics",
+            0,
+            "softening_fraction_of_h",
+            ph.softening_fraction_of_h,
+        )?;
+        if let Some(e) = ph.softening_m {
+            positive("physics", 0, "softening_m", e)?;
+        }
+        positive("physics", 0, "viscosity_alpha", ph.viscosity_alpha)?;
+        if !(ph.viscosity_beta.is_finite() && ph.viscosity_beta >= 0.0) {
+            return Err(self.value_error("physics", 0, "viscosity_beta", "must be ≥ 0".into()));
+        }
+        if ph.neighbours < 8 {
+            return Err(self.value_error(
+                "physics",
+                0,
+                "neighbours",
+                format!("at least 8, got {}", ph.neighbours),
+            ));
+        }
+        positive("physics", 0, "courant", ph.courant)?;
+        positive("physics", 0, "accel_eta", ph.accel_eta)?;
+        if let Some(t) = ph.damping_timescale_s {
+            positive("physics", 0, "damping_timescale_s", t)?;
+        }
+        if ph.energy == EnergyKind::Isph && !ph.hydro {
+            return Err(self.value_error("physics", 0, "energy", "ISPH needs hydro = true".into()));
+        }
+        if s.bodies.is_empty() {
+            return Err(SceneError::Invalid {
+                path: self.source.clone(),
+                message: "no [[body]]: a scene needs at least one body".into(),
+            });
+        }
+        for (k, b) in s.bodies.iter().enumerate() {
+            self.check_body(k, b)?;
+        }
+        if let Some(imp) = &s.impact {
+            self.check_impact(imp)?;
+        }
+        Ok(())
+    }
+
+    fn check_body(&self, k: usize, b: &BodySpec) -> Result<(), SceneError> {
+        if self.scene.bodies[..k].iter().any(|o| o.name == b.name) {
+            return Err(self.value_error(
+                "body",
+                k,
+                "name",
+                format!("two bodies are named '{}'", b.name),
+            ));
+        }
+        if b.file.is_some() {
+            if b.mass_earth.is_some() || !b.layers.is_empty() || b.particles.is_some() {
+                return Err(self.value_error(
+                    "body",
+                    k,
+                    "file",
+                    "a body from a file takes no mass_earth, layers or particles".into(),
+                ));
+            }
+            return Ok(());
+        }
+        let mass = b.mass_earth.ok_or_else(|| {
+            self.value_error(
+                "body",
+                k,
+                "mass_earth",
+                format!("body '{}' needs mass_earth (or a file)", b.name),
+            )
+        })?;
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(self.value_error(
+                "body",
+                k,
+                "mass_earth",
+                format!("must be > 0, got {mass}"),
+            ));
+        }
+        if b.layers.is_empty() {
+            return Err(self.value_error(
+                "body",
+                k,
+                "layers",
+                format!("body '{}' needs at least one layer", b.name),
+            ));
+        }
+        let total: f64 = b.layers.iter().map(|l| l.mass_fraction).sum();
+        if (total - 1.0).abs() > 1e-9 || b.layers.iter().any(|l| l.mass_fraction <= 0.0) {
+            return Err(self.value_error(
+                "body",
+                k,
+                "layers",
+                format!("mass fractions must be > 0 and sum to 1, they sum to {total}"),
+            ));
+        }
+        match b.particles {
+            Some(n) if n >= 10 => Ok(()),
+            other => Err(self.value_error(
+                "body",
+                k,
+                "particles",
+                format!("body '{}' needs particles ≥ 10, got {other:?}", b.name),
+            )),
+        }
+    }
+
+    fn check_impact(&self, imp: &ImpactSpec) -> Result<(), SceneError> {
+        for (key, name) in [("target", &imp.target), ("impactor", &imp.impactor)] {
+            if !self.scene.bodies.iter().any(|b| &b.name == name) {
+                let names: Vec<&str> = self.scene.bodies.iter().map(|b| b.name.as_str()).collect();
+                return Err(self.value_error(
+                    "impact",
+                    0,
+                    key,
+                    format!("no body named '{name}' (bodies: {})", names.join(", ")),
+                ));
+            }
+        }
+        if imp.target == imp.impactor {
+            return Err(self.value_error(
+                "impact",
+                0,
+                "impactor",
+                "target and impactor must differ".into(),
+            ));
+        }
+        if !(0.0..=1.0).contains(&imp.impact_parameter) {
+            return Err(self.value_error(
+                "impact",
+                0,
+                "impact_parameter",
+                format!(
+                    "b = sin(angle) lies in [0, 1], got {}",
+                    imp.impact_parameter
+                ),
+            ));
+        }
+        if !(imp.contact_speed_m_s.is_finite() && imp.contact_speed_m_s > 0.0) {
+            return Err(self.value_error(
+                "impact",
+                0,
+                "contact_speed_m_s",
+                format!("must be > 0 m/s, got {}", imp.contact_speed_m_s),
+            ));
+        }
+        match (imp.time_before_contact_s, imp.initial_separation_m) {
+            (Some(_), Some(_)) => Err(self.value_error(
+                "impact",
+                0,
+                "initial_separation_m",
+                "give time_before_contact_s or initial_separation_m, not both".into(),
+            )),
+            (None, None) => Err(self.value_error(
+                "impact",
+                0,
+                "time_before_contact_s",
+                "give time_before_contact_s or initial_separation_m".into(),
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// Where the `[impact]` starts.
+    pub fn impact_start(imp: &ImpactSpec) -> impact::Start {
+        match (imp.time_before_contact_s, imp.initial_separation_m) {
+            (Some(t), _) => impact::Start::TimeBeforeContact(t),
+            (None, Some(r)) => impact::Start::Separation(r),
+            (None, None) => unreachable!("checked when the scene was read"),
+        }
+    }
+}
+
+impl Scene {
+    /// The engine's physics for this scene.
+    pub fn physics(&self) -> Physics {
+        let ph = &self.physics;
+        Physics {
+            gravity: match ph.gravity {
+                GravityKind::Tree => Some(Gravity::Tree {
+                    theta: ph.opening_angle,
+                }),
+                GravityKind::Direct => Some(Gravity::Direct),
+                GravityKind::None => None,
+            },
+            softening: match ph.softening_m {
+                Some(e) => Softening::Fixed(e),
+                None => Softening::TiedToSmoothingLength(ph.softening_fraction_of_h),
+            },
+            hydro: ph.hydro,
+            viscosity: ph.viscosity.then_some(Viscosity {
+                alpha: ph.viscosity_alpha,
+                beta: ph.viscosity_beta,
+                balsara: ph.balsara,
+            }),
+            surface_correction: ph.surface_correction,
+            kernel: ph.kernel,
+            neighbours: ph.neighbours,
+            courant: ph.courant,
+            accel_eta: ph.accel_eta,
+            energy: match ph.energy {
+                EnergyKind::Classic => EnergyScheme::Classic,
+                EnergyKind::Isph => EnergyScheme::Isph,
+            },
+            damping_timescale_s: ph.damping_timescale_s,
+        }
+    }
+}
+
+/// The 1-based line of `key` inside the `occurrence`-th `[table]` / `[[table]]` of `text`
+/// (a top-level key when `table` is empty), or of the table header when the key is absent
+/// (a default that a check refused), or 1.
+fn line_of(text: &str, table: &str, occurrence: usize, key: &str) -> usize {
+    let header = |l: &str| {
+        let t = l.trim();
+        t == format!("[{table}]") || t == format!("[[{table}]]")
+    };
+    let is_key = |l: &str| {
+        let t = l.trim_start();
+        t.strip_prefix(key)
+            .is_some_and(|rest| rest.trim_start().starts_with('='))
+    };
+    let mut seen = 0usize;
+    let mut inside = table.is_empty();
+    let mut header_line = None;
+    for (i, l) in text.lines().enumerate() {
+        let t = l.trim();
+        if t.starts_with('[') {
+            inside = header(l) && {
+                seen += 1;
+                seen == occurrence + 1
+            };
+            if inside {
+                header_line = Some(i + 1);
+            }
+            continue;
+        }
+        if inside && is_key(l) {
+            return i + 1;
+        }
+    }
+    header_line.unwrap_or(1)
+}
+
+/// The built-in small Moon-forming impact that `gi sim` runs without a scene: simulation 1
+/// of the paper (0.997 + 0.099 M⊕ granite, b = 0.71, v_imp = 10 km/s) at a few 1e4
+/// particles, for a few simulated hours.
+pub const BUILTIN_SCENE: &str = include_str!("builtin.toml");
