@@ -86,6 +86,7 @@ pub fn start(loaded: &LoadedScene, opts: &RunOptions) -> anyhow::Result<RunSumma
         },
         log: log::Log::create(&opts.out_dir.join(log::LOG_FILE), scene.run.max_rungs)?,
         summary: RunSummary::default(),
+        checkpoint_time_s: None,
     };
     driver.write_snapshot()?;
     driver.write_checkpoint()?;
@@ -109,6 +110,7 @@ pub fn restart(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
             table.add(m.clone())?;
         }
     }
+    let checkpoint_time_s = Some(cp.state.time_s);
     let sim = Simulation::resume(cp.particles, &table, scene.physics(), cp.state)
         .with_context(|| format!("{}: resuming", path.display()))?;
     let log = log::Log::reopen(
@@ -130,6 +132,7 @@ pub fn restart(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
         progress: cp.progress,
         log,
         summary: RunSummary::default(),
+        checkpoint_time_s,
     };
     driver.run()
 }
@@ -157,6 +160,8 @@ struct Driver<'a> {
     progress: Progress,
     log: log::Log,
     summary: RunSummary,
+    /// Simulated time (s) of the last checkpoint written.
+    checkpoint_time_s: Option<f64>,
 }
 
 impl Driver<'_> {
@@ -164,9 +169,9 @@ impl Driver<'_> {
         self.opts.until_s.unwrap_or(self.scene.run.end_time_s)
     }
 
-    /// Simulated time of snapshot `k` (s).
+    /// Simulated time of snapshot `k` (s): the cadence, and the scene's end.
     fn snapshot_time(&self, k: u32) -> f64 {
-        (k as f64 * self.scene.run.snapshot_interval_s).min(self.end_time())
+        (k as f64 * self.scene.run.snapshot_interval_s).min(self.scene.run.end_time_s)
     }
 
     /// Times closer than this (s) count as equal: what rounding leaves after a step
@@ -197,7 +202,9 @@ impl Driver<'_> {
         let first_step = self.progress.steps;
         while self.sim.time_s < end - self.tolerance() {
             let t_next = self.snapshot_time(self.progress.next_snapshot);
-            let room = t_next - self.sim.time_s;
+            // An --until off the cadence shortens the last step (so only an --until on a
+            // snapshot time leaves a run that continues bit for bit).
+            let room = t_next.min(end) - self.sim.time_s;
             let dt = match self.scene.run.time_steps {
                 TimeSteps::Global => {
                     let dt = self.sim.time_step().min(room);
@@ -226,10 +233,12 @@ impl Driver<'_> {
                 .as_ref()
                 .is_some_and(|s| s.load(Ordering::SeqCst))
             {
-                self.write_checkpoint()?;
                 self.summary.interrupted = true;
-                return Ok(());
+                break;
             }
+        }
+        if self.checkpoint_time_s != Some(self.sim.time_s) {
+            self.write_checkpoint()?;
         }
         Ok(())
     }
@@ -294,6 +303,7 @@ impl Driver<'_> {
 
     fn write_checkpoint(&mut self) -> anyhow::Result<()> {
         self.log.flush()?;
+        self.checkpoint_time_s = Some(self.sim.time_s);
         checkpoint::write(
             &self.opts.out_dir.join(CHECKPOINT_FILE),
             &self.sim,

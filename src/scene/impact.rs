@@ -62,6 +62,9 @@ pub enum ImpactError {
     TimeBeyondApoapsis { requested_s: f64, max_s: f64 },
 }
 
+/// |ε| below this fraction of μ/r_c counts as parabolic (Kepler's equation loses precision).
+const PARABOLIC_TOLERANCE: f64 = 1e-6;
+
 /// Simpson panels of the time-of-flight integral (the integrand is smooth after r = r_c + s²).
 const TIME_PANELS: usize = 4000;
 
@@ -133,8 +136,36 @@ impl TwoBody {
         Ok(())
     }
 
-    /// Time (s) from separation `r` to contact along the incoming branch.
+    /// Time (s) from separation `r` to contact along the incoming branch: Kepler's equation
+    /// for an ellipse or a hyperbola, the integral for a (near-)parabolic orbit.
     pub fn time_to_contact_s(&self, r: f64) -> f64 {
+        let rc = self.contact_separation_m();
+        let (eps, mu, h) = (
+            self.specific_energy(),
+            self.mu(),
+            self.specific_angular_momentum(),
+        );
+        if eps.abs() < PARABOLIC_TOLERANCE * mu / rc {
+            return self.time_to_contact_by_integral(r);
+        }
+        let e = (1.0 + 2.0 * eps * h * h / (mu * mu)).max(0.0).sqrt();
+        let a = (mu / (2.0 * eps)).abs();
+        let since_periapsis = |r: f64| {
+            let scale = (a.powi(3) / mu).sqrt();
+            if eps < 0.0 {
+                // r = a(1 − e cos E), t = √(a³/μ)(E − e sin E).
+                let big_e = ((1.0 - r / a) / e).clamp(-1.0, 1.0).acos();
+                scale * (big_e - e * big_e.sin())
+            } else {
+                // r = a(e cosh F − 1), t = √(a³/μ)(e sinh F − F).
+                let f = ((r / a + 1.0) / e).max(1.0).acosh();
+                scale * (e * f.sinh() - f)
+            }
+        };
+        (since_periapsis(r) - since_periapsis(rc)).max(0.0)
+    }
+
+    fn time_to_contact_by_integral(&self, r: f64) -> f64 {
         let rc = self.contact_separation_m();
         let s_max = (r - rc).max(0.0).sqrt();
         if s_max == 0.0 {

@@ -1,0 +1,167 @@
+//! Scenes: defaults are filled and round-trip, physics follows the scene, and bad scenes are
+//! refused with the file, line and key.
+
+use gi::integrate::{EnergyScheme, Gravity};
+use gi::scene::{LoadedScene, SceneError, BUILTIN_SCENE};
+
+const SMALL: &str = r#"
+name = "t"
+
+[run]
+end_time_s = 100.0
+snapshot_interval_s = 50.0
+
+[physics]
+gravity = "direct"
+energy = "isph"
+
+[[body]]
+name = "planet"
+mass_earth = 0.1
+particles = 500
+layers = [{ material = "granite", mass_fraction = 1.0 }]
+"#;
+
+fn load(text: &str) -> Result<LoadedScene, SceneError> {
+    LoadedScene::from_str(text, "test.toml", ".".into())
+}
+
+fn err(text: &str) -> String {
+    load(text)
+        .expect_err("the scene should be refused")
+        .to_string()
+}
+
+#[test]
+fn resolved_scene_fills_defaults_and_reads_back_the_same() {
+    let s = load(SMALL).unwrap();
+    let resolved = s.resolved_toml();
+    for key in [
+        "max_rungs",
+        "opening_angle",
+        "neighbours",
+        "courant",
+        "surface_pressure_pa",
+    ] {
+        assert!(
+            resolved.contains(key),
+            "resolved scene lacks {key}:\n{resolved}"
+        );
+    }
+    let again = load(&resolved).unwrap();
+    assert_eq!(again.scene, s.scene);
+    let ph = s.scene.physics();
+    assert_eq!(ph.gravity, Some(Gravity::Direct));
+    assert_eq!(ph.energy, EnergyScheme::Isph);
+}
+
+#[test]
+fn builtin_scene_is_valid() {
+    let s = load(BUILTIN_SCENE).unwrap();
+    assert_eq!(s.scene.bodies.len(), 2);
+    assert!(s.scene.impact.is_some());
+}
+
+#[test]
+fn unknown_key_names_line_and_key() {
+    let text = SMALL.replace(
+        "energy = \"isph\"",
+        "energy = \"isph\"\nopening_angel = 0.5",
+    );
+    let e = err(&text);
+    assert!(e.contains("test.toml"), "{e}");
+    assert!(e.contains("opening_angel"), "{e}");
+    assert!(e.contains("line 11"), "{e}");
+}
+
+#[test]
+fn wrong_unit_key_is_unknown() {
+    // Times are in seconds: a key in hours does not exist.
+    let text = SMALL.replace("end_time_s = 100.0", "end_time_h = 100.0");
+    let e = err(&text);
+    assert!(e.contains("end_time_h") && e.contains("line 5"), "{e}");
+}
+
+#[test]
+fn wrong_type_names_line() {
+    let text = SMALL.replace("mass_earth = 0.1", "mass_earth = \"0.1 Earth\"");
+    let e = err(&text);
+    assert!(e.contains("line 14") && e.contains("mass_earth"), "{e}");
+}
+
+#[test]
+fn impossible_values_name_line_and_key() {
+    let cases = [
+        (
+            "mass_earth = 0.1",
+            "mass_earth = -0.1",
+            "body.mass_earth",
+            14,
+        ),
+        (
+            "end_time_s = 100.0",
+            "end_time_s = 0.0",
+            "run.end_time_s",
+            5,
+        ),
+        (
+            "gravity = \"direct\"",
+            "gravity = \"direct\"\nneighbours = 3",
+            "physics.neighbours",
+            10,
+        ),
+        (
+            "mass_fraction = 1.0",
+            "mass_fraction = 0.7",
+            "body.layers",
+            16,
+        ),
+        (
+            "material = \"granite\"",
+            "material = \"unobtainium\"",
+            "",
+            0,
+        ),
+    ];
+    for (from, to, key, line) in cases {
+        let text = SMALL.replace(from, to);
+        match load(&text) {
+            Err(e) => {
+                let e = e.to_string();
+                assert!(e.contains(key), "{to}: {e}");
+                if line > 0 {
+                    assert!(e.contains(&format!("line {line}")), "{to}: {e}");
+                }
+            }
+            // An unknown material is found when the bodies are built.
+            Ok(s) => {
+                let e = gi::scene::bodies::build(&s).unwrap_err();
+                let e = format!("{e:#}");
+                assert!(e.contains("unobtainium") && e.contains("planet"), "{e}");
+            }
+        }
+    }
+}
+
+#[test]
+fn impact_errors_name_the_key() {
+    let with_impact = format!(
+        "{SMALL}\n[[body]]\nname = \"imp\"\nmass_earth = 0.01\nparticles = 100\nlayers = [{{ material = \"granite\", mass_fraction = 1.0 }}]\n\n[impact]\ntarget = \"planet\"\nimpactor = \"moon\"\nimpact_parameter = 0.5\ncontact_speed_m_s = 9000.0\ntime_before_contact_s = 600.0\n"
+    );
+    let e = err(&with_impact);
+    assert!(
+        e.contains("impact.impactor") && e.contains("moon") && e.contains("imp"),
+        "{e}"
+    );
+    let both = with_impact.replace("\"moon\"", "\"imp\"").replace(
+        "time_before_contact_s = 600.0",
+        "time_before_contact_s = 600.0\ninitial_separation_m = 2e7",
+    );
+    assert!(err(&both).contains("not both"));
+    let b = with_impact
+        .replace("\"moon\"", "\"imp\"")
+        .replace("impact_parameter = 0.5", "impact_parameter = 1.5");
+    assert!(err(&b).contains("impact.impact_parameter"));
+    let ok = with_impact.replace("\"moon\"", "\"imp\"");
+    assert!(load(&ok).is_ok());
+}

@@ -1,0 +1,126 @@
+//! `gi sim`'s loop: snapshots land exactly on the cadence, the log records every step,
+//! an interrupted run restarted from its checkpoint ends bit for bit where an uninterrupted
+//! one does, and a bad particle state stops the run naming the particle.
+
+use gi::run::{restart, snapshot_name, start, RunOptions};
+use gi::scene::LoadedScene;
+use gi_analysis::snapshot::Snapshot;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+const SCENE: &str = r#"
+name = "restart-test"
+
+[run]
+end_time_s = 600.0
+snapshot_interval_s = 200.0
+time_steps = "block"
+output_fields = ["potential", "temperature", "isentrope_label"]
+
+[physics]
+gravity = "tree"
+energy = "isph"
+
+[[body]]
+name = "planet"
+mass_earth = 0.1
+particles = 1500
+layers = [{ material = "granite", mass_fraction = 1.0 }]
+"#;
+
+fn scene() -> LoadedScene {
+    LoadedScene::from_str(SCENE, "restart-test.toml", ".".into()).unwrap()
+}
+
+fn opts(dir: &std::path::Path) -> RunOptions {
+    RunOptions {
+        out_dir: dir.to_path_buf(),
+        ..RunOptions::default()
+    }
+}
+
+#[test]
+fn snapshots_on_cadence_and_a_restart_is_bit_for_bit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    let full = start(&scene(), &opts(&a)).unwrap();
+    assert!(!full.interrupted);
+    for k in 0..4u32 {
+        let s = Snapshot::read(&a.join(snapshot_name(k))).unwrap();
+        assert_eq!(s.time_s, 200.0 * k as f64, "snapshot {k} off its time");
+        assert!(s.scene_toml.as_deref().unwrap().contains("restart-test"));
+        assert!(
+            s.particles.temperatures_k.is_some() && s.particles.isentrope_labels_j_kg.is_some()
+        );
+    }
+    assert!(!a.join(snapshot_name(4)).exists());
+    // One log row per step, plus the initial state.
+    let log = std::fs::read_to_string(a.join("log.csv")).unwrap();
+    assert_eq!(log.lines().count() as u64, full.steps + 2);
+    assert!(
+        full.energy_drift.abs() < 1e-3,
+        "energy drift {}",
+        full.energy_drift
+    );
+
+    // Interrupted after its first step (as by Ctrl-C), then restarted, and stopped again by
+    // --until half way, then restarted to the end.
+    let stop = Arc::new(AtomicBool::new(true));
+    let first = start(
+        &scene(),
+        &RunOptions {
+            stop: Some(stop),
+            ..opts(&b)
+        },
+    )
+    .unwrap();
+    assert!(first.interrupted && first.steps == 1);
+    let second = restart(
+        &b,
+        &RunOptions {
+            until_s: Some(400.0),
+            ..opts(&b)
+        },
+    )
+    .unwrap();
+    assert!((second.time_s - 400.0).abs() < 1e-6);
+    let last = restart(&b, &opts(&b)).unwrap();
+    assert_eq!(last.steps, full.steps);
+    let (x, y) = (
+        Snapshot::read(&a.join(snapshot_name(3))).unwrap(),
+        Snapshot::read(&b.join(snapshot_name(3))).unwrap(),
+    );
+    assert_eq!(x.time_s, y.time_s);
+    assert!(
+        x.particles == y.particles,
+        "restarted run differs from the uninterrupted one"
+    );
+    let log_b = std::fs::read_to_string(b.join("log.csv")).unwrap();
+    assert_eq!(log, log_b, "the logs differ");
+}
+
+#[test]
+fn a_bad_particle_state_stops_the_run_naming_the_particle() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A body file with one particle whose internal energy is negative.
+    let ic = tmp.path().join("ic.h5");
+    let loaded = scene();
+    let init = gi::scene::bodies::build(&loaded).unwrap();
+    let mut p = init.particles.clone();
+    p.internal_energies_j_kg[7] = -1.0;
+    let bad_id = p.ids[7];
+    Snapshot::new(0.0, p, &init.table)
+        .write(&ic, &Default::default())
+        .unwrap();
+    let text = format!(
+        "[run]\nend_time_s = 100.0\nsnapshot_interval_s = 50.0\n\n[[body]]\nname = \"bad\"\nfile = \"{}\"\n",
+        ic.display()
+    );
+    let s = LoadedScene::from_str(&text, "bad.toml", tmp.path().into()).unwrap();
+    let e = format!(
+        "{:#}",
+        start(&s, &opts(&tmp.path().join("out"))).unwrap_err()
+    );
+    assert!(e.contains(&format!("ID {bad_id}")), "{e}");
+    assert!(!tmp.path().join("out").join(snapshot_name(0)).exists());
+}
