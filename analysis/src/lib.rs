@@ -7,6 +7,9 @@
 //!
 //! Units are SI everywhere: m, kg, s, J/kg, Pa, K.
 
+pub mod bound;
+pub mod clumps;
+pub mod disc;
 pub mod material;
 pub mod plot;
 pub mod profile;

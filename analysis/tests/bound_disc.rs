@@ -1,0 +1,225 @@
+//! Bound mass and disc on constructed snapshots whose answers are known: a uniform planet,
+//! a ring of test particles on circular Kepler orbits (the disc), particles on bound orbits
+//! whose periapsis lies inside the planet (they fall back: remnant), and escaping ones.
+
+use gi_analysis::bound::{self, BoundOptions, Fate, G};
+use gi_analysis::clumps::friends_of_friends;
+use gi_analysis::disc::{self, DiscDefinition, ESCAPING_DISC_FRACTION, ROCHE_RADII};
+use gi_analysis::material::MaterialTable;
+use gi_analysis::snapshot::schema::BODY_ID_STRIDE;
+use gi_analysis::snapshot::Particles;
+
+const R_P: f64 = 6.0e6;
+const RHO_P: f64 = 3000.0;
+
+struct Scene {
+    p: Particles,
+    planet_mass: f64,
+    ring: Vec<usize>,
+    fallback: Vec<usize>,
+    escaping: Vec<usize>,
+    ring_radius: f64,
+    ring_height: f64,
+}
+
+fn push(p: &mut Particles, x: [f64; 3], v: [f64; 3], m: f64, rho: f64, h: f64, id: u64) -> usize {
+    p.positions_m.push(x);
+    p.velocities_m_s.push(v);
+    p.masses_kg.push(m);
+    p.internal_energies_j_kg.push(1e6);
+    p.densities_kg_m3.push(rho);
+    p.pressures_pa.push(0.0);
+    p.smoothing_lengths_m.push(h);
+    p.ids.push(id);
+    p.material_ids.push(101);
+    p.len() - 1
+}
+
+/// The planet (body 0) at rest at `centre` moving with `bulk` velocity, plus body-1
+/// particles: a ring at 3 R_p at heights ±ring_height, fallbacks and escapers.
+fn scene(centre: [f64; 3], bulk: [f64; 3]) -> Scene {
+    let mut p = Particles::default();
+    let d = R_P / 12.0;
+    let m = RHO_P * d * d * d;
+    let mut id = 0;
+    for i in -12..=12 {
+        for j in -12..=12 {
+            for k in -12..=12 {
+                let x = [
+                    (i as f64 + 0.5) * d,
+                    (j as f64 + 0.5) * d,
+                    (k as f64 + 0.5) * d,
+                ];
+                if (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt() < R_P {
+                    let pos = [x[0] + centre[0], x[1] + centre[1], x[2] + centre[2]];
+                    push(&mut p, pos, bulk, m, RHO_P, 2.5 * d, id);
+                    id += 1;
+                }
+            }
+        }
+    }
+    let planet_mass: f64 = p.masses_kg.iter().sum();
+    // Test particles: tiny masses, tiny smoothing lengths (no friends).
+    let mt = 1e-9 * planet_mass;
+    let add = |v: [f64; 3]| [v[0] + bulk[0], v[1] + bulk[1], v[2] + bulk[2]];
+    let at = |x: [f64; 3]| [x[0] + centre[0], x[1] + centre[1], x[2] + centre[2]];
+    let mut next = BODY_ID_STRIDE;
+    let mut id1 = || {
+        next += 1;
+        next
+    };
+    let ring_radius = 3.0 * R_P;
+    let ring_height = 0.05 * R_P;
+    let mut ring = Vec::new();
+    for k in 0..64 {
+        let phi = k as f64 * std::f64::consts::TAU / 64.0;
+        let (c, s) = (phi.cos(), phi.sin());
+        let z = if k % 2 == 0 {
+            ring_height
+        } else {
+            -ring_height
+        };
+        let v = (G * planet_mass / ring_radius).sqrt();
+        let x = at([ring_radius * c, ring_radius * s, z]);
+        ring.push(push(
+            &mut p,
+            x,
+            add([-v * s, v * c, 0.0]),
+            mt,
+            100.0,
+            1.0,
+            id1(),
+        ));
+    }
+    let mut fallback = Vec::new();
+    for k in 0..10 {
+        // At 2 R_p, slow and tangential: apoapsis here, periapsis well inside R_p.
+        let v = 0.3 * (G * planet_mass / (2.0 * R_P)).sqrt();
+        let y = (k as f64 - 4.5) * 0.1 * R_P;
+        let x = at([2.0 * R_P, y, 0.0]);
+        fallback.push(push(&mut p, x, add([0.0, v, 0.0]), mt, RHO_P, 1.0, id1()));
+    }
+    let mut escaping = Vec::new();
+    for k in 0..10 {
+        let r = 4.0 * R_P;
+        let v = 1.5 * (2.0 * G * planet_mass / r).sqrt();
+        let z = (k as f64 - 4.5) * 0.2 * R_P;
+        let x = at([0.0, -r, z]);
+        escaping.push(push(&mut p, x, add([0.0, -v, 0.0]), mt, 100.0, 1.0, id1()));
+    }
+    Scene {
+        p,
+        planet_mass,
+        ring,
+        fallback,
+        escaping,
+        ring_radius,
+        ring_height,
+    }
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    ((a - b) / b).abs()
+}
+
+#[test]
+fn fates_match_the_constructed_orbits_in_any_frame() {
+    for (centre, bulk) in [([0.0; 3], [0.0; 3]), ([3e7, -1e7, 5e6], [2e3, -1e3, 500.0])] {
+        let s = scene(centre, bulk);
+        let b = bound::analyse(&s.p, &BoundOptions::default());
+        assert!(
+            b.converged,
+            "did not converge in {} iterations",
+            b.iterations
+        );
+        for &i in &s.ring {
+            assert_eq!(b.fates[i], Fate::Orbiting, "ring particle {i}");
+        }
+        for &i in &s.fallback {
+            assert_eq!(b.fates[i], Fate::Remnant, "fallback particle {i}");
+        }
+        for &i in &s.escaping {
+            assert_eq!(b.fates[i], Fate::Escaping, "escaping particle {i}");
+        }
+        let mt = s.p.masses_kg[s.ring[0]];
+        let expected_remnant = s.planet_mass + mt * s.fallback.len() as f64;
+        assert!(rel(b.remnant_mass_kg, expected_remnant) < 1e-12);
+        assert!(rel(b.totals.orbiting_kg, mt * s.ring.len() as f64) < 1e-9);
+        assert!(rel(b.totals.escaping_kg, mt * s.escaping.len() as f64) < 1e-9);
+        // The radius from the mean density: the lattice sphere's, to its surface roughness.
+        assert!(
+            rel(b.remnant_radius_m, R_P) < 0.02,
+            "R = {}",
+            b.remnant_radius_m
+        );
+        for k in 0..3 {
+            assert!((b.remnant_centre_m[k] - centre[k]).abs() < 1e-6 * R_P);
+            assert!((b.remnant_velocity_m_s[k] - bulk[k]).abs() < 1e-3);
+        }
+        // By origin: the planet is body 0, the test particles body 1.
+        let o1 = b.by_origin[&1];
+        assert!(rel(o1.orbiting_kg, b.totals.orbiting_kg) < 1e-12);
+        assert_eq!(b.by_origin[&0].orbiting_kg, 0.0);
+        assert!(rel(b.by_material[&101].remnant_kg, b.remnant_mass_kg) < 1e-12);
+    }
+}
+
+#[test]
+fn disc_angular_momentum_is_keplerian() {
+    let s = scene([1e6, 0.0, 0.0], [0.0, 300.0, 0.0]);
+    let b = bound::analyse(&s.p, &BoundOptions::default());
+    let table = MaterialTable::builtin();
+    for def in [DiscDefinition::Density, DiscDefinition::Periapsis] {
+        let d = disc::analyse(&s.p, &b, &table, def, 10);
+        let mt = s.p.masses_kg[s.ring[0]];
+        let m_disc = mt * s.ring.len() as f64;
+        assert!(
+            rel(d.disc_mass_kg, m_disc) < 1e-9,
+            "{def:?}: {}",
+            d.disc_mass_kg
+        );
+        assert!(d.axis[2] > 1.0 - 1e-9, "axis {:?}", d.axis);
+        // Circular orbits about M_p at radius r: j = √(G M_p r).
+        let m_p = b.remnant_mass_kg;
+        let j = (G * m_p * s.ring_radius).sqrt();
+        assert!(
+            rel(d.disc_specific_angular_momentum_m2_s, j) < 1e-6,
+            "{def:?}"
+        );
+        assert_eq!(d.profile.len(), 1, "one ring, one bin");
+        let bin = d.profile[0];
+        assert!(rel(bin.j_m2_s, bin.j_kepler_m2_s) < 1e-6);
+        assert!(rel(bin.scale_height_m, s.ring_height) < 1e-9);
+        assert!(rel(d.scale_height_m, s.ring_height) < 1e-9);
+        let a_r = ROCHE_RADII * b.remnant_radius_m;
+        let m_s = 1.9 * m_disc * j / (G * d.planet_mass_kg * a_r).sqrt()
+            - (1.1 + 1.9 * ESCAPING_DISC_FRACTION) * m_disc;
+        assert!(rel(d.predicted_satellite_mass_kg, m_s) < 1e-5);
+    }
+}
+
+#[test]
+fn friends_of_friends_separates_bodies_and_ranks_by_mass() {
+    let mut big = scene([0.0; 3], [0.0; 3]).p;
+    let mut small = scene([5.0 * R_P, 0.0, 0.0], [0.0; 3]).p;
+    // Make the second body lighter and keep IDs unique.
+    for m in &mut small.masses_kg {
+        *m *= 0.5;
+    }
+    for id in &mut small.ids {
+        *id += 10 * BODY_ID_STRIDE;
+    }
+    let n_big = big.len();
+    big.append(small);
+    let c = friends_of_friends(
+        &big.positions_m,
+        &big.smoothing_lengths_m,
+        &big.masses_kg,
+        0.5,
+    );
+    // The two lattices are the two largest clumps; the test particles are singletons.
+    assert_eq!(c.of_particle[0], 0);
+    assert_eq!(c.of_particle[n_big], 1);
+    assert!(c.masses_kg[0] > c.masses_kg[1] && c.masses_kg[1] > c.masses_kg[2]);
+    assert!(rel(c.masses_kg[1], 0.5 * c.masses_kg[0]) < 1e-6);
+}
