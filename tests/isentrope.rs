@@ -7,6 +7,12 @@ fn granite() -> TillotsonEos {
     TillotsonEos::new(MaterialTable::builtin().by_name("granite").unwrap().clone())
 }
 
+/// Below ρ0 on low isentropes (v < u_s) an isentrope meets the tension floor: a kink the
+/// table resolves only to first order, bounded on its own below.
+fn in_kink_band(rho_over_rho0: f64, v_over_us: f64) -> bool {
+    (0.5..1.0).contains(&rho_over_rho0) && v_over_us < 1.0
+}
+
 #[test]
 fn table_matches_direct_integration() {
     for name in ["granite", "iron"] {
@@ -15,12 +21,15 @@ fn table_matches_direct_integration() {
         let v_max = 10.0 * m.us2_j_kg;
         let table = IsentropeTable::new(&eos, v_max);
         let mut worst: f64 = 0.0;
-        for a in 0..23 {
+        for a in 0..40 {
             for b in 0..17 {
                 // Off-node densities and labels across the table.
                 let rho = m.rho0_kg_m3
-                    * (0.0011f64.ln() + (25.0f64 / 0.0011).ln() * (a as f64 + 0.37) / 23.0).exp();
+                    * (1.1e-11f64.ln() + (25.0f64 / 1.1e-11).ln() * (a as f64 + 0.37) / 40.0).exp();
                 let v = v_max * ((b as f64 + 0.41) / 17.0).powi(2);
+                if in_kink_band(rho / m.rho0_kg_m3, v / m.us_j_kg) {
+                    continue;
+                }
                 let direct = integrate_isentrope(&eos, m.rho0_kg_m3, v, rho, 4000);
                 let tab = table.energy(rho, v).unwrap();
                 let err = (tab - direct).abs() / direct.abs().max(0.01 * m.us_j_kg);
@@ -28,11 +37,11 @@ fn table_matches_direct_integration() {
             }
         }
         println!("{name}: largest relative interpolation error {worst:.2e}");
-        assert!(worst < 1e-4, "{name}: interpolation error {worst:e}");
+        assert!(worst < 3e-4, "{name}: interpolation error {worst:e}");
         // Across the kink where an isentrope meets the tension floor below ρ0 the Hermite
         // interpolation in ln ρ is only first order: bound it separately.
         let mut kink: f64 = 0.0;
-        for b in 0..60 {
+        for b in 0..147 {
             let v = 0.02 * m.us_j_kg * (1.0 + b as f64 / 3.0);
             for a in 0..80 {
                 let rho = m.rho0_kg_m3 * (0.5 + 0.5 * (a as f64 + 0.5) / 80.0);

@@ -1,6 +1,7 @@
 //! The command-line interface. Every flag says its unit; values are SI unless a flag's name
 //! or help says otherwise.
 
+mod analyze;
 mod eos;
 mod ic_quality;
 mod info;
@@ -31,8 +32,8 @@ pub enum Command {
     Planet(planet::PlanetArgs),
     /// Compare the SPH density of initial conditions with their profile (the paper's Fig. 4).
     IcQuality(ic_quality::IcQualityArgs),
-    /// Analyse snapshots: bound mass, disc (not yet available).
-    Analyze(Pending),
+    /// Analyse a snapshot (gi or SWIFT): `bound` mass, `disc` properties.
+    Analyze(analyze::AnalyzeArgs),
     /// u–ρ phase diagram of snapshot particles over the Tillotson regions (not yet available).
     PhasePlot(Pending),
     /// Resolution-convergence report across runs (not yet available).
@@ -82,7 +83,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(args) => sim::run(args),
         Command::Planet(args) => planet::run(args),
         Command::IcQuality(args) => ic_quality::run(args),
-        Command::Analyze(_) => pending("analyze"),
+        Command::Analyze(args) => analyze::run(args),
         Command::PhasePlot(_) => pending("phase-plot"),
         Command::Converge(_) => pending("converge"),
         Command::Render(_) => pending("render"),

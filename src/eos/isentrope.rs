@@ -9,22 +9,25 @@
 //! isentropes bend most), with natural cubic-spline second derivatives in the label
 //! coordinate. u(ρ, v) is the spline in v at the two neighbouring density nodes, joined by a
 //! cubic Hermite in ln ρ. A particle's label is the Brent root of u(ρ, v) = u in [0, v_max].
-//! The interpolation error against direct integration is measured in the tests: below
-//! 3e-5 relative for granite and iron with 400 × 200 nodes (the label resolution dominates:
-//! 100 labels give 1.3e-3), except near the kink an isentrope has where the tension floor
-//! switches on below ρ0 (u(ρ, v) is then only continuous, in ρ and in v), where it reaches
+//! The interpolation error against direct integration is measured in the tests over
+//! 1e-11..25 ρ0: 5e-5 relative for granite, 1.8e-4 for iron (largest on its lowest
+//! isentropes far below ρ0, where u froze when the floored pressure reached zero and only
+//! the spline in the label resolves it), except near the kink an isentrope has where the
+//! tension floor switches on below ρ0 (u(ρ, v) is then only continuous, in ρ and in v), where it reaches
 //! 8e-4 for granite and 3.4e-3 for iron on low isentropes (u ≲ 0.1 u_s): kink-aware nodes are
 //! the known improvement.
 
 use super::cold_curve::integrate_isentrope;
 use super::TillotsonEos;
 
-/// Density nodes of the table.
-pub const DENSITY_NODES: usize = 400;
+/// Density nodes of the table (about 100 per decade of density).
+pub const DENSITY_NODES: usize = 1400;
 /// Label nodes of the table.
 pub const LABEL_NODES: usize = 200;
-/// Densities tabulated, as multiples of ρ0.
-pub const DENSITY_RANGE: (f64, f64) = (1e-3, 30.0);
+/// Densities tabulated, as multiples of ρ0: down to the SPH density of a lone particle far
+/// out in a day-long impact (80 neighbours spread over ~1e9 m gives ~1e-10 ρ0), since
+/// ejecta expanding into vacuum must stay on their isentropes.
+pub const DENSITY_RANGE: (f64, f64) = (1e-12, 30.0);
 /// RK4 steps between density nodes.
 const SUBSTEPS: usize = 8;
 

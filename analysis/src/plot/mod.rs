@@ -1,5 +1,6 @@
 //! PNG figures drawn with plotters. Fonts are the embedded DejaVu faces (no system fontconfig).
 
+pub mod disc;
 pub mod phase;
 pub mod profile;
 
