@@ -13,4 +13,6 @@ pub mod disc;
 pub mod material;
 pub mod plot;
 pub mod profile;
+pub mod regions;
+pub mod render;
 pub mod snapshot;

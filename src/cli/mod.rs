@@ -5,7 +5,9 @@ mod analyze;
 mod eos;
 mod ic_quality;
 mod info;
+mod phase_plot;
 mod planet;
+mod render;
 mod sim;
 
 use clap::{Parser, Subcommand};
@@ -34,12 +36,12 @@ pub enum Command {
     IcQuality(ic_quality::IcQualityArgs),
     /// Analyse a snapshot (gi or SWIFT): `bound` mass, `disc` properties.
     Analyze(analyze::AnalyzeArgs),
-    /// u–ρ phase diagram of snapshot particles over the Tillotson regions (not yet available).
-    PhasePlot(Pending),
+    /// u–ρ phase diagram of a snapshot's planet, remnant, arm or disc over the Tillotson regions.
+    PhasePlot(phase_plot::PhasePlotArgs),
     /// Resolution-convergence report across runs (not yet available).
     Converge(Pending),
-    /// Render a slice or projection of a snapshot (not yet available).
-    Render(Pending),
+    /// Render a slice or projection of a snapshot, or a run's frames.
+    Render(render::RenderArgs),
     /// What accuracy costs in time: parameter sweeps (not yet available).
     Cost(Pending),
 }
@@ -70,6 +72,18 @@ pub(crate) fn spinner(msg: &str) -> indicatif::ProgressBar {
     pb
 }
 
+/// A progress bar of `len` items on standard error (hidden when it is not a terminal).
+pub(crate) fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(len);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:30}} {{pos}}/{{len}} {what}, ETA {{eta}}"
+        ))
+        .expect("a valid template"),
+    );
+    pb
+}
+
 /// Runs one command.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     let pending = |name: &str| {
@@ -84,9 +98,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Planet(args) => planet::run(args),
         Command::IcQuality(args) => ic_quality::run(args),
         Command::Analyze(args) => analyze::run(args),
-        Command::PhasePlot(_) => pending("phase-plot"),
+        Command::PhasePlot(args) => phase_plot::run(args),
         Command::Converge(_) => pending("converge"),
-        Command::Render(_) => pending("render"),
+        Command::Render(args) => render::run(args),
         Command::Cost(_) => pending("cost"),
     }
 }

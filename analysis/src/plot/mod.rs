@@ -1,6 +1,7 @@
 //! PNG figures drawn with plotters. Fonts are the embedded DejaVu faces (no system fontconfig).
 
 pub mod disc;
+pub mod image;
 pub mod phase;
 pub mod profile;
 

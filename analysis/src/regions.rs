@@ -1,0 +1,127 @@
+//! The parts of an impact a phase diagram looks at (the paper's Figs. 5 and 10):
+//!
+//! - planet: the most massive self-bound clump;
+//! - remnant: the second most massive self-bound clump (the impactor's remnant);
+//! - arm: the material of neither clump lying between them: its projection on the line from
+//!   the planet's centre to the remnant's falls strictly between the two centres, and it lies
+//!   within the larger clump radius of that line.
+//!
+//! A clump is a friends-of-friends group ([`crate::clumps`]) stripped of the particles not
+//! bound to it: with the clump's mass M and centre of mass, a particle stays while
+//! ½|Δv|² − GM/|Δx| < 0, repeated until none leaves. A clump's radius is that of a sphere of
+//! its mass at its particles' mass-weighted mean density.
+
+use crate::bound::{centre_of_mass, G};
+use crate::clumps::friends_of_friends;
+use crate::snapshot::Particles;
+
+/// Iterations of the unbinding of a clump.
+const UNBIND_ITERATIONS: usize = 50;
+
+/// One self-bound clump.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Clump {
+    pub members: Vec<usize>,
+    pub mass_kg: f64,
+    pub centre_m: [f64; 3],
+    pub velocity_m_s: [f64; 3],
+    pub radius_m: f64,
+}
+
+/// Planet, impactor remnant and arm of a snapshot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Regions {
+    pub planet: Clump,
+    /// `None` when only one clump survives (the bodies have merged).
+    pub remnant: Option<Clump>,
+    pub arm: Vec<usize>,
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// The self-bound part of `members`, or `None` if nothing stays bound.
+pub fn self_bound(p: &Particles, mut members: Vec<usize>) -> Option<Clump> {
+    for _ in 0..UNBIND_ITERATIONS {
+        if members.is_empty() {
+            return None;
+        }
+        let (m, x, v) = centre_of_mass(p, &members);
+        let kept: Vec<usize> = members
+            .iter()
+            .copied()
+            .filter(|&i| {
+                let dx = sub(p.positions_m[i], x);
+                let dv = sub(p.velocities_m_s[i], v);
+                let r = dot(dx, dx).sqrt();
+                // A lone member at the centre of mass is bound by definition.
+                r == 0.0 || 0.5 * dot(dv, dv) - G * m / r < 0.0
+            })
+            .collect();
+        if kept.len() == members.len() {
+            let rho = members
+                .iter()
+                .map(|&i| p.masses_kg[i] * p.densities_kg_m3[i])
+                .sum::<f64>()
+                / m;
+            return Some(Clump {
+                radius_m: (3.0 * m / (4.0 * std::f64::consts::PI * rho)).cbrt(),
+                members,
+                mass_kg: m,
+                centre_m: x,
+                velocity_m_s: v,
+            });
+        }
+        members = kept;
+    }
+    None
+}
+
+/// Finds planet, remnant and arm with friends-of-friends linking `linking` × H.
+pub fn find(p: &Particles, linking: f64) -> Option<Regions> {
+    let clumps = friends_of_friends(
+        &p.positions_m,
+        &p.smoothing_lengths_m,
+        &p.masses_kg,
+        linking,
+    );
+    // The two most massive self-bound clumps (unbinding can reorder them).
+    let mut bound: Vec<Clump> = (0..clumps.masses_kg.len().min(8))
+        .filter_map(|k| self_bound(p, clumps.members(k)))
+        .collect();
+    bound.sort_by(|a, b| b.mass_kg.total_cmp(&a.mass_kg));
+    let mut it = bound.into_iter();
+    let planet = it.next()?;
+    let remnant = it.next();
+    let arm = match &remnant {
+        None => Vec::new(),
+        Some(r) => {
+            let axis = sub(r.centre_m, planet.centre_m);
+            let len2 = dot(axis, axis);
+            let width = planet.radius_m.max(r.radius_m);
+            let mut in_clump = vec![false; p.len()];
+            for &i in planet.members.iter().chain(&r.members) {
+                in_clump[i] = true;
+            }
+            (0..p.len())
+                .filter(|&i| !in_clump[i])
+                .filter(|&i| {
+                    let d = sub(p.positions_m[i], planet.centre_m);
+                    let t = dot(d, axis) / len2;
+                    let off = sub(d, axis.map(|a| a * t));
+                    t > 0.0 && t < 1.0 && dot(off, off).sqrt() < width
+                })
+                .collect()
+        }
+    };
+    Some(Regions {
+        planet,
+        remnant,
+        arm,
+    })
+}

@@ -1,0 +1,195 @@
+//! `gi render`: slices and projections of snapshots, one picture or a movie's frames.
+
+use super::analyze::read_snapshot;
+use anyhow::{bail, Context};
+use gi_analysis::plot::image::{auto_range, draw_image};
+use gi_analysis::render::{mass_centre_and_radius, render, Axis, Field, View};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum FieldArg {
+    Density,
+    Temperature,
+    /// Specific internal energy.
+    U,
+    Material,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum AxisArg {
+    X,
+    Y,
+    Z,
+}
+
+/// Render a slice or a projection of a snapshot (the paper's Figs. 9 and 12), with a colour
+/// bar in SI units.
+///
+/// A slice through the plane normal to the axis (through the centre) shows the SPH
+/// interpolant (density: the SPH sum; other fields: Shepard-normalised); a projection shows
+/// the column density (kg/m²) or mass-weighted means along the line of sight. Colours are
+/// logarithmic, from the 1st to the 99.5th percentile unless --range says otherwise.
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// Snapshot to render (gi or SWIFT); omit with --frames.
+    #[arg(required_unless_present = "frames")]
+    snapshot: Option<PathBuf>,
+    /// Every snap_*.h5 of this run directory, as numbered frames in --out (a directory).
+    #[arg(long, value_name = "DIR", conflicts_with = "snapshot")]
+    frames: Option<PathBuf>,
+    /// Field to show.
+    #[arg(long, value_enum, default_value_t = FieldArg::Density)]
+    field: FieldArg,
+    /// Slice normal to this axis (the default, along z).
+    #[arg(long, value_enum, conflicts_with = "project")]
+    slice: Option<AxisArg>,
+    /// Project along this axis instead of slicing.
+    #[arg(long, value_enum)]
+    project: Option<AxisArg>,
+    /// Image centre x,y,z (m); default the centre of mass.
+    #[arg(long, value_name = "X,Y,Z", value_delimiter = ',', num_args = 3)]
+    centre: Option<Vec<f64>>,
+    /// Image edge (m); default 2.4 × the radius holding 95 % of the mass.
+    #[arg(long, value_name = "M")]
+    width: Option<f64>,
+    /// Pixels per edge.
+    #[arg(long, default_value_t = 600)]
+    pixels: usize,
+    /// Colour range LO,HI in the field's SI unit.
+    #[arg(long, value_name = "LO,HI", value_delimiter = ',', num_args = 2)]
+    range: Option<Vec<f64>>,
+    /// Output PNG (or directory of frames with --frames).
+    #[arg(long, value_name = "FILE.png|DIR")]
+    out: PathBuf,
+}
+
+fn view_for(args: &RenderArgs, p: &gi_analysis::snapshot::Particles) -> anyhow::Result<View> {
+    let (axis, projection) = match (args.slice, args.project) {
+        (_, Some(a)) => (a, true),
+        (Some(a), None) => (a, false),
+        (None, None) => (AxisArg::Z, false),
+    };
+    let axis = match axis {
+        AxisArg::X => Axis::X,
+        AxisArg::Y => Axis::Y,
+        AxisArg::Z => Axis::Z,
+    };
+    let (com, r95) = mass_centre_and_radius(p, 0.95);
+    let centre_m = match &args.centre {
+        Some(c) => [c[0], c[1], c[2]],
+        None => com,
+    };
+    let width = args.width.unwrap_or(2.4 * r95);
+    if !(width.is_finite() && width > 0.0) {
+        bail!("--width must be > 0 m, got {width}");
+    }
+    if !(16..=4000).contains(&args.pixels) {
+        bail!("--pixels must lie in 16..=4000, got {}", args.pixels);
+    }
+    Ok(View {
+        axis,
+        projection,
+        centre_m,
+        half_width_m: 0.5 * width,
+        pixels: args.pixels,
+    })
+}
+
+fn field(args: &RenderArgs) -> Field {
+    match args.field {
+        FieldArg::Density => Field::Density,
+        FieldArg::Temperature => Field::Temperature,
+        FieldArg::U => Field::InternalEnergy,
+        FieldArg::Material => Field::Material,
+    }
+}
+
+fn range_of(args: &RenderArgs, values: &[f64]) -> anyhow::Result<(f64, f64)> {
+    match &args.range {
+        Some(r) if r[0] > 0.0 && r[1] > r[0] => Ok((r[0], r[1])),
+        Some(r) => bail!("--range must be 0 < LO < HI, got {},{}", r[0], r[1]),
+        None => Ok(auto_range(values).unwrap_or((1.0, 10.0))),
+    }
+}
+
+fn title(path: &Path, time_s: f64, v: &View) -> String {
+    format!(
+        "{} at t = {:.2} h, {} {}",
+        path.file_name().map_or_else(
+            || path.display().to_string(),
+            |n| n.to_string_lossy().into()
+        ),
+        time_s / 3600.0,
+        if v.projection {
+            "projected along"
+        } else {
+            "slice normal to"
+        },
+        v.axis.name()
+    )
+}
+
+pub fn run(args: RenderArgs) -> anyhow::Result<()> {
+    match (&args.snapshot, &args.frames) {
+        (Some(path), _) => {
+            let snap = read_snapshot(path)?;
+            let view = view_for(&args, &snap.particles)?;
+            let img = render(&snap.particles, field(&args), view, path)?;
+            let range = range_of(&args, &img.values)?;
+            draw_image(
+                &args.out,
+                &img,
+                &title(path, snap.time_s, &view),
+                range,
+                &snap.materials,
+            )?;
+            eprintln!("wrote {}", args.out.display());
+            Ok(())
+        }
+        (None, Some(dir)) => frames(&args, dir),
+        (None, None) => unreachable!("clap requires one"),
+    }
+}
+
+/// Every snapshot of `dir` with one view and one colour range (those of the last snapshot
+/// unless given), so that frames compare.
+fn frames(args: &RenderArgs, dir: &Path) -> anyhow::Result<()> {
+    let mut snaps: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("snap_") && n.ends_with(".h5"))
+        })
+        .collect();
+    snaps.sort();
+    let Some(last) = snaps.last() else {
+        bail!("{}: no snap_*.h5 files", dir.display());
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let last_snap = read_snapshot(last)?;
+    let view = view_for(args, &last_snap.particles)?;
+    let range = range_of(
+        args,
+        &render(&last_snap.particles, field(args), view, last)?.values,
+    )?;
+    let bar = super::progress_bar(snaps.len() as u64, "frames");
+    for (k, path) in snaps.iter().enumerate() {
+        let snap = read_snapshot(path)?;
+        let img = render(&snap.particles, field(args), view, path)?;
+        let out = args.out.join(format!("frame_{k:04}.png"));
+        draw_image(
+            &out,
+            &img,
+            &title(path, snap.time_s, &view),
+            range,
+            &snap.materials,
+        )?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    eprintln!("wrote {} frames to {}", snaps.len(), args.out.display());
+    Ok(())
+}
