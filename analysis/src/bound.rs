@@ -208,17 +208,17 @@ pub fn analyse(p: &Particles, opts: &BoundOptions) -> BoundReport {
     let mut totals = FateMasses::default();
     let mut by_material: BTreeMap<i32, FateMasses> = BTreeMap::new();
     let mut by_origin: BTreeMap<u64, FateMasses> = BTreeMap::new();
-    for i in 0..n {
+    for (i, &fate) in fates.iter().enumerate() {
         let mass = p.masses_kg[i];
-        totals.add(fates[i], mass);
+        totals.add(fate, mass);
         by_material
             .entry(p.material_ids[i])
             .or_default()
-            .add(fates[i], mass);
+            .add(fate, mass);
         by_origin
             .entry(opts.origin.body(p.ids[i]))
             .or_default()
-            .add(fates[i], mass);
+            .add(fate, mass);
     }
     BoundReport {
         remnant_mass_kg: m,

@@ -91,6 +91,26 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
+/// One disc particle: cylindrical radius (m), height (m), specific angular momentum along
+/// the axis (m²/s) and mass (kg).
+#[derive(Debug, Clone, Copy)]
+struct DiscRow {
+    r: f64,
+    z: f64,
+    j: f64,
+    m: f64,
+}
+
+/// Mass-weighted mean of `f` over `rows` (0 for none).
+fn mean_of(rows: &[DiscRow], f: impl Fn(&DiscRow) -> f64) -> f64 {
+    let m: f64 = rows.iter().map(|r| r.m).sum();
+    if m > 0.0 {
+        rows.iter().map(|r| r.m * f(r)).sum::<f64>() / m
+    } else {
+        0.0
+    }
+}
+
 /// Relative position and velocity of particle `i` to the remnant.
 fn relative(p: &Particles, b: &BoundReport, i: usize) -> ([f64; 3], [f64; 3]) {
     let (x, v) = (p.positions_m[i], p.velocities_m_s[i]);
@@ -144,46 +164,45 @@ pub fn analyse(
     } else {
         [0.0, 0.0, 1.0]
     };
-    // Per disc particle: cylindrical radius, height, specific angular momentum.
-    let rows: Vec<(f64, f64, f64, f64)> = members
+    // Per disc particle: cylindrical radius, height, specific angular momentum, mass.
+    let rows: Vec<DiscRow> = members
         .iter()
         .map(|&i| {
             let (dx, dv) = relative(p, bound, i);
             let z = dot(dx, axis);
-            let r = (dot(dx, dx) - z * z).max(0.0).sqrt();
-            (r, z, dot(cross(dx, dv), axis), p.masses_kg[i])
+            DiscRow {
+                r: (dot(dx, dx) - z * z).max(0.0).sqrt(),
+                z,
+                j: dot(cross(dx, dv), axis),
+                m: p.masses_kg[i],
+            }
         })
         .collect();
-    let disc_mass_kg: f64 = rows.iter().map(|r| r.3).sum();
-    let disc_l: f64 = rows.iter().map(|r| r.3 * r.2).sum();
-    let scale_height_m = if disc_mass_kg > 0.0 {
-        (rows.iter().map(|r| r.3 * r.1 * r.1).sum::<f64>() / disc_mass_kg).sqrt()
-    } else {
-        0.0
-    };
-    let r_max = rows.iter().map(|r| r.0).fold(0.0, f64::max);
+    let disc_mass_kg: f64 = rows.iter().map(|r| r.m).sum();
+    let disc_l: f64 = rows.iter().map(|r| r.m * r.j).sum();
+    let scale_height_m = mean_of(&rows, |r| r.z * r.z).sqrt();
+    let r_max = rows.iter().map(|r| r.r).fold(0.0, f64::max);
     let width = r_max / bins.max(1) as f64;
     let profile = (0..bins)
         .filter_map(|k| {
             let (lo, hi) = (k as f64 * width, (k + 1) as f64 * width);
-            let inside: Vec<&(f64, f64, f64, f64)> = rows
+            let last = k + 1 == bins;
+            let inside: Vec<DiscRow> = rows
                 .iter()
-                .filter(|r| r.0 >= lo && (r.0 < hi || (k + 1 == bins && r.0 <= hi)))
+                .copied()
+                .filter(|r| r.r >= lo && (r.r < hi || (last && r.r <= hi)))
                 .collect();
-            let m: f64 = inside.iter().map(|r| r.3).sum();
+            let m: f64 = inside.iter().map(|r| r.m).sum();
             (m > 0.0).then(|| {
-                let mean = |f: &dyn Fn(&(f64, f64, f64, f64)) -> f64| {
-                    inside.iter().map(|r| r.3 * f(r)).sum::<f64>() / m
-                };
-                let r_mean = mean(&|r| r.0);
+                let r_mean = mean_of(&inside, |r| r.r);
                 DiscBin {
                     r_inner_m: lo,
                     r_outer_m: hi,
                     mass_kg: m,
-                    j_m2_s: mean(&|r| r.2),
+                    j_m2_s: mean_of(&inside, |r| r.j),
                     j_kepler_m2_s: (G * planet_mass_kg * r_mean).sqrt(),
                     r_mean_m: r_mean,
-                    scale_height_m: mean(&|r| r.1 * r.1).sqrt(),
+                    scale_height_m: mean_of(&inside, |r| r.z * r.z).sqrt(),
                 }
             })
         })

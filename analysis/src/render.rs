@@ -138,7 +138,7 @@ pub fn render(
     let mut wsum = vec![0.0; n_pix * n_pix];
     let mut fsum = vec![0.0; n_pix * n_pix];
     let mut by_material: BTreeMap<i32, Vec<f64>> = BTreeMap::new();
-    for j in 0..p.len() {
+    for (j, &fj) in f.iter().enumerate() {
         let x = p.positions_m[j];
         let h = p.smoothing_lengths_m[j];
         let dz = x[id] - view.centre_m[id];
@@ -169,7 +169,7 @@ pub fn render(
                 }
                 let at = row * n_pix + col;
                 wsum[at] += weight * k;
-                fsum[at] += weight * k * f[j];
+                fsum[at] += weight * k * fj;
                 if field == Field::Material {
                     by_material
                         .entry(p.material_ids[j])

@@ -141,7 +141,6 @@ pub fn run(args: PhasePlotArgs) -> anyhow::Result<()> {
     let mut ids: Vec<i32> = chosen.iter().map(|&i| p.material_ids[i]).collect();
     ids.sort_unstable();
     ids.dedup();
-    let rule = origin_rule(&args);
     for &id in &ids {
         let m = snap.materials.by_id(id)?;
         let eos = TillotsonEos::new(m.clone());
@@ -155,30 +154,10 @@ pub fn run(args: PhasePlotArgs) -> anyhow::Result<()> {
             .iter()
             .filter(|&&i| p.internal_energies_j_kg[i] <= 0.0)
             .count();
-        let groups: Vec<(String, RGBColor, Vec<(f64, f64)>)> = match args.colour_by {
-            ColourBy::Material => {
-                vec![(m.name.clone(), ORIGIN_COLOURS[0], points(p, &of_material))]
-            }
-            ColourBy::Origin => (0..3u64)
-                .map(|body| {
-                    let name = ["target", "impactor", "other bodies"][body as usize];
-                    let members: Vec<usize> = of_material
-                        .iter()
-                        .copied()
-                        .filter(|&i| rule.body(p.ids[i]).min(2) == body)
-                        .collect();
-                    (
-                        name.to_string(),
-                        ORIGIN_COLOURS[body as usize],
-                        points(p, &members),
-                    )
-                })
-                .filter(|g| !g.2.is_empty())
-                .collect(),
-        };
+        let groups = groups_of(&args, m, p, &of_material);
         let ranges = ranges_holding(
             PhaseRanges::around(m),
-            groups.iter().flat_map(|g| g.2.iter()),
+            groups.iter().flat_map(|g| g.points.iter()),
         );
         let cold: Vec<(f64, f64)> = (0..400)
             .map(|k| {
@@ -189,10 +168,10 @@ pub fn run(args: PhasePlotArgs) -> anyhow::Result<()> {
             .collect();
         let sets: Vec<PointSet> = groups
             .iter()
-            .map(|(label, colour, pts)| PointSet {
-                label: format!("{label} ({} particles)", pts.len()),
-                points: pts,
-                color: *colour,
+            .map(|g| PointSet {
+                label: format!("{} ({} particles)", g.label, g.points.len()),
+                points: &g.points,
+                color: g.colour,
             })
             .collect();
         let below_cold = of_material
@@ -217,6 +196,47 @@ pub fn run(args: PhasePlotArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// Particles of one colour in the diagram.
+struct Group {
+    label: String,
+    colour: RGBColor,
+    /// (ρ kg/m³, u J/kg)
+    points: Vec<(f64, f64)>,
+}
+
+fn groups_of(
+    args: &PhasePlotArgs,
+    m: &gi_analysis::material::Tillotson,
+    p: &gi_analysis::snapshot::Particles,
+    of_material: &[usize],
+) -> Vec<Group> {
+    match args.colour_by {
+        ColourBy::Material => vec![Group {
+            label: m.name.clone(),
+            colour: ORIGIN_COLOURS[0],
+            points: points(p, of_material),
+        }],
+        ColourBy::Origin => {
+            let rule = origin_rule(args);
+            (0..3u64)
+                .map(|body| {
+                    let members: Vec<usize> = of_material
+                        .iter()
+                        .copied()
+                        .filter(|&i| rule.body(p.ids[i]).min(2) == body)
+                        .collect();
+                    Group {
+                        label: ["target", "impactor", "other bodies"][body as usize].into(),
+                        colour: ORIGIN_COLOURS[body as usize],
+                        points: points(p, &members),
+                    }
+                })
+                .filter(|g| !g.points.is_empty())
+                .collect()
+        }
+    }
 }
 
 fn points(p: &gi_analysis::snapshot::Particles, members: &[usize]) -> Vec<(f64, f64)> {

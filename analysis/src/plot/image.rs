@@ -134,11 +134,11 @@ fn draw_colour_bar(
         .axis_desc_style((FONT, 16))
         .draw()
         .map_err(|e| e.to_string())?;
-    let steps = 200;
+    let steps: i32 = 200;
     let ratio = (hi / lo).powf(1.0 / steps as f64);
     chart
         .draw_series((0..steps).map(|k| {
-            let a = lo * ratio.powi(k as i32);
+            let a = lo * ratio.powi(k);
             let b = a * ratio;
             Rectangle::new(
                 [(0.0, a), (1.0, b)],
