@@ -2,9 +2,9 @@
 //!
 //! - planet: the most massive self-bound clump;
 //! - remnant: the second most massive self-bound clump (the impactor's remnant);
-//! - arm: the material of neither clump lying between them: its projection on the line from
-//!   the planet's centre to the remnant's falls strictly between the two centres, and it lies
-//!   within the larger clump radius of that line.
+//! - arm: the material of neither clump lying between them: outside both clumps' radii, its
+//!   projection on the line from the planet's centre to the remnant's falls strictly between
+//!   the two centres, and it lies within the larger clump radius of that line.
 //!
 //! A clump is a friends-of-friends group ([`crate::clumps`]) stripped of the particles not
 //! bound to it: with the clump's mass M and centre of mass, a particle stays while
@@ -114,7 +114,12 @@ pub fn find(p: &Particles, linking: f64) -> Option<Regions> {
                     let d = sub(p.positions_m[i], planet.centre_m);
                     let t = dot(d, axis) / len2;
                     let off = sub(d, axis.map(|a| a * t));
-                    t > 0.0 && t < 1.0 && dot(off, off).sqrt() < width
+                    let e = sub(p.positions_m[i], r.centre_m);
+                    t > 0.0
+                        && t < 1.0
+                        && dot(off, off).sqrt() < width
+                        && dot(d, d).sqrt() > planet.radius_m
+                        && dot(e, e).sqrt() > r.radius_m
                 })
                 .collect()
         }

@@ -2,6 +2,9 @@
 //! a ring of test particles on circular Kepler orbits (the disc), particles on bound orbits
 //! whose periapsis lies inside the planet (they fall back: remnant), and escaping ones.
 
+mod common;
+
+use common::{lattice_sphere, push_particle};
 use gi_analysis::bound::{self, BoundOptions, Fate, G};
 use gi_analysis::clumps::friends_of_friends;
 use gi_analysis::disc::{self, DiscDefinition, ESCAPING_DISC_FRACTION, ROCHE_RADII};
@@ -22,42 +25,11 @@ struct Scene {
     ring_height: f64,
 }
 
-fn push(p: &mut Particles, x: [f64; 3], v: [f64; 3], m: f64, rho: f64, h: f64, id: u64) -> usize {
-    p.positions_m.push(x);
-    p.velocities_m_s.push(v);
-    p.masses_kg.push(m);
-    p.internal_energies_j_kg.push(1e6);
-    p.densities_kg_m3.push(rho);
-    p.pressures_pa.push(0.0);
-    p.smoothing_lengths_m.push(h);
-    p.ids.push(id);
-    p.material_ids.push(101);
-    p.len() - 1
-}
-
 /// The planet (body 0) at rest at `centre` moving with `bulk` velocity, plus body-1
 /// particles: a ring at 3 R_p at heights ±ring_height, fallbacks and escapers.
 fn scene(centre: [f64; 3], bulk: [f64; 3]) -> Scene {
     let mut p = Particles::default();
-    let d = R_P / 12.0;
-    let m = RHO_P * d * d * d;
-    let mut id = 0;
-    for i in -12..=12 {
-        for j in -12..=12 {
-            for k in -12..=12 {
-                let x = [
-                    (i as f64 + 0.5) * d,
-                    (j as f64 + 0.5) * d,
-                    (k as f64 + 0.5) * d,
-                ];
-                if (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt() < R_P {
-                    let pos = [x[0] + centre[0], x[1] + centre[1], x[2] + centre[2]];
-                    push(&mut p, pos, bulk, m, RHO_P, 2.5 * d, id);
-                    id += 1;
-                }
-            }
-        }
-    }
+    lattice_sphere(&mut p, R_P, RHO_P, 12, centre, bulk, 0);
     let planet_mass: f64 = p.masses_kg.iter().sum();
     // Test particles: tiny masses, tiny smoothing lengths (no friends).
     let mt = 1e-9 * planet_mass;
@@ -81,7 +53,7 @@ fn scene(centre: [f64; 3], bulk: [f64; 3]) -> Scene {
         };
         let v = (G * planet_mass / ring_radius).sqrt();
         let x = at([ring_radius * c, ring_radius * s, z]);
-        ring.push(push(
+        ring.push(push_particle(
             &mut p,
             x,
             add([-v * s, v * c, 0.0]),
@@ -89,6 +61,7 @@ fn scene(centre: [f64; 3], bulk: [f64; 3]) -> Scene {
             100.0,
             1.0,
             id1(),
+            101,
         ));
     }
     let mut fallback = Vec::new();
@@ -97,7 +70,16 @@ fn scene(centre: [f64; 3], bulk: [f64; 3]) -> Scene {
         let v = 0.3 * (G * planet_mass / (2.0 * R_P)).sqrt();
         let y = (k as f64 - 4.5) * 0.1 * R_P;
         let x = at([2.0 * R_P, y, 0.0]);
-        fallback.push(push(&mut p, x, add([0.0, v, 0.0]), mt, RHO_P, 1.0, id1()));
+        fallback.push(push_particle(
+            &mut p,
+            x,
+            add([0.0, v, 0.0]),
+            mt,
+            RHO_P,
+            1.0,
+            id1(),
+            101,
+        ));
     }
     let mut escaping = Vec::new();
     for k in 0..10 {
@@ -105,7 +87,16 @@ fn scene(centre: [f64; 3], bulk: [f64; 3]) -> Scene {
         let v = 1.5 * (2.0 * G * planet_mass / r).sqrt();
         let z = (k as f64 - 4.5) * 0.2 * R_P;
         let x = at([0.0, -r, z]);
-        escaping.push(push(&mut p, x, add([0.0, -v, 0.0]), mt, 100.0, 1.0, id1()));
+        escaping.push(push_particle(
+            &mut p,
+            x,
+            add([0.0, -v, 0.0]),
+            mt,
+            100.0,
+            1.0,
+            id1(),
+            101,
+        ));
     }
     Scene {
         p,

@@ -39,7 +39,7 @@ enum ColourBy {
 /// Regions of the snapshot: the planet and the impactor remnant are the two most massive
 /// self-bound clumps (friends-of-friends with linking length --linking × H, then particles
 /// unbound to the clump's mass removed until none leaves); the arm is the material of neither
-/// clump whose projection on the line between their centres falls between them, within the
+/// clump, outside both, whose projection on the line between their centres falls between them, within the
 /// larger clump radius of that line; the disc is the bound material below its reference
 /// density ρ0 (the paper's definition, as `gi analyze disc`). One PNG per material: with
 /// several, the material's name is added to the file name.

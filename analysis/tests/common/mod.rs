@@ -56,3 +56,61 @@ pub fn sample_snapshot(n: usize) -> Snapshot {
     snap.scene_toml = Some("[scene]\nname = \"test ü\"\n".into());
     snap
 }
+
+/// Appends one particle (u = 1e6 J/kg, P = 0) and returns its index.
+#[allow(dead_code, clippy::too_many_arguments)]
+pub fn push_particle(
+    p: &mut Particles,
+    x: [f64; 3],
+    v: [f64; 3],
+    m: f64,
+    rho: f64,
+    h: f64,
+    id: u64,
+    material: i32,
+) -> usize {
+    p.positions_m.push(x);
+    p.velocities_m_s.push(v);
+    p.masses_kg.push(m);
+    p.internal_energies_j_kg.push(1e6);
+    p.densities_kg_m3.push(rho);
+    p.pressures_pa.push(0.0);
+    p.smoothing_lengths_m.push(h);
+    p.ids.push(id);
+    p.material_ids.push(material);
+    p.len() - 1
+}
+
+/// A uniform sphere of density `rho` (kg/m³) and radius `radius` (m) on a cubic lattice of
+/// `cells` spacings per radius, centred at `centre` and moving with `velocity`, support
+/// radius 2.5 spacings, IDs from `first_id`.
+#[allow(dead_code)]
+pub fn lattice_sphere(
+    p: &mut Particles,
+    radius: f64,
+    rho: f64,
+    cells: i32,
+    centre: [f64; 3],
+    velocity: [f64; 3],
+    first_id: u64,
+) {
+    let d = radius / cells as f64;
+    let m = rho * d * d * d;
+    let mut id = first_id;
+    for i in -cells..=cells {
+        for j in -cells..=cells {
+            for k in -cells..=cells {
+                let x = [
+                    (i as f64 + 0.5) * d,
+                    (j as f64 + 0.5) * d,
+                    (k as f64 + 0.5) * d,
+                ];
+                if (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt() < radius {
+                    let pos = [x[0] + centre[0], x[1] + centre[1], x[2] + centre[2]];
+                    push_particle(p, pos, velocity, m, rho, 2.5 * d, id, 101);
+                    id += 1;
+                }
+            }
+        }
+    }
+}
