@@ -9,6 +9,7 @@
 
 pub mod bound;
 pub mod clumps;
+pub mod converge;
 pub mod disc;
 pub mod material;
 pub mod plot;

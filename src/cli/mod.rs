@@ -2,6 +2,7 @@
 //! or help says otherwise.
 
 mod analyze;
+mod converge;
 mod eos;
 mod ic_quality;
 mod info;
@@ -38,8 +39,8 @@ pub enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// u–ρ phase diagram of a snapshot's planet, remnant, arm or disc over the Tillotson regions.
     PhasePlot(phase_plot::PhasePlotArgs),
-    /// Resolution-convergence report across runs (not yet available).
-    Converge(Pending),
+    /// Resolution-convergence report across runs of one scene.
+    Converge(converge::ConvergeArgs),
     /// Render a slice or projection of a snapshot, or a run's frames.
     Render(render::RenderArgs),
     /// What accuracy costs in time: parameter sweeps (not yet available).
@@ -99,7 +100,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::IcQuality(args) => ic_quality::run(args),
         Command::Analyze(args) => analyze::run(args),
         Command::PhasePlot(args) => phase_plot::run(args),
-        Command::Converge(_) => pending("converge"),
+        Command::Converge(args) => converge::run(args),
         Command::Render(args) => render::run(args),
         Command::Cost(_) => pending("cost"),
     }

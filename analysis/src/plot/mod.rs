@@ -1,5 +1,6 @@
 //! PNG figures drawn with plotters. Fonts are the embedded DejaVu faces (no system fontconfig).
 
+pub mod converge;
 pub mod disc;
 pub mod image;
 pub mod phase;

@@ -299,6 +299,11 @@ impl Snapshot {
     }
 }
 
+/// The simulated time (s) of the snapshot at `path`, reading its header only.
+pub fn read_time(path: &std::path::Path) -> Result<f64, SnapshotError> {
+    read::read_time(path)
+}
+
 /// A cube-free box (per axis) that holds every particle with a 10 % margin, at least 1 m.
 pub fn enclosing_box(positions_m: &[[f64; 3]]) -> [f64; 3] {
     let mut half = [0.5f64; 3];

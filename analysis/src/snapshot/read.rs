@@ -84,6 +84,16 @@ fn string_attr(loc: &Location, name: &str) -> Option<String> {
         .map(|s| s.as_str().trim_end_matches('\0').to_string())
 }
 
+/// The simulated time (s) of a snapshot, from its header alone.
+pub(super) fn read_time(path: &Path) -> Result<f64, SnapshotError> {
+    let ctx = Ctx { path };
+    let file = hdf5::File::open(path)
+        .map_err(ctx.hdf5("not a readable HDF5 file (truncated or corrupted?)"))?;
+    let header = ctx.group(&file, "Header")?;
+    let time = ctx.f64_attr(&header, "/Header", "Time")?;
+    Ok(time * read_units(&ctx, &file)?.time_s)
+}
+
 pub(super) fn read(path: &Path) -> Result<Snapshot, SnapshotError> {
     let ctx = Ctx { path };
     if !path.exists() {
