@@ -88,7 +88,11 @@ impl Log {
                 sim.rung_counts.get(k).copied().unwrap_or(0)
             ));
         }
-        writeln!(self.out, "{row}").with_context(|| format!("writing {}", self.path.display()))
+        // Flushed every step: a line per step costs nothing next to the step, and the log
+        // can be watched while the run goes on.
+        writeln!(self.out, "{row}")
+            .and_then(|()| self.out.flush())
+            .with_context(|| format!("writing {}", self.path.display()))
     }
 
     pub fn flush(&mut self) -> anyhow::Result<()> {

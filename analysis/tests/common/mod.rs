@@ -1,4 +1,7 @@
 //! Shared helpers of the gi-analysis integration tests.
+//!
+//! Each test crate uses a part of them; the rest would be flagged as dead there.
+#![allow(dead_code)]
 
 use gi_analysis::material::MaterialTable;
 use gi_analysis::snapshot::{Particles, Snapshot};
@@ -58,7 +61,7 @@ pub fn sample_snapshot(n: usize) -> Snapshot {
 }
 
 /// Appends one particle (u = 1e6 J/kg, P = 0) and returns its index.
-#[allow(dead_code, clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments)]
 pub fn push_particle(
     p: &mut Particles,
     x: [f64; 3],
@@ -84,7 +87,6 @@ pub fn push_particle(
 /// A uniform sphere of density `rho` (kg/m³) and radius `radius` (m) on a cubic lattice of
 /// `cells` spacings per radius, centred at `centre` and moving with `velocity`, support
 /// radius 2.5 spacings, IDs from `first_id`.
-#[allow(dead_code)]
 pub fn lattice_sphere(
     p: &mut Particles,
     radius: f64,
