@@ -124,3 +124,24 @@ fn a_bad_particle_state_stops_the_run_naming_the_particle() {
     assert!(e.contains(&format!("ID {bad_id}")), "{e}");
     assert!(!tmp.path().join("out").join(snapshot_name(0)).exists());
 }
+
+#[test]
+fn rerun_recording_holds_every_snapshot_and_step() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rrd = tmp.path().join("run.rrd");
+    let summary = start(
+        &scene(),
+        &RunOptions {
+            rerun: Some(gi::run::RerunTarget::Save(rrd.clone())),
+            until_s: Some(400.0),
+            ..opts(&tmp.path().join("out"))
+        },
+    )
+    .unwrap();
+    let c = gi_analysis::recording::contents(&rrd).unwrap();
+    assert_eq!(c.rows.get("particles"), Some(&summary.snapshots.len()));
+    assert_eq!(
+        c.rows.get("energy/total"),
+        Some(&(summary.steps as usize + 1))
+    );
+}

@@ -14,6 +14,7 @@ pub mod disc;
 pub mod material;
 pub mod plot;
 pub mod profile;
+pub mod recording;
 pub mod regions;
 pub mod render;
 pub mod snapshot;

@@ -10,6 +10,7 @@ mod phase_plot;
 mod planet;
 mod render;
 mod sim;
+mod view;
 
 use clap::{Parser, Subcommand};
 
@@ -43,6 +44,8 @@ pub enum Command {
     Converge(converge::ConvergeArgs),
     /// Render a slice or projection of a snapshot, or a run's frames.
     Render(render::RenderArgs),
+    /// A run's snapshots and log as a rerun recording (saved .rrd or streamed to a viewer).
+    View(view::ViewArgs),
     /// What accuracy costs in time: parameter sweeps (not yet available).
     Cost(Pending),
 }
@@ -102,6 +105,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::PhasePlot(args) => phase_plot::run(args),
         Command::Converge(args) => converge::run(args),
         Command::Render(args) => render::run(args),
+        Command::View(args) => view::run(args),
         Command::Cost(_) => pending("cost"),
     }
 }

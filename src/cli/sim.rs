@@ -1,6 +1,6 @@
 //! `gi sim`: run a scene.
 
-use crate::run::{restart, start, RunOptions, RunSummary};
+use crate::run::{restart, start, RerunTarget, RunOptions, RunSummary};
 use crate::scene::{LoadedScene, BUILTIN_SCENE};
 use anyhow::bail;
 use std::path::PathBuf;
@@ -11,7 +11,7 @@ use std::sync::Arc;
 /// checkpoint in --out.
 ///
 /// Without a scene, runs the built-in small Moon-forming impact (the paper's simulation 1 at
-/// 22,000 particles, 3 simulated hours). Ctrl-C writes a checkpoint and stops; `gi sim
+/// 22,000 particles, 2 simulated hours). Ctrl-C writes a checkpoint and stops; `gi sim
 /// --restart DIR` continues from it bit for bit.
 #[derive(Debug, clap::Args)]
 pub struct SimArgs {
@@ -29,6 +29,16 @@ pub struct SimArgs {
     /// End at this simulated time (s) instead of the scene's end_time_s.
     #[arg(long, value_name = "S")]
     until: Option<f64>,
+    /// Stream particles (every snapshot) and conserved quantities (every step) to a running
+    /// rerun viewer (start one with `rerun`).
+    #[arg(long)]
+    rerun: bool,
+    /// The viewer's address for --rerun (default rerun+http://127.0.0.1:9876/proxy).
+    #[arg(long, value_name = "URL", requires = "rerun")]
+    rerun_url: Option<String>,
+    /// Save the rerun recording to this file instead.
+    #[arg(long, value_name = "FILE.rrd", conflicts_with = "rerun")]
+    rerun_save: Option<PathBuf>,
 }
 
 pub fn run(args: SimArgs) -> anyhow::Result<()> {
@@ -48,6 +58,11 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         progress: true,
         until_s: args.until,
         stop: Some(stop),
+        rerun: match (&args.rerun_save, args.rerun) {
+            (Some(path), _) => Some(RerunTarget::Save(path.clone())),
+            (None, true) => Some(RerunTarget::Connect(args.rerun_url.clone())),
+            (None, false) => None,
+        },
     };
     let summary = match &args.restart {
         Some(dir) => restart(dir, &opts)?,

@@ -4,6 +4,7 @@
 //! Everything is SI: ρ in kg/m³, u in J/kg, P in Pa, c in m/s, T in K.
 
 mod cold_curve;
+pub mod hugoniot;
 mod ideal_gas;
 mod isentrope;
 mod tillotson;

@@ -5,6 +5,7 @@
 
 use crate::integrate::Simulation;
 use anyhow::Context;
+use gi_analysis::recording::Conserved;
 use std::io::{BufRead, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
@@ -71,8 +72,8 @@ impl Log {
         Ok(log)
     }
 
-    /// One row after step `step` of length `dt_s`.
-    pub fn row(&mut self, sim: &Simulation, step: u64, dt_s: f64) -> anyhow::Result<()> {
+    /// One row after step `step` of length `dt_s`; returns what it logged.
+    pub fn row(&mut self, sim: &Simulation, step: u64, dt_s: f64) -> anyhow::Result<Conserved> {
         let (kin, int, pot) = sim.energies();
         let total = kin + int + pot;
         self.first_total_j.get_or_insert(total);
@@ -92,7 +93,13 @@ impl Log {
         // can be watched while the run goes on.
         writeln!(self.out, "{row}")
             .and_then(|()| self.out.flush())
-            .with_context(|| format!("writing {}", self.path.display()))
+            .with_context(|| format!("writing {}", self.path.display()))?;
+        Ok(Conserved {
+            kinetic_j: kin,
+            internal_j: int,
+            potential_j: pot,
+            angular_momentum_z_kg_m2_s: l[2],
+        })
     }
 
     pub fn flush(&mut self) -> anyhow::Result<()> {

@@ -12,6 +12,7 @@ use crate::scene::{bodies, LoadedScene, OutputField, Scene, TimeSteps};
 use anyhow::Context;
 use checkpoint::{Progress, CHECKPOINT_FILE};
 use gi_analysis::material::MaterialTable;
+use gi_analysis::recording::{Colouring, Recorder};
 use gi_analysis::snapshot::{Snapshot, WriteOptions};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -32,6 +33,25 @@ pub struct RunOptions {
     pub until_s: Option<f64>,
     /// Set (e.g. by Ctrl-C) to stop after the current step with a checkpoint.
     pub stop: Option<Arc<AtomicBool>>,
+    /// Stream particles (at every snapshot) and conserved quantities (every step) to rerun.
+    pub rerun: Option<RerunTarget>,
+}
+
+/// Where a run's rerun recording goes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum RerunTarget {
+    /// Save to this .rrd file.
+    Save(PathBuf),
+    /// Stream to a viewer (its rerun+http:// address, or the default local one).
+    Connect(Option<String>),
+}
+
+fn open_recorder(target: &Option<RerunTarget>) -> anyhow::Result<Option<Recorder>> {
+    Ok(match target {
+        None => None,
+        Some(RerunTarget::Save(path)) => Some(Recorder::save("gi", path)?),
+        Some(RerunTarget::Connect(url)) => Some(Recorder::connect("gi", url.as_deref())?),
+    })
 }
 
 /// What a run did.
@@ -87,10 +107,11 @@ pub fn start(loaded: &LoadedScene, opts: &RunOptions) -> anyhow::Result<RunSumma
         log: log::Log::create(&opts.out_dir.join(log::LOG_FILE), scene.run.max_rungs)?,
         summary: RunSummary::default(),
         checkpoint_time_s: None,
+        recorder: open_recorder(&opts.rerun)?,
     };
     driver.write_snapshot()?;
     driver.write_checkpoint()?;
-    driver.log.row(&driver.sim, 0, 0.0)?;
+    driver.log_step(0, 0.0)?;
     driver.run()
 }
 
@@ -133,6 +154,7 @@ pub fn restart(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
         log,
         summary: RunSummary::default(),
         checkpoint_time_s,
+        recorder: open_recorder(&opts.rerun)?,
     };
     driver.run()
 }
@@ -162,6 +184,7 @@ struct Driver<'a> {
     summary: RunSummary,
     /// Simulated time (s) of the last checkpoint written.
     checkpoint_time_s: Option<f64>,
+    recorder: Option<Recorder>,
 }
 
 impl Driver<'_> {
@@ -186,6 +209,9 @@ impl Driver<'_> {
         let bar = self.progress_bar(end);
         let result = self.run_loop(end, &bar, wall);
         bar.finish_and_clear();
+        if let Some(r) = &self.recorder {
+            r.flush()?;
+        }
         self.summary.wall_s = wall.elapsed().as_secs_f64();
         self.summary.time_s = self.sim.time_s;
         self.summary.steps = self.progress.steps;
@@ -214,7 +240,7 @@ impl Driver<'_> {
             }
             .map_err(|e| self.stopped(e))?;
             self.progress.steps += 1;
-            self.log.row(&self.sim, self.progress.steps, dt)?;
+            self.log_step(self.progress.steps, dt)?;
             if self.sim.time_s >= t_next - self.tolerance() {
                 self.write_snapshot()?;
                 self.write_checkpoint()?;
@@ -272,6 +298,15 @@ impl Driver<'_> {
         bar
     }
 
+    /// The log row of step `step`, and its conserved quantities to rerun.
+    fn log_step(&mut self, step: u64, dt: f64) -> anyhow::Result<()> {
+        let c = self.log.row(&self.sim, step, dt)?;
+        if let Some(r) = &self.recorder {
+            r.log_conserved(step as i64, self.sim.time_s, c)?;
+        }
+        Ok(())
+    }
+
     fn write_snapshot(&mut self) -> anyhow::Result<()> {
         let run = &self.scene.run;
         let mut particles = self.sim.particles.clone();
@@ -296,6 +331,14 @@ impl Driver<'_> {
                 compression_level: run.compression_level,
             },
         )?;
+        if let Some(r) = &self.recorder {
+            r.log_particles(
+                self.progress.next_snapshot as i64,
+                self.sim.time_s,
+                &snap.particles,
+                Colouring::Density,
+            )?;
+        }
         self.summary.snapshots.push(path);
         self.progress.next_snapshot += 1;
         Ok(())

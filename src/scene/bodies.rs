@@ -4,7 +4,7 @@
 //! own position and velocity.
 
 use super::impact::{Placement, TwoBody};
-use super::{BodySpec, LoadedScene};
+use super::{BodySpec, LatticeShape, LatticeSpec, LoadedScene};
 use crate::eos::MaterialTable;
 use crate::ic::{generate, IcOptions};
 use crate::planet::{solve, LayerSpec, PlanetSpec, Surface, EARTH_MASS_KG};
@@ -52,9 +52,10 @@ pub fn build(loaded: &LoadedScene) -> anyhow::Result<InitialState> {
     let mut warnings = Vec::new();
     let mut bodies = Vec::new();
     for (k, spec) in scene.bodies.iter().enumerate() {
-        let mut body = match &spec.file {
-            Some(f) => body_from_file(loaded, spec, &loaded.resolve_path(f), &mut table)?,
-            None => body_from_planet(loaded, spec, &table, &mut warnings)?,
+        let mut body = match (&spec.file, &spec.lattice) {
+            (Some(f), _) => body_from_file(loaded, spec, &loaded.resolve_path(f), &mut table)?,
+            (None, Some(l)) => body_from_lattice(loaded, spec, l, &table)?,
+            (None, None) => body_from_planet(loaded, spec, &table, &mut warnings)?,
         };
         renumber(&mut body.particles, k as u64);
         bodies.push(body);
@@ -199,6 +200,67 @@ fn body_from_file(
         radius_m: snap.profile.as_ref().map_or(radius_m, |p| p.radius_m()),
         profile: snap.profile,
         particles,
+    })
+}
+
+/// Kernel support of lattice particles before the first smoothing-length solve (spacings).
+const LATTICE_SUPPORT_SPACINGS: f64 = 2.5;
+
+fn body_from_lattice(
+    loaded: &LoadedScene,
+    spec: &BodySpec,
+    l: &LatticeSpec,
+    table: &MaterialTable,
+) -> anyhow::Result<Body> {
+    let name = spec
+        .material
+        .as_deref()
+        .expect("checked when the scene was read");
+    let material = table
+        .by_name(name)
+        .with_context(|| format!("{}: body '{}'", loaded.source, spec.name))?;
+    let d = l.spacing_m;
+    // Cell centres of a lattice symmetric about the origin, inside the shape.
+    let half: [f64; 3] = match (l.shape, l.radius_m, l.size_m) {
+        (LatticeShape::Sphere, Some(r), _) => [r; 3],
+        (LatticeShape::Box, _, Some(s)) => [0.5 * s[0], 0.5 * s[1], 0.5 * s[2]],
+        _ => unreachable!("checked when the scene was read"),
+    };
+    let inside = |x: [f64; 3]| match l.shape {
+        LatticeShape::Sphere => (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt() < half[0],
+        LatticeShape::Box => (0..3).all(|k| x[k].abs() < half[k]),
+    };
+    let cells = half.map(|h| (h / d).ceil() as i64);
+    let mut p = Particles::default();
+    for i in -cells[0]..cells[0] {
+        for j in -cells[1]..cells[1] {
+            for k in -cells[2]..cells[2] {
+                let x = [
+                    (i as f64 + 0.5) * d,
+                    (j as f64 + 0.5) * d,
+                    (k as f64 + 0.5) * d,
+                ];
+                if inside(x) {
+                    p.positions_m.push(x);
+                }
+            }
+        }
+    }
+    let n = p.positions_m.len();
+    p.velocities_m_s = vec![[0.0; 3]; n];
+    p.masses_kg = vec![l.density_kg_m3 * d * d * d; n];
+    p.internal_energies_j_kg = vec![l.energy_j_kg; n];
+    p.densities_kg_m3 = vec![l.density_kg_m3; n];
+    p.pressures_pa = vec![0.0; n];
+    p.smoothing_lengths_m = vec![LATTICE_SUPPORT_SPACINGS * d; n];
+    p.ids = (0..n as u64).collect();
+    p.material_ids = vec![material.id; n];
+    Ok(Body {
+        name: spec.name.clone(),
+        mass_kg: p.masses_kg.iter().sum(),
+        radius_m: half.iter().copied().fold(0.0, f64::max),
+        profile: None,
+        particles: p,
     })
 }
 

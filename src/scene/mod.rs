@@ -195,6 +195,13 @@ pub struct BodySpec {
     pub method: Method,
     #[serde(default = "default_seed")]
     pub seed: u64,
+    /// A body of uniform density and energy on a cubic lattice (test problems: slabs,
+    /// uniform spheres), of the material `material`; replaces the planet keys.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lattice: Option<LatticeSpec>,
+    /// Material of a lattice body.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<String>,
     /// Centre-of-mass position (m) when there is no `[impact]`.
     #[serde(default)]
     pub position_m: [f64; 3],
@@ -215,6 +222,34 @@ fn default_method() -> Method {
 fn default_seed() -> u64 {
     1
 }
+
+/// A uniform body on a cubic lattice.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LatticeSpec {
+    /// "sphere" (with radius_m) or "box" (with size_m).
+    pub shape: LatticeShape,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_m: Option<f64>,
+    /// Edge lengths of a box (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size_m: Option<[f64; 3]>,
+    /// Lattice spacing (m).
+    pub spacing_m: f64,
+    pub density_kg_m3: f64,
+    /// Specific internal energy (J/kg).
+    pub energy_j_kg: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LatticeShape {
+    Sphere,
+    Box,
+}
+
+/// Most particles a lattice body may have.
+const MAX_LATTICE_PARTICLES: f64 = 1e8;
 
 /// One layer of a planet body.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -426,16 +461,36 @@ impl LoadedScene {
                 format!("two bodies are named '{}'", b.name),
             ));
         }
+        let planet_keys = b.mass_earth.is_some() || !b.layers.is_empty() || b.particles.is_some();
         if b.file.is_some() {
-            if b.mass_earth.is_some() || !b.layers.is_empty() || b.particles.is_some() {
+            if planet_keys || b.lattice.is_some() {
                 return Err(self.value_error(
                     "body",
                     k,
                     "file",
-                    "a body from a file takes no mass_earth, layers or particles".into(),
+                    "a body from a file takes no mass_earth, layers, particles or lattice".into(),
                 ));
             }
             return Ok(());
+        }
+        if let Some(l) = &b.lattice {
+            if planet_keys {
+                return Err(self.value_error(
+                    "body",
+                    k,
+                    "lattice",
+                    "a lattice body takes no mass_earth, layers or particles".into(),
+                ));
+            }
+            return self.check_lattice(k, b, l);
+        }
+        if b.material.is_some() {
+            return Err(self.value_error(
+                "body",
+                k,
+                "material",
+                "material belongs to lattice bodies; a planet's materials are in its layers".into(),
+            ));
         }
         let mass = b.mass_earth.ok_or_else(|| {
             self.value_error(
@@ -479,6 +534,64 @@ impl LoadedScene {
                 format!("body '{}' needs particles ≥ 10, got {other:?}", b.name),
             )),
         }
+    }
+
+    fn check_lattice(&self, k: usize, b: &BodySpec, l: &LatticeSpec) -> Result<(), SceneError> {
+        if b.material.is_none() {
+            return Err(self.value_error(
+                "body",
+                k,
+                "material",
+                format!("lattice body '{}' needs a material", b.name),
+            ));
+        }
+        let positive = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(self.value_error("body", k, key, format!("must be finite and > 0, got {v}")))
+            }
+        };
+        positive("spacing_m", l.spacing_m)?;
+        positive("density_kg_m3", l.density_kg_m3)?;
+        if !(l.energy_j_kg.is_finite() && l.energy_j_kg >= 0.0) {
+            return Err(self.value_error(
+                "body",
+                k,
+                "energy_j_kg",
+                format!("must be ≥ 0, got {}", l.energy_j_kg),
+            ));
+        }
+        let volume = match (l.shape, l.radius_m, l.size_m) {
+            (LatticeShape::Sphere, Some(r), None) => {
+                positive("radius_m", r)?;
+                4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
+            }
+            (LatticeShape::Box, None, Some(s)) => {
+                for v in s {
+                    positive("size_m", v)?;
+                }
+                s[0] * s[1] * s[2]
+            }
+            _ => {
+                return Err(self.value_error(
+                    "body",
+                    k,
+                    "shape",
+                    "a sphere takes radius_m, a box size_m".into(),
+                ))
+            }
+        };
+        let n = volume / l.spacing_m.powi(3);
+        if !(1.0..=MAX_LATTICE_PARTICLES).contains(&n) {
+            return Err(self.value_error(
+                "body",
+                k,
+                "spacing_m",
+                format!("gives {n:.3e} particles; 1 to {MAX_LATTICE_PARTICLES:e} allowed"),
+            ));
+        }
+        Ok(())
     }
 
     fn check_impact(&self, imp: &ImpactSpec) -> Result<(), SceneError> {

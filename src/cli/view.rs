@@ -1,0 +1,117 @@
+//! `gi view`: a run directory's snapshots (and its log of conserved quantities) as a rerun
+//! recording, saved or streamed to a viewer.
+
+use super::analyze::read_snapshot;
+use anyhow::{bail, Context};
+use gi_analysis::converge::run_snapshots;
+use gi_analysis::recording::{Colouring, Conserved, Recorder};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ColourArg {
+    Density,
+    Material,
+}
+
+/// Record a run's snapshots (particles; positions and radii in km) and its log.csv (energies,
+/// angular momentum) for the rerun viewer.
+#[derive(Debug, clap::Args)]
+pub struct ViewArgs {
+    /// Run directory (snap_*.h5, optionally log.csv).
+    dir: PathBuf,
+    /// Save the recording to this .rrd file.
+    #[arg(long, value_name = "FILE.rrd", required_unless_present = "connect")]
+    save: Option<PathBuf>,
+    /// Stream to a running viewer instead (default address rerun+http://127.0.0.1:9876/proxy).
+    #[arg(long, value_name = "URL", num_args = 0..=1, conflicts_with = "save")]
+    connect: Option<Option<String>>,
+    /// Particle colours.
+    #[arg(long, value_enum, default_value_t = ColourArg::Density)]
+    colour: ColourArg,
+}
+
+pub fn run(args: ViewArgs) -> anyhow::Result<()> {
+    let snaps = run_snapshots(&args.dir)?;
+    if snaps.is_empty() {
+        bail!("{}: no snap_*.h5 files", args.dir.display());
+    }
+    let rec = match (&args.save, &args.connect) {
+        (Some(path), _) => Recorder::save("gi", path)?,
+        (None, Some(url)) => Recorder::connect("gi", url.as_deref())?,
+        (None, None) => unreachable!("clap requires one"),
+    };
+    let colouring = match args.colour {
+        ColourArg::Density => Colouring::Density,
+        ColourArg::Material => Colouring::Material,
+    };
+    let bar = super::progress_bar(snaps.len() as u64, "snapshots");
+    for (k, (path, _)) in snaps.iter().enumerate() {
+        let snap = read_snapshot(path)?;
+        rec.log_particles(k as i64, snap.time_s, &snap.particles, colouring)?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let log = args.dir.join("log.csv");
+    let rows = if log.exists() {
+        log_series(&rec, &log)?
+    } else {
+        0
+    };
+    rec.flush()?;
+    eprintln!(
+        "recorded {} snapshots and {rows} log rows{}",
+        snaps.len(),
+        args.save
+            .as_ref()
+            .map_or(String::new(), |p| format!(" to {}", p.display()))
+    );
+    Ok(())
+}
+
+/// Logs every row of a run's log.csv; returns how many.
+fn log_series(rec: &Recorder, path: &Path) -> anyhow::Result<usize> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .with_context(|| format!("{}: no column {name}", path.display()))
+    };
+    let (step, time, kin, int, pot, lz) = (
+        col("step")?,
+        col("time_s")?,
+        col("e_kin_j")?,
+        col("e_int_j")?,
+        col("e_pot_j")?,
+        col("l_z_kg_m2_s")?,
+    );
+    let mut n = 0;
+    for (k, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| -> anyhow::Result<f64> {
+            f.get(i).and_then(|s| s.parse().ok()).with_context(|| {
+                format!(
+                    "{}: row {}: column {} is not a number",
+                    path.display(),
+                    k + 2,
+                    header[i]
+                )
+            })
+        };
+        rec.log_conserved(
+            num(step)? as i64,
+            num(time)?,
+            Conserved {
+                kinetic_j: num(kin)?,
+                internal_j: num(int)?,
+                potential_j: num(pot)?,
+                angular_momentum_z_kg_m2_s: num(lz)?,
+            },
+        )?;
+        n += 1;
+    }
+    Ok(n)
+}
