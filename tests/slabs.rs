@@ -54,7 +54,8 @@ fn state_between(sim: &Simulation, lo: f64, hi: f64) -> [f64; 3] {
         .into_iter()
         .filter(|&i| (lo..hi).contains(&p.positions_m[i][0].abs()))
         .collect();
-    let mean = |f: &dyn Fn(usize) -> f64| band.iter().map(|&i| f(i)).sum::<f64>() / band.len() as f64;
+    let mean =
+        |f: &dyn Fn(usize) -> f64| band.iter().map(|&i| f(i)).sum::<f64>() / band.len() as f64;
     [
         mean(&|i| p.densities_kg_m3[i]),
         mean(&|i| p.pressures_pa[i]),
@@ -75,7 +76,10 @@ fn front(sim: &Simulation, rho_mid: f64) -> f64 {
             sum[k].1 += 1;
         }
     }
-    let rho: Vec<f64> = sum.iter().map(|&(s, n)| if n > 0 { s / n as f64 } else { 0.0 }).collect();
+    let rho: Vec<f64> = sum
+        .iter()
+        .map(|&(s, n)| if n > 0 { s / n as f64 } else { 0.0 })
+        .collect();
     // The outermost crossing: the contact plane's wall-heated particles are under-dense too.
     let k = (1..rho.len())
         .rev()
@@ -111,7 +115,11 @@ fn slabs_match_rankine_hugoniot(u_p: f64) {
     }
     let n = ts.len() as f64;
     let (tm, xm) = (ts.iter().sum::<f64>() / n, xs.iter().sum::<f64>() / n);
-    let speed = ts.iter().zip(&xs).map(|(t, x)| (t - tm) * (x - xm)).sum::<f64>()
+    let speed = ts
+        .iter()
+        .zip(&xs)
+        .map(|(t, x)| (t - tm) * (x - xm))
+        .sum::<f64>()
         / ts.iter().map(|t| (t - tm).powi(2)).sum::<f64>();
     let state = state_between(&sim, 2.5 * D, xs[5] - 2.5 * D);
     let expected = [jump.density_kg_m3, jump.pressure_pa, jump.energy_j_kg];
@@ -136,4 +144,3 @@ fn slabs_match_rankine_hugoniot(u_p: f64) {
 fn slabs_at_4_km_s_match_rankine_hugoniot() {
     slabs_match_rankine_hugoniot(2000.0);
 }
-

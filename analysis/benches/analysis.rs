@@ -51,7 +51,7 @@ fn planet(n_target: usize) -> Particles {
             0.3 * radius,
         );
         push(
-            [0.0, -r, (k % 50) as f64 * 1e4],
+            [(k % 7) as f64 * 3e5, -r, (k as f64 - 1e4) * 3e3],
             [0.0, -2.0 * v, 0.0],
             1e-3 * m,
             10.0,
@@ -112,5 +112,10 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
+criterion_group! {
+    name = benches;
+    // Criterion's plots need system fonts that the plotters build here leaves out.
+    config = Criterion::default().without_plots();
+    targets = bench
+}
 criterion_main!(benches);

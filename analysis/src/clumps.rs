@@ -1,6 +1,7 @@
 //! Friends-of-friends clumps: particles i and j are friends when their distance is below
-//! `linking` × max(H_i, H_j) (H the kernel support radius, so a clump is material in SPH
-//! contact), and a clump is a connected set of friends. The planet and the impactor remnant
+//! `linking` × min(H_i, H_j) (H the kernel support radius, so a clump is material in SPH
+//! contact; the smaller of the two so that a sparse particle with a large H does not reach
+//! into a dense body it merely flies past), and a clump is a connected set of friends. The planet and the impactor remnant
 //! of an impact are the two most massive clumps.
 //!
 //! Neighbours come from kiddo's k-d tree (this crate must not use the simulator's octree);
@@ -8,6 +9,9 @@
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
+
+/// Particles whose friends are found before they are joined.
+const FOF_CHUNK: usize = 4096;
 
 /// Default linking factor on the support radius: half of H, i.e. the particle's h.
 pub const DEFAULT_LINKING: f64 = 0.5;
@@ -63,28 +67,41 @@ pub fn friends_of_friends(
         // No tree for these positions (none at all): every particle is its own clump.
         return singletons(masses_kg);
     };
-    // Each particle's friends within its own linking length; the union makes the relation
-    // symmetric (distance below the larger of the two lengths).
-    let friends: Vec<Vec<usize>> = (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let l = linking * support_m[i];
-            tree.query(&positions_m[i])
-                .within::<SquaredEuclidean<f64>>(l * l)
-                .unsorted()
-                .execute()
-                .into_iter()
-                .map(|nb| nb.item as usize)
-                .filter(|&j| j != i)
-                .collect()
-        })
-        .collect();
+    // Friends found in parallel a chunk at a time and joined at once, so that memory stays
+    // bounded by one chunk's lists (sparse particles can have thousands within reach).
     let mut parent: Vec<usize> = (0..n).collect();
-    for (i, fs) in friends.iter().enumerate() {
-        for &j in fs {
-            let (a, b) = (find(&mut parent, i), find(&mut parent, j));
-            if a != b {
-                parent[a.max(b)] = a.min(b);
+    for start in (0..n).step_by(FOF_CHUNK) {
+        let friends: Vec<(usize, Vec<usize>)> = (start..(start + FOF_CHUNK).min(n))
+            .into_par_iter()
+            .map(|i| {
+                let l = linking * support_m[i];
+                let x = positions_m[i];
+                let within = tree
+                    .query(&x)
+                    .within::<SquaredEuclidean<f64>>(l * l)
+                    .unsorted()
+                    .execute()
+                    .into_iter()
+                    .map(|nb| nb.item as usize)
+                    // Within the smaller linking length, and each pair once (from its
+                    // lower index, or from the only side whose query reaches the other).
+                    .filter(|&j| {
+                        let lj = linking * support_m[j];
+                        let d2 = (0..3)
+                            .map(|k| (positions_m[j][k] - x[k]).powi(2))
+                            .sum::<f64>();
+                        j != i && d2 < lj * lj && (j > i || lj > l)
+                    })
+                    .collect();
+                (i, within)
+            })
+            .collect();
+        for (i, fs) in friends {
+            for j in fs {
+                let (a, b) = (find(&mut parent, i), find(&mut parent, j));
+                if a != b {
+                    parent[a.max(b)] = a.min(b);
+                }
             }
         }
     }
