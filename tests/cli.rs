@@ -266,7 +266,7 @@ fn help_documents_units() {
 
 #[test]
 fn unbuilt_commands_say_so() {
-    for cmd in ["sim", "analyze", "phase-plot", "converge"] {
+    for cmd in ["cost"] {
         let o = gi(&[cmd, "whatever.h5"]);
         assert_eq!(o.status.code(), Some(2));
         assert!(
@@ -441,4 +441,131 @@ fn planet_input_errors_are_clear() {
     );
     let o = gi(&["planet", "--layer", "granite:1", "--mass", "-1"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+fn fixture(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures")
+        .join(name)
+}
+
+#[test]
+fn analyze_bound_and_disc_read_swift_snapshots() {
+    let shared = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/swift/swift_impact_n14k_t5400s.hdf5");
+    let files = [fixture("swift_impact_n200.hdf5"), shared];
+    for f in files.iter().filter(|f| f.exists()) {
+        let b = gi_json(&["analyze", "bound", "--json", f.to_str().unwrap()]);
+        let t = &b["totals"];
+        let sum = t["remnant_kg"].as_f64().unwrap()
+            + t["orbiting_kg"].as_f64().unwrap()
+            + t["escaping_kg"].as_f64().unwrap();
+        let info = gi_json(&["info", "--json", f.to_str().unwrap()]);
+        let total = info["total_mass_kg"].as_f64().unwrap();
+        assert!(
+            ((sum - total) / total).abs() < 1e-9,
+            "{}: fates hold {sum:e} of {total:e} kg",
+            f.display()
+        );
+        assert!(b["converged"].as_bool().unwrap());
+        assert!(
+            b["remnant_mass_kg"].as_f64().unwrap() > 0.5 * total,
+            "the planet holds most mass"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let png = dir.path().join("disc.png");
+        let d = gi_json(&[
+            "analyze",
+            "disc",
+            "--json",
+            f.to_str().unwrap(),
+            "--plot",
+            png.to_str().unwrap(),
+        ]);
+        let m_disc = d["disc_mass_kg"].as_f64().unwrap();
+        assert!(m_disc >= 0.0 && m_disc < total);
+        let profile_mass: f64 = d["profile"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|b| b["mass_kg"].as_f64().unwrap())
+            .sum();
+        assert!(
+            (profile_mass - m_disc).abs() <= 1e-9 * total,
+            "bins hold the disc"
+        );
+        if m_disc > 0.0 {
+            assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+        }
+    }
+    let o = gi(&["analyze", "bound", "/nonexistent/snap.h5"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("/nonexistent/snap.h5"));
+}
+
+#[test]
+fn phase_plot_and_render_write_pictures_or_say_why_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let snap = fixture("swift_impact_n200.hdf5");
+    let s = snap.to_str().unwrap();
+    let out = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let text = gi_stdout(&[
+        "phase-plot",
+        s,
+        "--region",
+        "all",
+        "--out",
+        &out("phase.png"),
+    ]);
+    assert!(text.contains("below the cold curve"), "{text}");
+    for field in ["density", "u", "material"] {
+        gi_stdout(&[
+            "render",
+            s,
+            "--field",
+            field,
+            "--out",
+            &out(&format!("{field}.png")),
+        ]);
+        assert!(
+            std::fs::metadata(out(&format!("{field}.png")))
+                .unwrap()
+                .len()
+                > 1000
+        );
+    }
+    gi_stdout(&["render", s, "--project", "y", "--out", &out("proj.png")]);
+    let o = gi(&["render", s, "--width=-1", "--out", &out("bad.png")]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--width"), "{}", stderr(&o));
+}
+
+#[test]
+fn view_and_converge_read_run_directories() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    for d in [&a, &b] {
+        std::fs::create_dir_all(d).unwrap();
+    }
+    std::fs::copy(fixture("swift_impact_n200.hdf5"), a.join("snap_0000.h5")).unwrap();
+    std::fs::copy(fixture("swift_impact_n200.hdf5"), b.join("snap_0000.h5")).unwrap();
+    std::fs::copy(fixture("swift_impact_n200.hdf5"), b.join("snap_0001.h5")).unwrap();
+    let rrd = dir.path().join("run.rrd");
+    gi_stdout(&["view", b.to_str().unwrap(), "--save", rrd.to_str().unwrap()]);
+    let c = gi_analysis::recording::contents(&rrd).unwrap();
+    assert_eq!(c.rows.get("particles"), Some(&2));
+    let report = dir.path().join("report");
+    let md = gi_stdout(&[
+        "converge",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--out",
+        report.to_str().unwrap(),
+    ]);
+    // The same snapshot twice: every quantity converged.
+    assert!(
+        md.contains("converged") && !md.contains("not converged"),
+        "{md}"
+    );
+    assert!(report.join("report.md").exists());
 }

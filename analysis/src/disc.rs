@@ -182,16 +182,20 @@ pub fn analyse(
     let disc_l: f64 = rows.iter().map(|r| r.m * r.j).sum();
     let scale_height_m = mean_of(&rows, |r| r.z * r.z).sqrt();
     let r_max = rows.iter().map(|r| r.r).fold(0.0, f64::max);
-    let width = r_max / bins.max(1) as f64;
+    let bins = bins.max(1);
+    let width = r_max / bins as f64;
+    // Each particle in bin ⌊r/width⌋, the farthest in the last bin.
+    let bin_of = |r: f64| {
+        if width > 0.0 {
+            ((r / width) as usize).min(bins - 1)
+        } else {
+            0
+        }
+    };
     let profile = (0..bins)
         .filter_map(|k| {
             let (lo, hi) = (k as f64 * width, (k + 1) as f64 * width);
-            let last = k + 1 == bins;
-            let inside: Vec<DiscRow> = rows
-                .iter()
-                .copied()
-                .filter(|r| r.r >= lo && (r.r < hi || (last && r.r <= hi)))
-                .collect();
+            let inside: Vec<DiscRow> = rows.iter().copied().filter(|r| bin_of(r.r) == k).collect();
             let m: f64 = inside.iter().map(|r| r.m).sum();
             (m > 0.0).then(|| {
                 let r_mean = mean_of(&inside, |r| r.r);
