@@ -266,16 +266,10 @@ fn help_documents_units() {
 
 #[test]
 fn unbuilt_commands_say_so() {
-    for cmd in ["cost"] {
-        let o = gi(&[cmd, "whatever.h5"]);
-        assert_eq!(o.status.code(), Some(2));
-        assert!(
-            stderr(&o).contains("not yet available"),
-            "{cmd}: {}",
-            stderr(&o)
-        );
-        assert!(stdout(&o).is_empty(), "{cmd} must print no output");
-    }
+    let o = gi(&["cost", "whatever.h5"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not yet available"), "{}", stderr(&o));
+    assert!(stdout(&o).is_empty(), "cost must print no output");
 }
 
 #[test]
