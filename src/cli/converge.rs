@@ -1,6 +1,6 @@
 //! `gi converge`: one scene at several resolutions, compared at matched times.
 
-use crate::eos::{Eos, TillotsonEos};
+use crate::eos::TillotsonEos;
 use anyhow::Context;
 use gi_analysis::bound::BoundOptions;
 use gi_analysis::clumps::DEFAULT_LINKING;
@@ -88,13 +88,7 @@ fn arm_phase(out: &Path, r: &TimeReport, runs: &[PathBuf]) -> anyhow::Result<Opt
     let m = snap.materials.by_id(id)?.clone();
     let eos = TillotsonEos::new(m.clone());
     let ranges = PhaseRanges::around(&m);
-    let cold: Vec<(f64, f64)> = (0..400)
-        .map(|k| {
-            let (a, b) = ranges.density_kg_m3;
-            let rho = a * (b / a).powf(k as f64 / 399.0);
-            (rho, eos.cold_energy(rho))
-        })
-        .collect();
+    let cold = super::eos::cold_curve_points(&eos, ranges);
     let sets: Vec<PointSet> = r
         .runs
         .iter()

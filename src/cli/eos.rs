@@ -94,6 +94,13 @@ fn evaluate(eos: &TillotsonEos, rho: f64, u: f64) -> StateReport {
     }
 }
 
+/// The cold curve (ρ, u_c) at 400 densities across a phase diagram's window, for drawing.
+pub(crate) fn cold_curve_points(eos: &TillotsonEos, ranges: PhaseRanges) -> Vec<(f64, f64)> {
+    logspace(ranges.density_kg_m3, 400)
+        .map(|rho| (rho, eos.cold_energy(rho)))
+        .collect()
+}
+
 fn logspace((lo, hi): (f64, f64), n: usize) -> impl Iterator<Item = f64> {
     let step = if n > 1 {
         (hi / lo).ln() / (n - 1) as f64
@@ -218,9 +225,7 @@ fn plot_regions(
     ranges: PhaseRanges,
     path: &std::path::Path,
 ) -> anyhow::Result<()> {
-    let cold: Vec<(f64, f64)> = logspace(ranges.density_kg_m3, 400)
-        .map(|rho| (rho, eos.cold_energy(rho)))
-        .collect();
+    let cold = cold_curve_points(eos, ranges);
     phase::draw(path, eos.params(), &cold, ranges, &[])
         .with_context(|| format!("drawing the region plot of {}", eos.params().name))
 }

@@ -159,13 +159,7 @@ pub fn run(args: PhasePlotArgs) -> anyhow::Result<()> {
             PhaseRanges::around(m),
             groups.iter().flat_map(|g| g.points.iter()),
         );
-        let cold: Vec<(f64, f64)> = (0..400)
-            .map(|k| {
-                let (a, b) = ranges.density_kg_m3;
-                let rho = a * (b / a).powf(k as f64 / 399.0);
-                (rho, eos.cold_energy(rho))
-            })
-            .collect();
+        let cold = super::eos::cold_curve_points(&eos, ranges);
         let sets: Vec<PointSet> = groups
             .iter()
             .map(|g| PointSet {
