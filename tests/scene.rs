@@ -165,3 +165,23 @@ fn impact_errors_name_the_key() {
     let ok = with_impact.replace("\"moon\"", "\"imp\"");
     assert!(load(&ok).is_ok());
 }
+
+#[test]
+fn every_example_scene_reads() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+    let mut n = 0;
+    for dir in std::fs::read_dir(&root).unwrap() {
+        let dir = dir.unwrap().path();
+        if !dir.is_dir() {
+            continue;
+        }
+        for f in std::fs::read_dir(&dir).unwrap() {
+            let f = f.unwrap().path();
+            if f.extension().is_some_and(|e| e == "toml") {
+                LoadedScene::from_file(&f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+                n += 1;
+            }
+        }
+    }
+    assert!(n >= 6, "found {n} example scenes");
+}

@@ -685,6 +685,19 @@ impl Simulation {
             .collect()
     }
 
+    /// Particles whose (ρ, u) lies below their material's cold curve (u < u_c(ρ)): states
+    /// no real material reaches, which classic SPH can produce when cold expanded material
+    /// is recompressed (the paper's Fig. 5) and ISPH cannot.
+    pub fn below_cold_curve(&self) -> usize {
+        let p = &self.particles;
+        (0..p.len())
+            .filter(|&i| {
+                p.internal_energies_j_kg[i]
+                    < self.eos[self.eos_index[i]].cold_energy(p.densities_kg_m3[i])
+            })
+            .count()
+    }
+
     /// Kinetic, internal and potential energy (J).
     pub fn energies(&self) -> (f64, f64, f64) {
         let p = &self.particles;

@@ -1,0 +1,173 @@
+//! Hard cases that must stay numerically stable (CI-sized): in each, no NaN or infinity,
+//! u ≥ 0 (the engine stops with the particle's ID otherwise, so finishing is the check),
+//! linear momentum to round-off where the forces are symmetric, and energy within the bound
+//! stated per case.
+
+use gi::integrate::Simulation;
+use gi::scene::{bodies, LoadedScene};
+
+/// Builds the scene `text` and runs it to `t_end_s` with its own time stepping; returns the
+/// simulation and its energy and momentum at the start.
+fn run(text: &str, t_end_s: f64) -> (Simulation, f64, [f64; 3], f64) {
+    let loaded = LoadedScene::from_str(text, "hard-case.toml", ".".into()).unwrap();
+    let init = bodies::build(&loaded).unwrap();
+    let mut sim = Simulation::new(init.particles, &init.table, loaded.scene.physics()).unwrap();
+    let (k, i, p) = sim.energies();
+    let (mom, _) = sim.momenta();
+    let scale: f64 = (0..sim.particles.len())
+        .map(|j| {
+            let v = sim.particles.velocities_m_s[j];
+            sim.particles.masses_kg[j] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+        })
+        .sum::<f64>()
+        .max(1e-300);
+    let block = loaded.scene.run.time_steps == gi::scene::TimeSteps::Block;
+    while sim.time_s < t_end_s {
+        if block {
+            sim.step_block_within(loaded.scene.run.max_rungs, t_end_s - sim.time_s)
+                .unwrap();
+        } else {
+            let dt = sim.time_step().min(t_end_s - sim.time_s);
+            sim.step(dt).unwrap();
+        }
+    }
+    (sim, k + i + p, mom, scale)
+}
+
+fn energy_change(sim: &Simulation, e0: f64) -> f64 {
+    let (k, i, p) = sim.energies();
+    (k + i + p - e0) / e0.abs()
+}
+
+fn momentum_change(sim: &Simulation, p0: [f64; 3], scale: f64) -> f64 {
+    let (p, _) = sim.momenta();
+    (0..3).map(|k| (p[k] - p0[k]).abs()).fold(0.0, f64::max) / scale
+}
+
+fn all_finite_and_warm(sim: &Simulation) {
+    let p = &sim.particles;
+    for i in 0..p.len() {
+        assert!(p.internal_energies_j_kg[i] >= 0.0 && p.densities_kg_m3[i].is_finite());
+        assert!(p.positions_m[i].iter().chain(&p.velocities_m_s[i]).all(|x| x.is_finite()));
+    }
+}
+
+const NO_GRAVITY: &str = "[physics]\ngravity = \"none\"\n";
+
+fn lattice(name: &str, shape: &str, spacing: f64, rho: f64, u: f64, at: [f64; 3], v: [f64; 3]) -> String {
+    format!(
+        "[[body]]\nname = \"{name}\"\nmaterial = \"granite\"\nlattice = {{ {shape}, spacing_m = {spacing}, density_kg_m3 = {rho}, energy_j_kg = {u} }}\nposition_m = [{}, {}, {}]\nvelocity_m_s = [{}, {}, {}]\n",
+        at[0], at[1], at[2], v[0], v[1], v[2]
+    )
+}
+
+/// Cold, expanded material (0.4 ρ0, no pressure: tension is floored) thrown at 3 km/s onto
+/// a dense target: recompression takes classic SPH below the cold curve, never ISPH.
+fn reimpact(energy: &str) -> (usize, f64) {
+    let text = format!(
+        "[run]\ntime_steps = \"global\"\n[physics]\ngravity = \"none\"\nenergy = \"{energy}\"\n{}{}",
+        lattice("target", "shape = \"box\", size_m = [8e3, 2e4, 2e4]", 1e3, 2700.0, 1e4, [0.0; 3], [0.0; 3]),
+        lattice("ejecta", "shape = \"sphere\", radius_m = 5e3", 1.36e3, 1080.0, 1e4, [1.1e4, 0.0, 0.0], [-3000.0, 0.0, 0.0]),
+    );
+    let (sim, e0, _, _) = run(&text, 3.0);
+    all_finite_and_warm(&sim);
+    (sim.below_cold_curve(), energy_change(&sim, e0))
+}
+
+#[test]
+fn reimpacting_ejecta_stay_above_the_cold_curve_with_isph() {
+    let (isph_below, _) = reimpact("isph");
+    let (classic_below, classic_de) = reimpact("classic");
+    println!("below the cold curve: ISPH {isph_below}, classic {classic_below}; classic ΔE/E {classic_de:.2e}");
+    assert_eq!(isph_below, 0, "ISPH put particles below the cold curve");
+    assert!(classic_below > 0, "classic SPH is expected to go below the cold curve here (the paper's Fig. 5)");
+    assert!(classic_de.abs() < 1e-2);
+}
+
+#[test]
+fn hot_vapour_and_compressed_rock_expand_into_vacuum() {
+    // Region IV vapour (u = 2 u_s') and granite compressed to 1.3 ρ0, each alone, no gravity.
+    for (rho, u) in [(2700.0, 3.6e7), (3510.0, 1e5)] {
+        let text = format!(
+            "[run]\ntime_steps = \"block\"\n{NO_GRAVITY}{}",
+            lattice("ball", "shape = \"sphere\", radius_m = 8e3", 1e3, rho, u, [0.0; 3], [0.0; 3])
+        );
+        let (sim, e0, p0, _) = run(&text, 2.0);
+        all_finite_and_warm(&sim);
+        let (k, _, _) = sim.energies();
+        assert!(k > 1e-3 * e0.abs(), "the ball must expand");
+        let de = energy_change(&sim, e0);
+        // Block steps: energy to 1 %; momentum scale is the expansion's Σ m|v|.
+        let scale: f64 = (0..sim.particles.len())
+            .map(|j| {
+                let v = sim.particles.velocities_m_s[j];
+                sim.particles.masses_kg[j] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+            })
+            .sum();
+        let dp = momentum_change(&sim, p0, scale);
+        println!("ρ {rho}, u {u}: ΔE/E {de:.2e}, Δp {dp:.2e}");
+        assert!(de.abs() < 1e-2, "energy changed by {de}");
+        assert!(dp < 1e-10, "momentum changed by {dp}");
+    }
+}
+
+#[test]
+fn slabs_at_20_km_s_stay_stable() {
+    let text = format!(
+        "[run]\ntime_steps = \"global\"\n{NO_GRAVITY}{}{}",
+        lattice("left", "shape = \"box\", size_m = [8e3, 1.6e4, 1.6e4]", 1e3, 2700.0, 1e5, [-4e3, 0.0, 0.0], [1e4, 0.0, 0.0]),
+        lattice("right", "shape = \"box\", size_m = [8e3, 1.6e4, 1.6e4]", 1e3, 2700.0, 1e5, [4e3, 0.0, 0.0], [-1e4, 0.0, 0.0]),
+    );
+    let (sim, e0, p0, scale) = run(&text, 0.5);
+    all_finite_and_warm(&sim);
+    let (de, dp) = (energy_change(&sim, e0), momentum_change(&sim, p0, scale));
+    println!("20 km/s slabs: ΔE/E {de:.2e}, Δp {dp:.2e}");
+    assert!(de.abs() < 1e-2 && dp < 1e-10);
+    // The collision heated the contact to the vapour region.
+    let hottest = sim.particles.internal_energies_j_kg.iter().copied().fold(0.0, f64::max);
+    assert!(hottest > 1e7, "hottest u {hottest}");
+}
+
+#[test]
+fn close_particle_pairs_stay_finite() {
+    let text = format!(
+        "[run]\ntime_steps = \"global\"\n{NO_GRAVITY}{}",
+        lattice("ball", "shape = \"sphere\", radius_m = 6e3", 1e3, 2700.0, 1e5, [0.0; 3], [0.0; 3])
+    );
+    let loaded = LoadedScene::from_str(&text, "pairs.toml", ".".into()).unwrap();
+    let mut init = bodies::build(&loaded).unwrap();
+    // Put every tenth particle a millionth of a spacing from its neighbour.
+    let p = &mut init.particles;
+    for i in (0..p.len() - 1).step_by(10) {
+        let x = p.positions_m[i + 1];
+        p.positions_m[i] = [x[0] + 1e-3, x[1], x[2]];
+    }
+    let mut sim = Simulation::new(init.particles, &init.table, loaded.scene.physics()).unwrap();
+    let (k, i, pot) = sim.energies();
+    let e0 = k + i + pot;
+    while sim.time_s < 0.5 {
+        let dt = sim.time_step().min(0.5 - sim.time_s);
+        assert!(dt > 0.0 && dt.is_finite());
+        sim.step(dt).unwrap();
+    }
+    all_finite_and_warm(&sim);
+    assert!(energy_change(&sim, e0).abs() < 1e-2);
+}
+
+#[test]
+fn iron_core_granite_mantle_planet_stays_stable() {
+    let text = "[run]\ntime_steps = \"block\"\n[[body]]\nname = \"planet\"\nmass_earth = 0.1\nparticles = 3000\nlayers = [{ material = \"iron\", mass_fraction = 0.3 }, { material = \"granite\", mass_fraction = 0.7 }]\n";
+    let (sim, e0, _, _) = run(text, 900.0);
+    all_finite_and_warm(&sim);
+    let de = energy_change(&sim, e0);
+    println!("core-mantle planet: ΔE/E {de:.2e} over 900 s");
+    assert!(de.abs() < 1e-3, "energy changed by {de}");
+    // The core stays a core: iron is still the densest material at the centre.
+    let p = &sim.particles;
+    let r = |i: usize| p.positions_m[i].iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mean_r = |id: i32| {
+        let v: Vec<f64> = (0..p.len()).filter(|&i| p.material_ids[i] == id).map(r).collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    assert!(mean_r(100) < 0.6 * mean_r(101));
+}
