@@ -311,13 +311,48 @@ impl Simulation {
     /// Smoothing lengths, densities, EOS, hydrodynamic forces and gravity at the current
     /// positions.
     pub fn compute_forces(&mut self) -> Result<(), RunError> {
-        self.compute_forces_for(|_| true)
+        self.compute_forces_for(|_| true, &[])
+    }
+
+    /// Velocities (m/s) and, for classic SPH, specific energies (J/kg) predicted `lead[i]`
+    /// seconds ahead with the last acceleration and heating rate. After a KDK half kick and
+    /// drift, v and u are half a step behind the positions; the pressure work, the viscosity
+    /// and the EOS want them at the positions' time, or the energy equation is only first
+    /// order in Δt (measured: the energy error of an expanding vapour ball halved with Δt).
+    /// With no `lead` the state is used as it is.
+    fn predicted(&self, lead: &[f64]) -> (Vec<[f64; 3]>, Vec<f64>) {
+        let p = &self.particles;
+        if lead.is_empty() {
+            return (p.velocities_m_s.clone(), p.internal_energies_j_kg.clone());
+        }
+        let v = (0..p.len())
+            .map(|i| {
+                let (v, a) = (p.velocities_m_s[i], self.acc_m_s2[i]);
+                [
+                    v[0] + lead[i] * a[0],
+                    v[1] + lead[i] * a[1],
+                    v[2] + lead[i] * a[2],
+                ]
+            })
+            .collect();
+        let u = match self.physics.energy {
+            // ISPH puts u on the isentrope at the new density itself.
+            EnergyScheme::Isph => p.internal_energies_j_kg.clone(),
+            EnergyScheme::Classic => (0..p.len())
+                .map(|i| (p.internal_energies_j_kg[i] + lead[i] * self.du_dt[i]).max(0.0))
+                .collect(),
+        };
+        (v, u)
     }
 
     /// As [`Simulation::compute_forces`], for the particles whose rung satisfies `active`
     /// only; the others keep their smoothing lengths, densities, pressures, accelerations
     /// and heating rates. The tree is rebuilt (and the particles reordered) every time.
-    fn compute_forces_for(&mut self, active: impl Fn(u32) -> bool) -> Result<(), RunError> {
+    fn compute_forces_for(
+        &mut self,
+        active: impl Fn(u32) -> bool,
+        lead: &[f64],
+    ) -> Result<(), RunError> {
         let n = self.particles.len();
         let ph = self.physics;
         let mut tree = Tree::build(&self.particles.positions_m);
@@ -364,11 +399,11 @@ impl Simulation {
             if ph.energy == EnergyScheme::Isph {
                 self.follow_isentropes(&mask)?;
             }
+            let (v_pred, u_pred) = self.predicted(lead);
             let p = &mut self.particles;
             let mut floors = FloorCounts::default();
             for i in (0..n).filter(|&i| mask[i]) {
-                let s = self.eos[self.eos_index[i]]
-                    .state(p.densities_kg_m3[i], p.internal_energies_j_kg[i]);
+                let s = self.eos[self.eos_index[i]].state(p.densities_kg_m3[i], u_pred[i]);
                 p.pressures_pa[i] = s.pressure_pa;
                 self.sound_speed_m_s[i] = s.sound_speed_m_s;
                 floors.pressure_floor += s.pressure_floored as u64;
@@ -378,7 +413,7 @@ impl Simulation {
             self.floors.min_sound_speed += floors.min_sound_speed;
             let out = hydro_forces(&HydroInput {
                 tree: &tree,
-                velocities_m_s: &p.velocities_m_s,
+                velocities_m_s: &v_pred,
                 masses_kg: &p.masses_kg,
                 h_m: &p.smoothing_lengths_m,
                 rho_kg_m3: &p.densities_kg_m3,
@@ -600,7 +635,7 @@ impl Simulation {
     pub fn step(&mut self, dt: f64) -> Result<(), RunError> {
         self.kick(|_| 0.5 * dt)?;
         self.drift(dt);
-        self.compute_forces()?;
+        self.compute_forces_for(|_| true, &vec![0.5 * dt; self.particles.len()])?;
         self.kick(|_| 0.5 * dt)?;
         self.time_s += dt;
         self.rung_counts = vec![self.particles.len() as u64];
@@ -654,7 +689,17 @@ impl Simulation {
         for s in 1..=substeps {
             self.drift(dt_min);
             let ends_now = |k: u32| s % (substeps >> k) == 0;
-            self.compute_forces_for(ends_now)?;
+            // A particle whose step ends now has v and u of its step's midpoint: predict
+            // them Δ_k/2 ahead. Its neighbours in mid-step keep their midpoint values: a
+            // long-step particle's acceleration may be far from constant over its step
+            // (ejecta falling back), and extrapolating it over hundreds of seconds fed the
+            // viscosity approach speeds no particle had.
+            let lead: Vec<f64> = self
+                .rungs
+                .iter()
+                .map(|&k| if ends_now(k) { 0.5 * step_of(k) } else { 0.0 })
+                .collect();
+            self.compute_forces_for(ends_now, &lead)?;
             // Particles whose step ends now: closing half kick, and (before the block's end)
             // the opening half kick of their next step, with the same acceleration.
             let kicks: Vec<f64> = self

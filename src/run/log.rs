@@ -47,12 +47,25 @@ impl Log {
     }
 
     /// The log of a restarted run: the rows up to `steps` (those the checkpoint knows) are
-    /// kept, later ones (written after the checkpoint, before the interruption) dropped.
+    /// kept, later ones (written after the checkpoint, before the interruption) dropped; a
+    /// missing log starts afresh.
     pub fn reopen(path: &Path, rungs: u32, steps: u64) -> anyhow::Result<Log> {
+        if !path.exists() {
+            // A run directory without its log (moved away) continues with a new one.
+            return Log::create(path, rungs);
+        }
         let text =
             std::fs::File::open(path).with_context(|| format!("opening {}", path.display()))?;
         let mut kept = Vec::new();
-        for line in std::io::BufReader::new(text).lines().skip(1) {
+        let mut lines = std::io::BufReader::new(text).lines();
+        let first = lines.next().transpose()?.unwrap_or_default();
+        if first != header(rungs) {
+            anyhow::bail!(
+                "{}: its columns are not the ones this gi writes (another version or max_rungs); move it away to restart",
+                path.display()
+            );
+        }
+        for line in lines {
             let line = line?;
             let step: u64 = line
                 .split(',')
