@@ -563,3 +563,48 @@ fn view_and_converge_read_run_directories() {
     );
     assert!(report.join("report.md").exists());
 }
+
+#[test]
+fn ballic_planet_stays_quieter_than_a_lattice_planet() {
+    // The paper's Fig. 2, CI-sized: 0.1 M⊕ granite, 2000 particles, 30 simulated minutes.
+    let dir = tempfile::tempdir().unwrap();
+    let mut runs = Vec::new();
+    for method in ["ballic", "lattice"] {
+        let scene = dir.path().join(format!("{method}.toml"));
+        std::fs::write(
+            &scene,
+            format!(
+                "[run]\nend_time_s = 1800.0\nsnapshot_interval_s = 1800.0\n[physics]\nenergy = \"isph\"\n[[body]]\nname = \"planet\"\nmass_earth = 0.1\nparticles = 2000\nmethod = \"{method}\"\nlayers = [{{ material = \"granite\", mass_fraction = 1.0 }}]\n"
+            ),
+        )
+        .unwrap();
+        let out = dir.path().join(method);
+        gi_stdout(&[
+            "sim",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        runs.push(out);
+    }
+    let png = dir.path().join("vrms.png");
+    let v = gi_json(&[
+        "analyze",
+        "log",
+        runs[0].to_str().unwrap(),
+        runs[1].to_str().unwrap(),
+        "--json",
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    let (ballic, lattice) = (
+        v[0]["v_rms_max_m_s"].as_f64().unwrap(),
+        v[1]["v_rms_max_m_s"].as_f64().unwrap(),
+    );
+    println!("max v_RMS over 30 min: BALLIC {ballic:.1} m/s, lattice {lattice:.1} m/s");
+    assert!(
+        ballic < 0.5 * lattice,
+        "BALLIC {ballic} m/s vs lattice {lattice} m/s"
+    );
+    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+}

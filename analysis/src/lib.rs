@@ -17,4 +17,5 @@ pub mod profile;
 pub mod recording;
 pub mod regions;
 pub mod render;
+pub mod runlog;
 pub mod snapshot;

@@ -48,6 +48,20 @@ enum What {
         #[arg(long, value_name = "FILE.png")]
         plot: Option<PathBuf>,
     },
+    /// The conserved quantities of runs: v_RMS = √(2 E_kin/M) and the energy drift against
+    /// time, from each run's log.csv (M from its first snapshot); with --plot, v_RMS(t) of
+    /// every run in one figure against the 50 m/s "relaxed" bound (the paper's Fig. 2).
+    Log {
+        /// Run directories (log.csv and snap_*.h5).
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Draw v_RMS(t) of every run to this PNG.
+        #[arg(long, value_name = "FILE.png")]
+        plot: Option<PathBuf>,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -107,8 +121,66 @@ pub(crate) fn read_snapshot(path: &Path) -> anyhow::Result<Snapshot> {
     Ok(snap)
 }
 
+/// v_RMS bound of a relaxed planet (m/s), the paper's.
+const RELAXED_V_RMS_M_S: f64 = 50.0;
+
+fn run_logs(runs: &[PathBuf], plot: Option<&Path>, json: bool) -> anyhow::Result<()> {
+    let mut series = Vec::new();
+    let mut rows = Vec::new();
+    for dir in runs {
+        let log = gi_analysis::runlog::RunLog::read(&dir.join("log.csv"))?;
+        let first = gi_analysis::converge::run_snapshots(dir)?;
+        let Some((snap0, _)) = first.first() else {
+            anyhow::bail!("{}: no snap_*.h5 to take the mass from", dir.display());
+        };
+        let mass: f64 = Snapshot::read(snap0)?.particles.masses_kg.iter().sum();
+        let v = log.v_rms_m_s(mass);
+        let drift = log.energy_drift();
+        let max_v = v.iter().copied().fold(0.0, f64::max);
+        rows.push(serde_json::json!({
+            "run": dir.display().to_string(),
+            "end_time_s": log.time_s.last().copied().unwrap_or(0.0),
+            "steps": log.time_s.len().saturating_sub(1),
+            "v_rms_max_m_s": max_v,
+            "v_rms_end_m_s": v.last().copied().unwrap_or(0.0),
+            "energy_drift_end": drift.last().copied().unwrap_or(0.0),
+        }));
+        series.push(gi_analysis::plot::series::Series {
+            label: dir.display().to_string(),
+            points: log.time_s.iter().map(|t| t / 3600.0).zip(v).collect(),
+        });
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        for r in &rows {
+            println!(
+                "{}: t = {:.1} h after {} steps, v_RMS max {:.2} m/s, at the end {:.2} m/s, energy drift {:+.3e}",
+                r["run"].as_str().unwrap_or(""),
+                r["end_time_s"].as_f64().unwrap_or(0.0) / 3600.0,
+                r["steps"],
+                r["v_rms_max_m_s"].as_f64().unwrap_or(0.0),
+                r["v_rms_end_m_s"].as_f64().unwrap_or(0.0),
+                r["energy_drift_end"].as_f64().unwrap_or(0.0)
+            );
+        }
+    }
+    if let Some(path) = plot {
+        gi_analysis::plot::series::draw_series(
+            path,
+            "RMS velocity of the particles",
+            "v_RMS (m/s)",
+            &series,
+            Some((RELAXED_V_RMS_M_S, "50 m/s: relaxed")),
+        )?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
 pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
     match args.what {
+        What::Log { runs, plot, json } => run_logs(&runs, plot.as_deref(), json),
         What::Bound { common } => {
             let snap = read_snapshot(&common.snapshot)?;
             let b = bound::analyse(&snap.particles, &common.options()?);

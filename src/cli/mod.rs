@@ -36,7 +36,7 @@ pub enum Command {
     Planet(planet::PlanetArgs),
     /// Compare the SPH density of initial conditions with their profile (the paper's Fig. 4).
     IcQuality(ic_quality::IcQualityArgs),
-    /// Analyse a snapshot (gi or SWIFT): `bound` mass, `disc` properties.
+    /// Analyse a snapshot (gi or SWIFT): `bound` mass, `disc` properties; or runs: `log`.
     Analyze(analyze::AnalyzeArgs),
     /// u–ρ phase diagram of a snapshot's planet, remnant, arm or disc over the Tillotson regions.
     PhasePlot(phase_plot::PhasePlotArgs),

@@ -2,9 +2,10 @@
 //! recording, saved or streamed to a viewer.
 
 use super::analyze::read_snapshot;
-use anyhow::{bail, Context};
+use anyhow::bail;
 use gi_analysis::converge::run_snapshots;
 use gi_analysis::recording::{Colouring, Conserved, Recorder};
+use gi_analysis::runlog::RunLog;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -70,48 +71,18 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
 
 /// Logs every row of a run's log.csv; returns how many.
 fn log_series(rec: &Recorder, path: &Path) -> anyhow::Result<usize> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .with_context(|| format!("{}: no column {name}", path.display()))
-    };
-    let (step, time, kin, int, pot, lz) = (
-        col("step")?,
-        col("time_s")?,
-        col("e_kin_j")?,
-        col("e_int_j")?,
-        col("e_pot_j")?,
-        col("l_z_kg_m2_s")?,
-    );
-    let mut n = 0;
-    for (k, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
-        let num = |i: usize| -> anyhow::Result<f64> {
-            f.get(i).and_then(|s| s.parse().ok()).with_context(|| {
-                format!(
-                    "{}: row {}: column {} is not a number",
-                    path.display(),
-                    k + 2,
-                    header[i]
-                )
-            })
-        };
+    let log = RunLog::read(path)?;
+    for k in 0..log.time_s.len() {
         rec.log_conserved(
-            num(step)? as i64,
-            num(time)?,
+            log.step[k] as i64,
+            log.time_s[k],
             Conserved {
-                kinetic_j: num(kin)?,
-                internal_j: num(int)?,
-                potential_j: num(pot)?,
-                angular_momentum_z_kg_m2_s: num(lz)?,
+                kinetic_j: log.kinetic_j[k],
+                internal_j: log.internal_j[k],
+                potential_j: log.potential_j[k],
+                angular_momentum_z_kg_m2_s: log.angular_momentum_z_kg_m2_s[k],
             },
         )?;
-        n += 1;
     }
-    Ok(n)
+    Ok(log.time_s.len())
 }

@@ -5,6 +5,7 @@ pub mod disc;
 pub mod image;
 pub mod phase;
 pub mod profile;
+pub mod series;
 
 use std::sync::Once;
 

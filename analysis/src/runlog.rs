@@ -1,0 +1,98 @@
+//! A run's `log.csv` (written by `gi sim`) read back: time, energies and the RMS velocity
+//! v_RMS = √(2 E_kin / M) (M the run's total mass), the paper's measure of how quiet an
+//! equilibrium planet stays (Fig. 2).
+
+use std::path::Path;
+
+/// The time series of one run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunLog {
+    pub step: Vec<u64>,
+    pub time_s: Vec<f64>,
+    pub kinetic_j: Vec<f64>,
+    pub internal_j: Vec<f64>,
+    pub potential_j: Vec<f64>,
+    pub total_j: Vec<f64>,
+    /// z component of the angular momentum about the origin (kg m²/s).
+    pub angular_momentum_z_kg_m2_s: Vec<f64>,
+}
+
+/// Errors reading a log, naming the file and row.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {message}")]
+pub struct LogError {
+    pub path: String,
+    pub message: String,
+}
+
+impl RunLog {
+    /// Reads `path` (a gi log.csv).
+    pub fn read(path: &Path) -> Result<RunLog, LogError> {
+        let err = |message: String| LogError {
+            path: path.display().to_string(),
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+        let col = |name: &str| {
+            header
+                .iter()
+                .position(|h| *h == name)
+                .ok_or_else(|| err(format!("no column {name}")))
+        };
+        let cols = [
+            col("step")?,
+            col("time_s")?,
+            col("e_kin_j")?,
+            col("e_int_j")?,
+            col("e_pot_j")?,
+            col("e_tot_j")?,
+            col("l_z_kg_m2_s")?,
+        ];
+        let mut log = RunLog {
+            step: Vec::new(),
+            time_s: Vec::new(),
+            kinetic_j: Vec::new(),
+            internal_j: Vec::new(),
+            potential_j: Vec::new(),
+            total_j: Vec::new(),
+            angular_momentum_z_kg_m2_s: Vec::new(),
+        };
+        for (row, line) in lines.enumerate() {
+            let f: Vec<&str> = line.split(',').collect();
+            let num = |i: usize| {
+                f.get(i).and_then(|s| s.parse::<f64>().ok()).ok_or_else(|| {
+                    err(format!(
+                        "row {}: column {} is not a number",
+                        row + 2,
+                        header[i]
+                    ))
+                })
+            };
+            let v: Vec<f64> = cols.iter().map(|&c| num(c)).collect::<Result<_, _>>()?;
+            log.step.push(v[0] as u64);
+            log.time_s.push(v[1]);
+            log.kinetic_j.push(v[2]);
+            log.internal_j.push(v[3]);
+            log.potential_j.push(v[4]);
+            log.total_j.push(v[5]);
+            log.angular_momentum_z_kg_m2_s.push(v[6]);
+        }
+        Ok(log)
+    }
+
+    /// v_RMS (m/s) at every row for a run of total mass `mass_kg`.
+    pub fn v_rms_m_s(&self, mass_kg: f64) -> Vec<f64> {
+        self.kinetic_j
+            .iter()
+            .map(|k| (2.0 * k / mass_kg).sqrt())
+            .collect()
+    }
+
+    /// (E − E_0)/|E_0| at every row.
+    pub fn energy_drift(&self) -> Vec<f64> {
+        let e0 = self.total_j.first().copied().unwrap_or(0.0);
+        self.total_j.iter().map(|e| (e - e0) / e0.abs()).collect()
+    }
+}
