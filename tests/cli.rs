@@ -265,14 +265,6 @@ fn help_documents_units() {
 }
 
 #[test]
-fn unbuilt_commands_say_so() {
-    let o = gi(&["cost", "whatever.h5"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("not yet available"), "{}", stderr(&o));
-    assert!(stdout(&o).is_empty(), "cost must print no output");
-}
-
-#[test]
 fn info_reads_swift_and_names_bad_files() {
     let swift = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/data/swift/swift_impact_n14k_t5400s.hdf5");
@@ -607,4 +599,65 @@ fn ballic_planet_stays_quieter_than_a_lattice_planet() {
         "BALLIC {ballic} m/s vs lattice {lattice} m/s"
     );
     assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+}
+
+#[test]
+fn cost_sweeps_knobs_resumes_and_refuses_unknown_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("planet.toml");
+    std::fs::write(
+        &scene,
+        "[run]\nend_time_s = 600.0\nsnapshot_interval_s = 300.0\ntime_steps = \"global\"\n[physics]\nenergy = \"classic\"\n[[body]]\nname = \"planet\"\nmass_earth = 0.1\nparticles = 1000\nlayers = [{ material = \"granite\", mass_fraction = 1.0 }]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("cost");
+    let args = [
+        "cost",
+        scene.to_str().unwrap(),
+        "--vary",
+        "courant=0.6,0.15",
+        "--reference",
+        "courant=0.15",
+        "--until",
+        "600",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ];
+    let v = gi_json(&args);
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    let drift = |k: usize| rows[k]["energy_drift"].as_f64().unwrap().abs();
+    let steps = |k: usize| rows[k]["steps"].as_u64().unwrap();
+    println!(
+        "courant 0.6: {} steps, drift {:.2e}; 0.15: {} steps, drift {:.2e}",
+        steps(0),
+        drift(0),
+        steps(1),
+        drift(1)
+    );
+    assert!(
+        steps(1) > 3 * steps(0),
+        "a smaller Courant factor takes more steps"
+    );
+    assert!(drift(1) < drift(0), "and conserves energy better");
+    assert_eq!(
+        rows[1]["remnant_mass_error"].as_f64().unwrap(),
+        0.0,
+        "the reference against itself"
+    );
+    assert!(out.join("report.md").exists() && out.join("energy_drift_vs_wall.png").exists());
+    // Resumed: the kept results come back unchanged.
+    let again = gi_json(&args);
+    assert_eq!(again, v);
+    let o = gi(&[
+        "cost",
+        scene.to_str().unwrap(),
+        "--vary",
+        "theta=0.5",
+        "--until",
+        "10",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("unknown knob 'theta'") && stderr(&o).contains("opening_angle"));
 }

@@ -3,6 +3,7 @@
 
 mod analyze;
 mod converge;
+mod cost;
 mod eos;
 mod ic_quality;
 mod info;
@@ -46,16 +47,8 @@ pub enum Command {
     Render(render::RenderArgs),
     /// A run's snapshots and log as a rerun recording (saved .rrd or streamed to a viewer).
     View(view::ViewArgs),
-    /// What accuracy costs in time: parameter sweeps (not yet available).
-    Cost(Pending),
-}
-
-/// Arguments of a command that is not built yet; they are accepted and ignored so that the
-/// command can say so clearly.
-#[derive(Debug, clap::Args)]
-pub struct Pending {
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true, hide = true)]
-    args: Vec<String>,
+    /// What accuracy costs in time: a scene swept over its accuracy knobs.
+    Cost(cost::CostArgs),
 }
 
 /// The built-in materials plus those of a user TOML file, if one is given.
@@ -90,11 +83,6 @@ pub(crate) fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
 
 /// Runs one command.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    let pending = |name: &str| {
-        anyhow::bail!(
-            "`gi {name}` is not yet available in this version of gi; see README.md for what is"
-        )
-    };
     match cli.command {
         Command::Eos(args) => eos::run(args),
         Command::Info(args) => info::run(args),
@@ -106,6 +94,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Converge(args) => converge::run(args),
         Command::Render(args) => render::run(args),
         Command::View(args) => view::run(args),
-        Command::Cost(_) => pending("cost"),
+        Command::Cost(args) => cost::run(args),
     }
 }

@@ -83,3 +83,79 @@ pub fn draw_series(
         .map_err(|e| err(e.to_string()))?;
     root.present().map_err(|e| err(e.to_string()))
 }
+
+/// Draws each series' points (x, y > 0) on log–log axes, one colour and legend entry a
+/// series (e.g. error against wall time, one point a setting: a Pareto plot). Points with
+/// y ≤ 0 cannot be shown on a log axis and are counted in the title.
+pub fn draw_points(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<(), PlotError> {
+    let err = PlotError::at(path);
+    let shown: Vec<(f64, f64)> = series
+        .iter()
+        .flat_map(|s| s.points.iter().copied())
+        .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+        .collect();
+    let hidden = series.iter().map(|s| s.points.len()).sum::<usize>() - shown.len();
+    if shown.is_empty() {
+        return Err(err(
+            "no point with positive coordinates to draw on log axes".into(),
+        ));
+    }
+    let range = |f: fn(&(f64, f64)) -> f64| {
+        let lo = shown.iter().map(f).fold(f64::INFINITY, f64::min);
+        let hi = shown.iter().map(f).fold(0.0, f64::max);
+        (lo / 2.0, hi * 2.0)
+    };
+    let ((x0, x1), (y0, y1)) = (range(|p| p.0), range(|p| p.1));
+    register_fonts();
+    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let caption = if hidden > 0 {
+        format!("{title} ({hidden} zero values not shown)")
+    } else {
+        title.to_string()
+    };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(caption, (FONT, 22))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_label_formatter(&|v| format!("{v:.1e}"))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 18))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    for (k, s) in series.iter().enumerate() {
+        let colour = Palette99::pick(k).to_rgba();
+        chart
+            .draw_series(
+                s.points
+                    .iter()
+                    .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+                    .map(|&p| Circle::new(p, 6, colour.filled())),
+            )
+            .map_err(|e| err(e.to_string()))?
+            .label(s.label.clone())
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .label_font((FONT, 14))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    root.present().map_err(|e| err(e.to_string()))
+}

@@ -1,0 +1,398 @@
+//! `gi cost`: what accuracy costs in time. One scene, run once per setting of the knobs
+//! asked, each run timed (wall, CPU, peak memory, steps) and its errors measured against a
+//! reference setting; results as a Markdown table, JSON and log–log PNGs of error against
+//! wall time. Every setting's result is kept in its own directory, so an interrupted sweep
+//! resumes where it stopped.
+
+use crate::run::{start, RunOptions};
+use crate::scene::{EnergyKind, LoadedScene, Scene, TimeSteps};
+use anyhow::{bail, Context};
+use gi_analysis::bound::{self, BoundOptions};
+use gi_analysis::disc::{self, DiscDefinition};
+use gi_analysis::plot::series::{draw_points, Series};
+use gi_analysis::runlog::RunLog;
+use gi_analysis::snapshot::Snapshot;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Sweep a scene's accuracy knobs and measure what each setting costs.
+///
+/// Knobs (--vary KNOB=V1,V2,...; several --vary give every combination): particles (a
+/// factor on every planet body's particle number), opening_angle, neighbours, kernel,
+/// courant, accel_eta, energy (classic|isph), surface_correction (true|false), time_steps
+/// (block|global). Each setting runs to --until (s) in DIR/<setting>/; measured: wall time
+/// (s), CPU time (s), peak resident memory (MB), steps; errors: energy drift and
+/// angular-momentum drift over the run, and, against the reference setting, the relative
+/// differences of the bound (remnant) mass and the disc mass at the end.
+#[derive(Debug, clap::Args)]
+pub struct CostArgs {
+    /// Scene file (TOML).
+    scene: PathBuf,
+    /// KNOB=V1,V2,... (repeatable).
+    #[arg(long = "vary", value_name = "KNOB=V1,V2", required = true)]
+    vary: Vec<String>,
+    /// The setting the others are compared with, KNOB=V[,KNOB=V...]; default the scene's own.
+    #[arg(long, value_name = "KNOB=V")]
+    reference: Option<String>,
+    /// Simulated time (s) each run is cut to.
+    #[arg(long, value_name = "S")]
+    until: f64,
+    /// Output directory (one sub-directory per setting, report.md, cost.json, PNGs).
+    #[arg(long, value_name = "DIR", default_value = "out/cost")]
+    out: PathBuf,
+    /// Print the raw numbers as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One knob setting: (knob, value) pairs.
+type Setting = Vec<(String, String)>;
+
+/// What one run cost and how accurate it was.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cost {
+    pub setting: String,
+    pub particles: usize,
+    pub wall_s: f64,
+    pub cpu_s: f64,
+    pub peak_memory_mb: f64,
+    pub steps: u64,
+    pub energy_drift: f64,
+    pub angular_momentum_drift: f64,
+    pub remnant_mass_kg: f64,
+    pub disc_mass_kg: f64,
+    /// Relative differences against the reference (filled in after the sweep).
+    #[serde(default)]
+    pub remnant_mass_error: f64,
+    #[serde(default)]
+    pub disc_mass_error: f64,
+}
+
+const KNOBS: [&str; 9] = [
+    "particles",
+    "opening_angle",
+    "neighbours",
+    "kernel",
+    "courant",
+    "accel_eta",
+    "energy",
+    "surface_correction",
+    "time_steps",
+];
+
+fn parse_vary(s: &str) -> anyhow::Result<(String, Vec<String>)> {
+    let (knob, values) = s
+        .split_once('=')
+        .with_context(|| format!("--vary '{s}': expected KNOB=V1,V2,..."))?;
+    if !KNOBS.contains(&knob) {
+        bail!(
+            "--vary '{s}': unknown knob '{knob}' (knobs: {})",
+            KNOBS.join(", ")
+        );
+    }
+    let values: Vec<String> = values.split(',').map(str::to_string).collect();
+    if values.iter().any(|v| v.is_empty()) {
+        bail!("--vary '{s}': empty value");
+    }
+    Ok((knob.to_string(), values))
+}
+
+/// Every combination of the knobs' values.
+fn combinations(knobs: &[(String, Vec<String>)]) -> Vec<Setting> {
+    knobs.iter().fold(vec![Vec::new()], |acc, (knob, values)| {
+        acc.iter()
+            .flat_map(|s| {
+                values.iter().map(move |v| {
+                    let mut s = s.clone();
+                    s.push((knob.clone(), v.clone()));
+                    s
+                })
+            })
+            .collect()
+    })
+}
+
+fn name_of(setting: &Setting) -> String {
+    setting
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// The scene with `setting` applied.
+fn apply(scene: &Scene, setting: &Setting) -> anyhow::Result<Scene> {
+    let mut s = scene.clone();
+    let bad = |k: &str, v: &str| anyhow::anyhow!("knob {k}: '{v}' is not a valid value");
+    for (k, v) in setting {
+        let num = || v.parse::<f64>().map_err(|_| bad(k, v));
+        let ph = &mut s.physics;
+        match k.as_str() {
+            "particles" => {
+                let f = num()?;
+                for b in &mut s.bodies {
+                    if let Some(n) = b.particles.as_mut() {
+                        *n = ((*n as f64) * f).round().max(10.0) as usize;
+                    }
+                }
+            }
+            "opening_angle" => ph.opening_angle = num()?,
+            "neighbours" => ph.neighbours = v.parse().map_err(|_| bad(k, v))?,
+            "kernel" => {
+                ph.kernel = toml::Value::String(v.clone())
+                    .try_into()
+                    .map_err(|_| bad(k, v))?
+            }
+            "courant" => ph.courant = num()?,
+            "accel_eta" => ph.accel_eta = num()?,
+            "energy" => {
+                ph.energy = match v.as_str() {
+                    "classic" => EnergyKind::Classic,
+                    "isph" => EnergyKind::Isph,
+                    _ => return Err(bad(k, v)),
+                }
+            }
+            "surface_correction" => ph.surface_correction = v.parse().map_err(|_| bad(k, v))?,
+            "time_steps" => {
+                s.run.time_steps = match v.as_str() {
+                    "block" => TimeSteps::Block,
+                    "global" => TimeSteps::Global,
+                    _ => return Err(bad(k, v)),
+                }
+            }
+            _ => unreachable!("knobs are checked when parsed"),
+        }
+    }
+    Ok(s)
+}
+
+/// (user + system) CPU seconds of this process so far.
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the command name in parentheses: utime and stime are the 12th and 13th.
+    let rest = stat.rsplit_once(')').map_or("", |r| r.1);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| {
+        f.get(i)
+            .and_then(|s| s.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
+    (ticks(11) + ticks(12)) / 100.0
+}
+
+/// Peak resident memory (MB) since the last reset.
+fn peak_memory_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+fn measure_run(loaded: &LoadedScene, dir: &Path, until: f64, name: &str) -> anyhow::Result<Cost> {
+    let result = dir.join("cost.json");
+    if let Ok(text) = std::fs::read_to_string(&result) {
+        if let Ok(c) = serde_json::from_str::<Cost>(&text) {
+            eprintln!("{name}: done before, kept");
+            return Ok(c);
+        }
+    }
+    // Reset the high-water mark so each run's peak is its own.
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+    let (wall, cpu0) = (Instant::now(), cpu_seconds());
+    let summary = start(
+        loaded,
+        &RunOptions {
+            out_dir: dir.to_path_buf(),
+            until_s: Some(until),
+            ..RunOptions::default()
+        },
+    )
+    .with_context(|| format!("setting {name}"))?;
+    let (wall_s, cpu_s, peak) = (
+        wall.elapsed().as_secs_f64(),
+        cpu_seconds() - cpu0,
+        peak_memory_mb(),
+    );
+    let log = RunLog::read(&dir.join("log.csv"))?;
+    let l = &log.angular_momentum_z_kg_m2_s;
+    let l_drift = match (l.first(), l.last()) {
+        (Some(&a), Some(&b)) if a != 0.0 => (b - a) / a.abs(),
+        _ => 0.0,
+    };
+    let last = summary
+        .snapshots
+        .last()
+        .context("the run wrote no snapshot")?;
+    let snap = Snapshot::read(last)?;
+    let b = bound::analyse(&snap.particles, &BoundOptions::default());
+    let d = disc::analyse(
+        &snap.particles,
+        &b,
+        &snap.materials,
+        DiscDefinition::Density,
+        1,
+    );
+    let cost = Cost {
+        setting: name.to_string(),
+        particles: snap.particles.len(),
+        wall_s,
+        cpu_s,
+        peak_memory_mb: peak,
+        steps: summary.steps,
+        energy_drift: log.energy_drift().last().copied().unwrap_or(0.0),
+        angular_momentum_drift: l_drift,
+        remnant_mass_kg: b.remnant_mass_kg,
+        disc_mass_kg: d.disc_mass_kg,
+        remnant_mass_error: 0.0,
+        disc_mass_error: 0.0,
+    };
+    std::fs::write(&result, serde_json::to_string_pretty(&cost)?)
+        .with_context(|| format!("writing {}", result.display()))?;
+    Ok(cost)
+}
+
+fn markdown(costs: &[Cost], reference: &str) -> String {
+    let mut s = format!(
+        "# What accuracy costs\n\nReference setting: `{reference}`. Errors: energy and angular-momentum drift over the run; remnant and disc mass relative to the reference's (disc relative to the total mass).\n\n| setting | N | wall (s) | CPU (s) | peak memory (MB) | steps | energy drift | L drift | remnant mass error | disc mass error |\n|---|---|---|---|---|---|---|---|---|---|\n"
+    );
+    for c in costs {
+        s.push_str(&format!(
+            "| `{}`{} | {} | {:.2} | {:.2} | {:.0} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |\n",
+            c.setting,
+            if c.setting == reference {
+                " (reference)"
+            } else {
+                ""
+            },
+            c.particles,
+            c.wall_s,
+            c.cpu_s,
+            c.peak_memory_mb,
+            c.steps,
+            c.energy_drift,
+            c.angular_momentum_drift,
+            c.remnant_mass_error,
+            c.disc_mass_error
+        ));
+    }
+    s
+}
+
+pub fn run(args: CostArgs) -> anyhow::Result<()> {
+    if !(args.until.is_finite() && args.until > 0.0) {
+        bail!("--until must be a simulated time > 0 s, got {}", args.until);
+    }
+    let loaded = LoadedScene::from_file(&args.scene)?;
+    let knobs = args
+        .vary
+        .iter()
+        .map(|v| parse_vary(v))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let mut settings = combinations(&knobs);
+    let reference: Setting = match &args.reference {
+        Some(r) => r
+            .split(',')
+            .map(|kv| {
+                let (k, v) = kv
+                    .split_once('=')
+                    .with_context(|| format!("--reference '{r}': expected KNOB=V[,KNOB=V]"))?;
+                if !KNOBS.contains(&k) {
+                    bail!("--reference '{r}': unknown knob '{k}'");
+                }
+                Ok((k.to_string(), v.to_string()))
+            })
+            .collect::<anyhow::Result<_>>()?,
+        None => Vec::new(),
+    };
+    if !settings.contains(&reference) {
+        settings.push(reference.clone());
+    }
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let mut costs = Vec::new();
+    for setting in &settings {
+        let name = if setting.is_empty() {
+            "scene".to_string()
+        } else {
+            name_of(setting)
+        };
+        let scene = apply(&loaded.scene, setting)?;
+        let text = toml::to_string_pretty(&scene)?;
+        let variant = LoadedScene::from_str(
+            &text,
+            &format!("{} [{name}]", loaded.source),
+            loaded.base_dir.clone(),
+        )?;
+        let dir = args.out.join(name.replace(['=', ','], "_"));
+        costs.push(measure_run(&variant, &dir, args.until, &name)?);
+    }
+    let ref_name = if reference.is_empty() {
+        "scene".to_string()
+    } else {
+        name_of(&reference)
+    };
+    let r = costs
+        .iter()
+        .find(|c| c.setting == ref_name)
+        .cloned()
+        .expect("the reference is one of the settings");
+    let total = r.remnant_mass_kg.max(1.0);
+    for c in &mut costs {
+        c.remnant_mass_error = (c.remnant_mass_kg - r.remnant_mass_kg) / total;
+        c.disc_mass_error = (c.disc_mass_kg - r.disc_mass_kg) / total;
+    }
+    let md = markdown(&costs, &ref_name);
+    std::fs::write(args.out.join("report.md"), &md)?;
+    std::fs::write(
+        args.out.join("cost.json"),
+        serde_json::to_string_pretty(&costs)?,
+    )?;
+    for (metric, get) in [
+        (
+            "energy_drift",
+            (|c: &Cost| c.energy_drift.abs()) as fn(&Cost) -> f64,
+        ),
+        ("angular_momentum_drift", |c: &Cost| {
+            c.angular_momentum_drift.abs()
+        }),
+    ] {
+        let series: Vec<Series> = costs
+            .iter()
+            .map(|c| Series {
+                label: format!(
+                    "{}{}",
+                    c.setting,
+                    if c.setting == ref_name {
+                        " (reference)"
+                    } else {
+                        ""
+                    }
+                ),
+                points: vec![(c.wall_s, get(c))],
+            })
+            .collect();
+        let png = args.out.join(format!("{metric}_vs_wall.png"));
+        if let Err(e) = draw_points(
+            &png,
+            &format!("{metric} against wall time"),
+            "wall time (s)",
+            metric,
+            &series,
+        ) {
+            eprintln!("warning: {e}");
+        }
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&costs)?);
+    } else {
+        print!("{md}");
+    }
+    Ok(())
+}
