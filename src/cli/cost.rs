@@ -23,8 +23,10 @@ use std::time::Instant;
 /// courant, accel_eta, energy (classic|isph), surface_correction (true|false), time_steps
 /// (block|global). Each setting runs to --until (s) in DIR/<setting>/; measured: wall time
 /// (s), CPU time (s), peak resident memory (MB), steps; errors: energy drift and
-/// angular-momentum drift over the run, and, against the reference setting, the relative
-/// differences of the bound (remnant) mass and the disc mass at the end.
+/// angular-momentum drift over the run, the tree-gravity force error against direct
+/// summation (N ≤ 30,000) and the interior density error of a single planet against its
+/// profile at the end, and, against the reference setting, the relative differences of the
+/// bound (remnant) mass and the disc mass at the end.
 #[derive(Debug, clap::Args)]
 pub struct CostArgs {
     /// Scene file (TOML).
@@ -62,12 +64,23 @@ pub struct Cost {
     pub angular_momentum_drift: f64,
     pub remnant_mass_kg: f64,
     pub disc_mass_kg: f64,
+    /// RMS relative tree-gravity force error against direct summation at the end (None
+    /// without gravity or above FORCE_ERROR_MAX_N particles).
+    #[serde(default)]
+    pub gravity_force_error: Option<f64>,
+    /// RMS of ρ_SPH/ρ_model − 1 in the interior at the end (a single planet with its
+    /// profile: how far an equilibrium planet has moved from its model).
+    #[serde(default)]
+    pub density_error: Option<f64>,
     /// Relative differences against the reference (filled in after the sweep).
     #[serde(default)]
     pub remnant_mass_error: f64,
     #[serde(default)]
     pub disc_mass_error: f64,
 }
+
+/// Most particles for which the direct-summation force reference is computed.
+const FORCE_ERROR_MAX_N: usize = 30_000;
 
 const KNOBS: [&str; 9] = [
     "particles",
@@ -232,13 +245,28 @@ fn measure_run(loaded: &LoadedScene, dir: &Path, until: f64, name: &str) -> anyh
         .context("the run wrote no snapshot")?;
     let snap = Snapshot::read(last)?;
     let b = bound::analyse(&snap.particles, &BoundOptions::default());
-    let d = disc::analyse(
-        &snap.particles,
-        &b,
-        &snap.materials,
-        DiscDefinition::Density,
-        1,
-    );
+    let d = disc::analyse(&snap.particles, &b, &snap.materials, DiscDefinition::Density, 1);
+    let physics = loaded.scene.physics();
+    let p = &snap.particles;
+    let gravity_force_error = match physics.gravity {
+        Some(crate::integrate::Gravity::Tree { theta }) if p.len() <= FORCE_ERROR_MAX_N => {
+            let soft: Vec<f64> = p
+                .smoothing_lengths_m
+                .iter()
+                .map(|&h| match physics.softening {
+                    crate::integrate::Softening::TiedToSmoothingLength(f) => f * h,
+                    crate::integrate::Softening::Fixed(e) => e,
+                })
+                .collect();
+            Some(crate::gravity::tree_force_error(&p.positions_m, &p.masses_kg, &soft, theta))
+        }
+        _ => None,
+    };
+    let density_error = snap
+        .profile
+        .as_ref()
+        .and_then(|_| crate::ic::quality::measure(&snap, physics.kernel, physics.neighbours).ok())
+        .map(|q| q.surface_corrected.interior.rms);
     let cost = Cost {
         setting: name.to_string(),
         particles: snap.particles.len(),
@@ -250,6 +278,8 @@ fn measure_run(loaded: &LoadedScene, dir: &Path, until: f64, name: &str) -> anyh
         angular_momentum_drift: l_drift,
         remnant_mass_kg: b.remnant_mass_kg,
         disc_mass_kg: d.disc_mass_kg,
+        gravity_force_error,
+        density_error,
         remnant_mass_error: 0.0,
         disc_mass_error: 0.0,
     };
@@ -258,13 +288,17 @@ fn measure_run(loaded: &LoadedScene, dir: &Path, until: f64, name: &str) -> anyh
     Ok(cost)
 }
 
+fn optional(v: Option<f64>) -> String {
+    v.map_or("—".into(), |x| format!("{x:.2e}"))
+}
+
 fn markdown(costs: &[Cost], reference: &str) -> String {
     let mut s = format!(
-        "# What accuracy costs\n\nReference setting: `{reference}`. Errors: energy and angular-momentum drift over the run; remnant and disc mass relative to the reference's (disc relative to the total mass).\n\n| setting | N | wall (s) | CPU (s) | peak memory (MB) | steps | energy drift | L drift | remnant mass error | disc mass error |\n|---|---|---|---|---|---|---|---|---|---|\n"
+        "# What accuracy costs\n\nReference setting: `{reference}`. Errors: energy and angular-momentum drift over the run; remnant and disc mass relative to the reference's (disc relative to the total mass).\n\n| setting | N | wall (s) | CPU (s) | peak memory (MB) | steps | energy drift | L drift | force error | density error | remnant mass error | disc mass error |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for c in costs {
         s.push_str(&format!(
-            "| `{}`{} | {} | {:.2} | {:.2} | {:.0} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |\n",
+            "| `{}`{} | {} | {:.2} | {:.2} | {:.0} | {} | {:.2e} | {:.2e} | {} | {} | {:.2e} | {:.2e} |\n",
             c.setting,
             if c.setting == reference {
                 " (reference)"
@@ -278,6 +312,8 @@ fn markdown(costs: &[Cost], reference: &str) -> String {
             c.steps,
             c.energy_drift,
             c.angular_momentum_drift,
+            optional(c.gravity_force_error),
+            optional(c.density_error),
             c.remnant_mass_error,
             c.disc_mass_error
         ));
