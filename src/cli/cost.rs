@@ -234,18 +234,36 @@ fn measure_run(loaded: &LoadedScene, dir: &Path, until: f64, name: &str) -> anyh
         peak_memory_mb(),
     );
     let log = RunLog::read(&dir.join("log.csv"))?;
-    let l = &log.angular_momentum_z_kg_m2_s;
-    let l_drift = match (l.first(), l.last()) {
-        (Some(&a), Some(&b)) if a != 0.0 => (b - a) / a.abs(),
-        _ => 0.0,
-    };
     let last = summary
         .snapshots
         .last()
         .context("the run wrote no snapshot")?;
     let snap = Snapshot::read(last)?;
+    // The change of L_z relative to |L_z(0)|, or, for a body without spin (L = 0), to
+    // Σ m |x||v| at the end: the angular momentum the motions could carry.
+    let l = &log.angular_momentum_z_kg_m2_s;
+    let n = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    let budget: f64 = (0..snap.particles.len())
+        .map(|i| {
+            let (x, v) = (
+                snap.particles.positions_m[i],
+                snap.particles.velocities_m_s[i],
+            );
+            snap.particles.masses_kg[i] * n(x) * n(v)
+        })
+        .sum();
+    let l_drift = match (l.first(), l.last()) {
+        (Some(&a), Some(&b)) => (b - a) / a.abs().max(budget).max(f64::MIN_POSITIVE),
+        _ => 0.0,
+    };
     let b = bound::analyse(&snap.particles, &BoundOptions::default());
-    let d = disc::analyse(&snap.particles, &b, &snap.materials, DiscDefinition::Density, 1);
+    let d = disc::analyse(
+        &snap.particles,
+        &b,
+        &snap.materials,
+        DiscDefinition::Density,
+        1,
+    );
     let physics = loaded.scene.physics();
     let p = &snap.particles;
     let gravity_force_error = match physics.gravity {
@@ -258,7 +276,12 @@ fn measure_run(loaded: &LoadedScene, dir: &Path, until: f64, name: &str) -> anyh
                     crate::integrate::Softening::Fixed(e) => e,
                 })
                 .collect();
-            Some(crate::gravity::tree_force_error(&p.positions_m, &p.masses_kg, &soft, theta))
+            Some(crate::gravity::tree_force_error(
+                &p.positions_m,
+                &p.masses_kg,
+                &soft,
+                theta,
+            ))
         }
         _ => None,
     };
@@ -294,7 +317,7 @@ fn optional(v: Option<f64>) -> String {
 
 fn markdown(costs: &[Cost], reference: &str) -> String {
     let mut s = format!(
-        "# What accuracy costs\n\nReference setting: `{reference}`. Errors: energy and angular-momentum drift over the run; remnant and disc mass relative to the reference's (disc relative to the total mass).\n\n| setting | N | wall (s) | CPU (s) | peak memory (MB) | steps | energy drift | L drift | force error | density error | remnant mass error | disc mass error |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "# What accuracy costs\n\nReference setting: `{reference}`. Errors: energy drift and angular-momentum drift over the run (L_z change relative to |L_z(0)|, or for a body without spin to Σ m|x||v| at the end); tree-gravity force error (RMS relative, against direct summation) and the interior density error of a single planet against its profile at the end; remnant and disc mass relative to the reference's (relative to its remnant mass).\n\n| setting | N | wall (s) | CPU (s) | peak memory (MB) | steps | energy drift | L drift | force error | density error | remnant mass error | disc mass error |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for c in costs {
         s.push_str(&format!(

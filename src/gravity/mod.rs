@@ -333,7 +333,12 @@ mod tests {
 
 /// RMS over the particles of |a_tree − a_direct| / |a_direct| at opening angle `theta`: what
 /// the tree's approximation costs in accuracy (O(N²): for N up to a few 1e4).
-pub fn tree_force_error(positions: &[[f64; 3]], masses: &[f64], softening: &[f64], theta: f64) -> f64 {
+pub fn tree_force_error(
+    positions: &[[f64; 3]],
+    masses: &[f64],
+    softening: &[f64],
+    theta: f64,
+) -> f64 {
     let (exact, _) = direct(positions, masses, softening);
     let tree = Tree::build(positions);
     let (approx, _) = GravityTree::new(&tree, masses, softening).accelerations(theta, None);
