@@ -294,6 +294,28 @@ pub fn direct(
         .unzip()
 }
 
+/// RMS over the particles of |a_tree − a_direct| / |a_direct| at opening angle `theta`: what
+/// the tree's approximation costs in accuracy (O(N²): for N up to a few 1e4).
+pub fn tree_force_error(
+    positions: &[[f64; 3]],
+    masses: &[f64],
+    softening: &[f64],
+    theta: f64,
+) -> f64 {
+    let (exact, _) = direct(positions, masses, softening);
+    let tree = Tree::build(positions);
+    let (approx, _) = GravityTree::new(&tree, masses, softening).accelerations(theta, None);
+    let sum: f64 = approx
+        .iter()
+        .zip(&exact)
+        .map(|(a, b)| {
+            let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+            norm(d).powi(2) / norm(*b).powi(2).max(f64::MIN_POSITIVE)
+        })
+        .sum();
+    (sum / positions.len().max(1) as f64).sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -329,26 +351,4 @@ mod tests {
             );
         }
     }
-}
-
-/// RMS over the particles of |a_tree − a_direct| / |a_direct| at opening angle `theta`: what
-/// the tree's approximation costs in accuracy (O(N²): for N up to a few 1e4).
-pub fn tree_force_error(
-    positions: &[[f64; 3]],
-    masses: &[f64],
-    softening: &[f64],
-    theta: f64,
-) -> f64 {
-    let (exact, _) = direct(positions, masses, softening);
-    let tree = Tree::build(positions);
-    let (approx, _) = GravityTree::new(&tree, masses, softening).accelerations(theta, None);
-    let sum: f64 = approx
-        .iter()
-        .zip(&exact)
-        .map(|(a, b)| {
-            let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-            norm(d).powi(2) / norm(*b).powi(2).max(f64::MIN_POSITIVE)
-        })
-        .sum();
-    (sum / positions.len().max(1) as f64).sqrt()
 }
