@@ -421,6 +421,10 @@ pub fn run(args: CostArgs) -> anyhow::Result<()> {
         ("angular_momentum_drift", |c: &Cost| {
             c.angular_momentum_drift.abs()
         }),
+        ("gravity_force_error", |c: &Cost| {
+            c.gravity_force_error.unwrap_or(0.0)
+        }),
+        ("density_error", |c: &Cost| c.density_error.unwrap_or(0.0)),
     ] {
         let series: Vec<Series> = costs
             .iter()
