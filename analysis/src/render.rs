@@ -202,13 +202,8 @@ pub fn render(
 
 /// Centre of mass (m) and the radius (m) about it holding `fraction` of the mass.
 pub fn mass_centre_and_radius(p: &Particles, fraction: f64) -> ([f64; 3], f64) {
-    let m: f64 = p.masses_kg.iter().sum();
-    let mut c = [0.0; 3];
-    for (x, &mi) in p.positions_m.iter().zip(&p.masses_kg) {
-        for k in 0..3 {
-            c[k] += mi * x[k] / m;
-        }
-    }
+    let all: Vec<usize> = (0..p.len()).collect();
+    let (m, c, _) = crate::bound::centre_of_mass(p, &all);
     let mut by_r: Vec<(f64, f64)> = p
         .positions_m
         .iter()

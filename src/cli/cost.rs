@@ -271,10 +271,7 @@ fn measure_run(loaded: &LoadedScene, dir: &Path, until: f64, name: &str) -> anyh
             let soft: Vec<f64> = p
                 .smoothing_lengths_m
                 .iter()
-                .map(|&h| match physics.softening {
-                    crate::integrate::Softening::TiedToSmoothingLength(f) => f * h,
-                    crate::integrate::Softening::Fixed(e) => e,
-                })
+                .map(|&h| physics.softening.length(h))
                 .collect();
             Some(crate::gravity::tree_force_error(
                 &p.positions_m,

@@ -58,7 +58,8 @@ pub enum Softening {
 }
 
 impl Softening {
-    fn length(self, h_m: f64) -> f64 {
+    /// The softening support (m) of a particle of kernel support `h_m` (m).
+    pub fn length(self, h_m: f64) -> f64 {
         match self {
             Softening::TiedToSmoothingLength(f) => f * h_m,
             Softening::Fixed(eps) => eps,
@@ -225,27 +226,18 @@ impl Simulation {
         physics: Physics,
     ) -> Result<Self, RunError> {
         let n = particles.len();
-        let (eos, eos_index) = eos_of(&particles, table)?;
-        let isentropes = isentrope_tables(&eos, physics)?;
         let mut particles = particles;
         // Labels are (re)computed from the initial state.
         particles.isentrope_labels_j_kg = None;
-        let mut sim = Simulation {
-            particles,
-            physics,
+        let at_rest = IntegratorState {
             time_s: 0.0,
-            eos,
-            eos_index,
-            isentropes,
-            fit: SurfaceFit::derive(physics.kernel),
             acc_m_s2: vec![[0.0; 3]; n],
             du_dt: vec![0.0; n],
             sound_speed_m_s: vec![0.0; n],
             max_mu: vec![0.0; n],
             floors: FloorCounts::default(),
-            rungs: vec![0; n],
-            rung_counts: Vec::new(),
         };
+        let mut sim = Self::assemble(particles, table, physics, at_rest)?;
         sim.compute_forces()?;
         Ok(sim)
     }
@@ -288,6 +280,17 @@ impl Simulation {
                 "an ISPH run's checkpoint lacks the isentrope labels".into(),
             ));
         }
+        Self::assemble(particles, table, physics, state)
+    }
+
+    /// A simulation of `particles` with the EOS of their materials and `state`.
+    fn assemble(
+        particles: Particles,
+        table: &MaterialTable,
+        physics: Physics,
+        state: IntegratorState,
+    ) -> Result<Self, RunError> {
+        let n = particles.len();
         let (eos, eos_index) = eos_of(&particles, table)?;
         let isentropes = isentrope_tables(&eos, physics)?;
         Ok(Simulation {

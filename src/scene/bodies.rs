@@ -266,15 +266,8 @@ fn body_from_lattice(
 
 /// Moves the particles to their centre-of-mass frame (position and velocity).
 fn centre(p: &mut Particles) {
-    let m: f64 = p.masses_kg.iter().sum();
-    let mut x = [0.0; 3];
-    let mut v = [0.0; 3];
-    for i in 0..p.len() {
-        for k in 0..3 {
-            x[k] += p.masses_kg[i] * p.positions_m[i][k] / m;
-            v[k] += p.masses_kg[i] * p.velocities_m_s[i][k] / m;
-        }
-    }
+    let all: Vec<usize> = (0..p.len()).collect();
+    let (_, x, v) = gi_analysis::bound::centre_of_mass(p, &all);
     shift(p, x.map(|c| -c), v.map(|c| -c));
 }
 
