@@ -5,25 +5,32 @@
 //! follows du/dρ = P(ρ, u)/ρ² (eq. 13, with the pressure the dynamics uses: tension floored),
 //! so v = 0 is the cold curve. The table holds u and du/d ln ρ on a grid of
 //! [`DENSITY_NODES`] densities, log-spaced over [`DENSITY_RANGE`] × ρ0, and [`LABEL_NODES`]
-//! labels spaced uniformly in √v over [0, v_max] (denser near the cold curve, where
-//! isentropes bend most), with natural cubic-spline second derivatives in the label
-//! coordinate. u(ρ, v) is the spline in v at the two neighbouring density nodes, joined by a
-//! cubic Hermite in ln ρ. A particle's label is the Brent root of u(ρ, v) = u in [0, v_max].
+//! labels spaced uniformly in s = ln(1 + v/v_c) over [0, v_max], v_c = [`LABEL_SCALE_OVER_US`]
+//! u_s, with natural cubic-spline second derivatives in s. The coordinate is linear near the
+//! cold curve (where isentropes bend most) and logarithmic for hot states: hot vapour
+//! expanded far below ρ0 lies on an isentrope whose u at ρ0 is larger by (ρ0/ρ)^a (the
+//! expanded Tillotson state is an ideal gas with γ − 1 = a), so the labels a day-long impact
+//! needs span many decades. u(ρ, v) is the spline in s at the two neighbouring density nodes,
+//! joined by a cubic Hermite in ln ρ. A particle's label is the Brent root of u(ρ, s) = u in
+//! s ∈ [0, 1].
 //! The interpolation error against direct integration is measured in the tests over
-//! 1e-11..25 ρ0: 5e-5 relative for granite, 1.8e-4 for iron (largest on its lowest
-//! isentropes far below ρ0, where u froze when the floored pressure reached zero and only
-//! the spline in the label resolves it), except near the kink an isentrope has where the
-//! tension floor switches on below ρ0 (u(ρ, v) is then only continuous, in ρ and in v), where it reaches
-//! 8e-4 for granite and 3.4e-3 for iron on low isentropes (u ≲ 0.1 u_s): kink-aware nodes are
-//! the known improvement.
+//! 1e-11..25 ρ0 and labels 1e-3 u_s..v_max: 6e-5 relative for granite, 2e-4 for iron. Two
+//! kinks of u(ρ, v) are resolved only to first order and bounded on their own: where an
+//! isentrope meets the tension floor just below ρ0 on low isentropes (7e-4 granite, 1.8e-3
+//! iron), and far below ρ0 where hot isentropes descend to u_s' and freeze there, because
+//! region III's pressure just below u_s' is floored tension (6e-5 granite, 6.4e-3 iron).
+//! Kink-aware nodes are the known improvement.
 
 use super::cold_curve::integrate_isentrope;
 use super::TillotsonEos;
+use rayon::prelude::*;
 
 /// Density nodes of the table (about 100 per decade of density).
 pub const DENSITY_NODES: usize = 1400;
 /// Label nodes of the table.
-pub const LABEL_NODES: usize = 200;
+pub const LABEL_NODES: usize = 600;
+/// v_c / u_s: below this label the label coordinate is linear in v, above it logarithmic.
+pub const LABEL_SCALE_OVER_US: f64 = 1e-3;
 /// Densities tabulated, as multiples of ρ0: down to the SPH density of a lone particle far
 /// out in a day-long impact (80 neighbours spread over ~1e9 m gives ~1e-10 ρ0), since
 /// ejecta expanding into vacuum must stay on their isentropes.
@@ -37,7 +44,10 @@ pub struct IsentropeTable {
     x_lo: f64,
     dx: f64,
     v_max: f64,
-    /// Label coordinate s = √(v / v_max) at the nodes, uniform in [0, 1].
+    /// v_c (J/kg) and ln(1 + v_max/v_c): the label coordinate is s = ln(1 + v/v_c) divided by
+    /// the latter, uniform in [0, 1] at the nodes.
+    v_c: f64,
+    s_span: f64,
     ds: f64,
     /// u and du/d ln ρ at [density][label], and their second derivatives in s.
     u: Vec<f64>,
@@ -83,37 +93,38 @@ impl IsentropeTable {
         let (lo, hi) = DENSITY_RANGE;
         let x_lo = (lo * rho0).ln();
         let dx = (hi / lo).ln() / (DENSITY_NODES - 1) as f64;
+        let v_c = LABEL_SCALE_OVER_US * eos.params().us_j_kg;
+        let s_span = (v_max / v_c).ln_1p();
+        let ds = 1.0 / (LABEL_NODES - 1) as f64;
+        let rho_at = |i: usize| (x_lo + i as f64 * dx).exp();
         // The node nearest ρ0 starts each integration.
         let i0 = ((rho0.ln() - x_lo) / dx).round() as usize;
-        let ds = 1.0 / (LABEL_NODES - 1) as f64;
+        // One isentrope per label, integrated outwards from ρ0 node by node; independent, so
+        // built in parallel.
+        let columns: Vec<Vec<f64>> = (0..LABEL_NODES)
+            .into_par_iter()
+            .map(|k| {
+                let v = v_c * (k as f64 * ds * s_span).exp_m1();
+                let mut col = vec![0.0; DENSITY_NODES];
+                col[i0] = integrate_isentrope(eos, rho0, v, rho_at(i0), SUBSTEPS);
+                for i in i0 + 1..DENSITY_NODES {
+                    col[i] =
+                        integrate_isentrope(eos, rho_at(i - 1), col[i - 1], rho_at(i), SUBSTEPS);
+                }
+                for i in (0..i0).rev() {
+                    col[i] =
+                        integrate_isentrope(eos, rho_at(i + 1), col[i + 1], rho_at(i), SUBSTEPS);
+                }
+                col
+            })
+            .collect();
         let mut u = vec![0.0; DENSITY_NODES * LABEL_NODES];
         let mut du = vec![0.0; DENSITY_NODES * LABEL_NODES];
-        let rho_at = |i: usize| (x_lo + i as f64 * dx).exp();
-        for k in 0..LABEL_NODES {
-            let v = v_max * (k as f64 * ds).powi(2);
-            let start = integrate_isentrope(eos, rho0, v, rho_at(i0), SUBSTEPS);
-            u[i0 * LABEL_NODES + k] = start;
-            for (range, step) in [((i0 + 1)..DENSITY_NODES, -1isize), (0..i0, 1)] {
-                let idx: Vec<usize> = if step < 0 {
-                    range.collect()
-                } else {
-                    range.rev().collect()
-                };
-                for i in idx {
-                    let from = (i as isize + step) as usize;
-                    u[i * LABEL_NODES + k] = integrate_isentrope(
-                        eos,
-                        rho_at(from),
-                        u[from * LABEL_NODES + k],
-                        rho_at(i),
-                        SUBSTEPS,
-                    );
-                }
-            }
-            for i in 0..DENSITY_NODES {
+        for (k, col) in columns.iter().enumerate() {
+            for (i, &ui) in col.iter().enumerate() {
                 let rho = rho_at(i);
-                du[i * LABEL_NODES + k] =
-                    crate::eos::Eos::pressure(eos, rho, u[i * LABEL_NODES + k]) / rho;
+                u[i * LABEL_NODES + k] = ui;
+                du[i * LABEL_NODES + k] = crate::eos::Eos::pressure(eos, rho, ui) / rho;
             }
         }
         let mut u_ss = vec![0.0; u.len()];
@@ -127,6 +138,8 @@ impl IsentropeTable {
             x_lo,
             dx,
             v_max,
+            v_c,
+            s_span,
             ds,
             u,
             du,
@@ -148,15 +161,32 @@ impl IsentropeTable {
         )
     }
 
+    /// The label coordinate s ∈ [0, 1] of label v (J/kg).
+    fn coordinate(&self, v: f64) -> f64 {
+        (v / self.v_c).ln_1p() / self.s_span
+    }
+
+    /// The label v (J/kg) at coordinate s.
+    fn label_at(&self, s: f64) -> f64 {
+        self.v_c * (s * self.s_span).exp_m1()
+    }
+
     /// u(ρ, v) in J/kg; `None` outside the table (the caller must not extrapolate silently).
     pub fn energy(&self, rho: f64, v: f64) -> Option<f64> {
+        if !(0.0..=self.v_max).contains(&v) {
+            return None;
+        }
+        self.energy_at(rho, self.coordinate(v).min(1.0))
+    }
+
+    /// u (J/kg) at density ρ and label coordinate s ∈ [0, 1]; `None` outside the densities.
+    fn energy_at(&self, rho: f64, s: f64) -> Option<f64> {
         let t = (rho.ln() - self.x_lo) / self.dx;
-        if !(0.0..=(DENSITY_NODES - 1) as f64).contains(&t) || !(0.0..=self.v_max).contains(&v) {
+        if !(0.0..=(DENSITY_NODES - 1) as f64).contains(&t) {
             return None;
         }
         let i = (t.floor() as usize).min(DENSITY_NODES - 2);
         let w = t - i as f64;
-        let s = (v / self.v_max).sqrt();
         let at = |i: usize| {
             let row = i * LABEL_NODES..(i + 1) * LABEL_NODES;
             (
@@ -174,18 +204,18 @@ impl IsentropeTable {
         )
     }
 
-    /// The label v of the isentrope through (ρ, u): Brent's root of u(ρ, v) = u on
-    /// [0, v_max]. `None` when (ρ, u) lies outside the table (beyond v_max, or below the cold
+    /// The label v of the isentrope through (ρ, u): Brent's root of u(ρ, s) = u on s ∈
+    /// [0, 1]. `None` when (ρ, u) lies outside the table (beyond v_max, or below the cold
     /// curve, which ISPH never produces but a classic run or a bad initial state may).
     pub fn label(&self, rho: f64, u: f64) -> Option<f64> {
-        let f = |v: f64| self.energy(rho, v).map_or(f64::NAN, |e| e - u);
-        let (f0, f1) = (f(0.0), f(self.v_max));
+        let f = |s: f64| self.energy_at(rho, s).map_or(f64::NAN, |e| e - u);
+        let (f0, f1) = (f(0.0), f(1.0));
         if !(f0 <= 0.0 && f1 >= 0.0) {
             return None;
         }
         if f0 == 0.0 {
             return Some(0.0);
         }
-        crate::roots::brent(f, 0.0, self.v_max, 1e-13)
+        crate::roots::brent(f, 0.0, 1.0, 1e-14).map(|s| self.label_at(s))
     }
 }

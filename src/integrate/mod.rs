@@ -15,9 +15,11 @@ use crate::tree::{permute, Tree};
 use gi_analysis::material::MaterialTable;
 use gi_analysis::snapshot::Particles;
 
-/// ISPH tabulates isentropes up to this multiple of u_s' (granite: 3.6e8 J/kg, beyond a
-/// 20 km/s impact's ½v²); a particle heated past it stops the run with a clear error.
-pub const ISPH_LABEL_MAX_FACTOR: f64 = 20.0;
+/// ISPH tabulates isentropes with labels (u at ρ0) up to this multiple of u_s'. Labels of
+/// hot expanded states are large: vapour at u = 20 u_s' (a 20 km/s impact's ½v²) expanded
+/// to 1e-12 ρ0 lies on the isentrope with v ≈ 2e7 u_s' (u ∝ ρ^a along the expanded-state
+/// adiabat); a particle heated past the largest label stops the run with a clear error.
+pub const ISPH_LABEL_MAX_FACTOR: f64 = 1e9;
 
 /// How self-gravity is computed.
 #[derive(Debug, Clone, Copy, PartialEq)]
