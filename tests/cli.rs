@@ -601,15 +601,22 @@ fn ballic_planet_stays_quieter_than_a_lattice_planet() {
     assert!(std::fs::metadata(&png).unwrap().len() > 1000);
 }
 
+/// A 0.1 M⊕ granite planet of 1000 particles, classic SPH, global steps, snapshots every
+/// 300 s to `end_s`, written to DIR/planet.toml.
+fn small_planet_scene(dir: &std::path::Path, end_s: f64) -> std::path::PathBuf {
+    let scene = dir.join("planet.toml");
+    std::fs::write(
+        &scene,
+        format!("[run]\nend_time_s = {end_s}\nsnapshot_interval_s = 300.0\ntime_steps = \"global\"\n[physics]\nenergy = \"classic\"\n[[body]]\nname = \"planet\"\nmass_earth = 0.1\nparticles = 1000\nlayers = [{{ material = \"granite\", mass_fraction = 1.0 }}]\n"),
+    )
+    .unwrap();
+    scene
+}
+
 #[test]
 fn cost_sweeps_knobs_resumes_and_refuses_unknown_ones() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("planet.toml");
-    std::fs::write(
-        &scene,
-        "[run]\nend_time_s = 600.0\nsnapshot_interval_s = 300.0\ntime_steps = \"global\"\n[physics]\nenergy = \"classic\"\n[[body]]\nname = \"planet\"\nmass_earth = 0.1\nparticles = 1000\nlayers = [{ material = \"granite\", mass_fraction = 1.0 }]\n",
-    )
-    .unwrap();
+    let scene = small_planet_scene(dir.path(), 600.0);
     let out = dir.path().join("cost");
     let args = [
         "cost",
@@ -660,4 +667,116 @@ fn cost_sweeps_knobs_resumes_and_refuses_unknown_ones() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("unknown knob 'theta'") && stderr(&o).contains("opening_angle"));
+}
+
+#[test]
+fn cost_reports_scaling_with_particles_and_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = small_planet_scene(dir.path(), 300.0);
+    let out = dir.path().join("cost");
+    let v = gi_json(&[
+        "cost",
+        scene.to_str().unwrap(),
+        "--vary",
+        "particles=0.5,1,2",
+        "--vary",
+        "threads=1,2",
+        "--reference",
+        "particles=2,threads=2",
+        "--until",
+        "300",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 6);
+    for r in rows {
+        let setting = r["setting"].as_str().unwrap();
+        let threads = r["threads"].as_u64().unwrap();
+        assert!(
+            setting.ends_with(&format!("threads={threads}")),
+            "{setting}"
+        );
+        assert_eq!(r["simulated_s"].as_f64().unwrap(), 300.0);
+        let (wall, setup) = (
+            r["wall_s"].as_f64().unwrap(),
+            r["setup_wall_s"].as_f64().unwrap(),
+        );
+        assert!(
+            setup > 0.0 && setup < wall,
+            "{setting}: set-up {setup} s of {wall} s"
+        );
+        assert!(
+            r["rankine_hugoniot_error"].is_null(),
+            "a planet has no jump"
+        );
+    }
+    let n = |k: usize| rows[k]["particles"].as_u64().unwrap();
+    assert!(
+        n(0) < n(2) && n(2) < n(4),
+        "particles 0.5, 1, 2: {} {} {}",
+        n(0),
+        n(2),
+        n(4)
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    println!("{report}");
+    // One N-scaling row per thread count, one efficiency row per setting.
+    let section = |title: &str| {
+        let start = report
+            .find(title)
+            .unwrap_or_else(|| panic!("no '{title}' section"));
+        report[start..]
+            .lines()
+            .skip(1)
+            .skip_while(|l| !l.starts_with("|---"))
+            .skip(1)
+            .take_while(|l| l.starts_with('|'))
+            .count()
+    };
+    assert_eq!(section("## Scaling with N"), 2);
+    assert_eq!(section("## Scaling with threads"), 6);
+}
+
+#[test]
+fn cost_measures_slabs_against_rankine_hugoniot() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("slabs.toml");
+    let body = |name: &str, sign: f64| {
+        format!(
+            "[[body]]\nname = \"{name}\"\nmaterial = \"granite\"\nlattice = {{ shape = \"box\", size_m = [1.4e4, 4e4, 4e4], spacing_m = 1e3, density_kg_m3 = 2700.0, energy_j_kg = 1e5 }}\nposition_m = [{}, 0.0, 0.0]\nvelocity_m_s = [{}, 0.0, 0.0]\n",
+            sign * 7e3,
+            -sign * 2000.0
+        )
+    };
+    std::fs::write(
+        &scene,
+        format!(
+            "[run]\nend_time_s = 1.9\nsnapshot_interval_s = 0.38\ntime_steps = \"global\"\n[physics]\ngravity = \"none\"\nenergy = \"classic\"\n{}{}",
+            body("left", -1.0),
+            body("right", 1.0)
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("cost");
+    let v = gi_json(&[
+        "cost",
+        scene.to_str().unwrap(),
+        "--vary",
+        "courant=0.3",
+        "--reference",
+        "courant=0.3",
+        "--until",
+        "1.9",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let rh = v[0]["rankine_hugoniot_error"]
+        .as_f64()
+        .expect("slabs have a jump");
+    println!("4 km/s slabs, 40 spacings wide: largest Rankine–Hugoniot error {rh:.3e}");
+    assert!(rh > 0.0 && rh < 0.05, "Rankine–Hugoniot error {rh}");
+    assert!(out.join("rankine_hugoniot_error_vs_wall.png").exists());
 }

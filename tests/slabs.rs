@@ -8,9 +8,8 @@
 //! plane's first spacings (wall heating) and the shock front, within 8 spacings of the axis,
 //! before the rarefactions from the slabs' sides reach it.
 
-use gi::eos::hugoniot::shock;
-use gi::eos::TillotsonEos;
 use gi::integrate::Simulation;
+use gi::scene::slabs::SlabCollision;
 use gi::scene::{bodies, LoadedScene};
 
 const D: f64 = 1e3;
@@ -39,63 +38,13 @@ fn scene(u_p: f64) -> LoadedScene {
     LoadedScene::from_str(&text, "slabs.toml", ".".into()).unwrap()
 }
 
-/// Particles within 8 spacings of the slabs' axis.
-fn near_axis(sim: &Simulation) -> Vec<usize> {
-    let p = &sim.particles;
-    (0..p.len())
-        .filter(|&i| p.positions_m[i][1].abs() < 8.0 * D && p.positions_m[i][2].abs() < 8.0 * D)
-        .collect()
-}
-
-/// Mean (ρ, P, u) of the near-axis particles with `lo` < |x| < `hi`.
-fn state_between(sim: &Simulation, lo: f64, hi: f64) -> [f64; 3] {
-    let p = &sim.particles;
-    let band: Vec<usize> = near_axis(sim)
-        .into_iter()
-        .filter(|&i| (lo..hi).contains(&p.positions_m[i][0].abs()))
-        .collect();
-    let mean =
-        |f: &dyn Fn(usize) -> f64| band.iter().map(|&i| f(i)).sum::<f64>() / band.len() as f64;
-    [
-        mean(&|i| p.densities_kg_m3[i]),
-        mean(&|i| p.pressures_pa[i]),
-        mean(&|i| p.internal_energies_j_kg[i]),
-    ]
-}
-
-/// The shock front |x| (m): where the near-axis mean density, in bins of half a spacing in
-/// |x|, falls through `rho_mid` for the last time, interpolated linearly within the bin.
-fn front(sim: &Simulation, rho_mid: f64) -> f64 {
-    let p = &sim.particles;
-    let bin = 0.5 * D;
-    let mut sum = vec![(0.0, 0usize); 64];
-    for i in near_axis(sim) {
-        let k = (p.positions_m[i][0].abs() / bin) as usize;
-        if k < sum.len() {
-            sum[k].0 += p.densities_kg_m3[i];
-            sum[k].1 += 1;
-        }
-    }
-    let rho: Vec<f64> = sum
-        .iter()
-        .map(|&(s, n)| if n > 0 { s / n as f64 } else { 0.0 })
-        .collect();
-    // The outermost crossing: the contact plane's wall-heated particles are under-dense too.
-    let k = (1..rho.len())
-        .rev()
-        .find(|&k| rho[k - 1] >= rho_mid && rho[k] < rho_mid)
-        .expect("a shock front");
-    let t = (rho[k - 1] - rho_mid) / (rho[k - 1] - rho[k]);
-    (k as f64 - 0.5 + t) * bin
-}
-
 fn slabs_match_rankine_hugoniot(u_p: f64) {
     let loaded = scene(u_p);
+    let slabs = SlabCollision::of(&loaded.scene).expect("the scene is a slab collision");
+    assert_eq!(slabs.particle_speed_m_s, u_p);
     let init = bodies::build(&loaded).unwrap();
     let mut sim = Simulation::new(init.particles, &init.table, loaded.scene.physics()).unwrap();
-    let granite = init.table.by_name("granite").unwrap().clone();
-    let jump = shock(&TillotsonEos::new(granite), 2700.0, U0, u_p).unwrap();
-    let rho_mid = 0.5 * (2700.0 + jump.density_kg_m3);
+    let jump = slabs.jump(&init.table).unwrap();
     // In the lab frame the shocked material is at rest and the fronts move at U_s − u_p.
     let v_front = jump.shock_speed_m_s - u_p;
     let run_to = |sim: &mut Simulation, t: f64| {
@@ -104,38 +53,30 @@ fn slabs_match_rankine_hugoniot(u_p: f64) {
             sim.step(dt).unwrap();
         }
     };
-    // The front's speed from a least-squares line through its positions while it runs
-    // from 3 to 8 spacings; the state between the wall-heated contact and the front's ramp.
-    let (mut ts, mut xs) = (Vec::new(), Vec::new());
+    // The fronts while they run from 3 to 8 spacings: their speed through all six, the
+    // state between the wall-heated contact and the front's ramp in the last.
+    let mut states = Vec::new();
     for k in 0..6 {
-        let t = (3.0 + k as f64) * D / v_front;
-        run_to(&mut sim, t);
-        ts.push(sim.time_s);
-        xs.push(front(&sim, rho_mid));
+        run_to(&mut sim, (3.0 + k as f64) * D / v_front);
+        states.push((sim.time_s, sim.particles.clone()));
     }
-    let n = ts.len() as f64;
-    let (tm, xm) = (ts.iter().sum::<f64>() / n, xs.iter().sum::<f64>() / n);
-    let speed = ts
-        .iter()
-        .zip(&xs)
-        .map(|(t, x)| (t - tm) * (x - xm))
-        .sum::<f64>()
-        / ts.iter().map(|t| (t - tm).powi(2)).sum::<f64>();
-    let state = state_between(&sim, 2.5 * D, xs[5] - 2.5 * D);
-    let expected = [jump.density_kg_m3, jump.pressure_pa, jump.energy_j_kg];
+    let views: Vec<(f64, &gi_analysis::snapshot::Particles)> =
+        states.iter().map(|(t, p)| (*t, p)).collect();
+    let errors = slabs.compare(&jump, &views).expect("a shocked band");
+    let speed = errors.front_speed.expect("fronts in every state");
     println!(
-        "u_p = {u_p} m/s: ρ {:.1} vs {:.1}, P {:.3e} vs {:.3e}, u {:.3e} vs {:.3e}, front {:.0} vs {:.0} m/s",
-        state[0], expected[0], state[1], expected[1], state[2], expected[2], speed, v_front
+        "u_p = {u_p} m/s: errors ρ {:+.2e}, P {:+.2e}, u {:+.2e}, front speed {speed:+.2e}",
+        errors.density, errors.pressure, errors.energy
     );
-    for (name, got, want) in [
-        ("density", state[0], expected[0]),
-        ("pressure", state[1], expected[1]),
-        ("energy", state[2], expected[2]),
-        ("shock speed", speed, v_front),
+    for (name, err) in [
+        ("density", errors.density),
+        ("pressure", errors.pressure),
+        ("energy", errors.energy),
+        ("shock speed", speed),
     ] {
         assert!(
-            ((got - want) / want).abs() < 0.05,
-            "u_p = {u_p} m/s: {name} {got:.4e} vs Rankine–Hugoniot {want:.4e}"
+            err.abs() < 0.05,
+            "u_p = {u_p} m/s: {name} off the Rankine–Hugoniot jump by {err:+.3e}"
         );
     }
 }
@@ -143,4 +84,14 @@ fn slabs_match_rankine_hugoniot(u_p: f64) {
 #[test]
 fn slabs_at_4_km_s_match_rankine_hugoniot() {
     slabs_match_rankine_hugoniot(2000.0);
+}
+
+#[test]
+fn only_touching_head_on_slabs_are_slab_collisions() {
+    assert!(SlabCollision::of(&scene(2000.0).scene).is_some());
+    // Moving apart, or the built-in impact: no analytic jump.
+    let apart = scene(-2000.0);
+    assert!(SlabCollision::of(&apart.scene).is_none());
+    let builtin = LoadedScene::from_str(gi::scene::BUILTIN_SCENE, "builtin", ".".into()).unwrap();
+    assert!(SlabCollision::of(&builtin.scene).is_none());
 }

@@ -18,4 +18,5 @@ pub mod recording;
 pub mod regions;
 pub mod render;
 pub mod runlog;
+pub mod shock;
 pub mod snapshot;

@@ -5,6 +5,7 @@
 //! resumes where it stopped.
 
 use crate::run::{start, RunOptions};
+use crate::scene::slabs::SlabCollision;
 use crate::scene::{EnergyKind, LoadedScene, Scene, TimeSteps};
 use anyhow::{bail, Context};
 use gi_analysis::bound::{self, BoundOptions};
@@ -21,12 +22,16 @@ use std::time::Instant;
 /// Knobs (--vary KNOB=V1,V2,...; several --vary give every combination): particles (a
 /// factor on every planet body's particle number), opening_angle, neighbours, kernel,
 /// courant, accel_eta, energy (classic|isph), surface_correction (true|false), time_steps
-/// (block|global). Each setting runs to --until (s) in DIR/<setting>/; measured: wall time
-/// (s), CPU time (s), peak resident memory (MB), steps; errors: energy drift and
-/// angular-momentum drift over the run, the tree-gravity force error against direct
-/// summation (N ≤ 30,000) and the interior density error of a single planet against its
-/// profile at the end, and, against the reference setting, the relative differences of the
-/// bound (remnant) mass and the disc mass at the end.
+/// (block|global), threads (of the run's thread pool). Each setting runs to --until (s) in
+/// DIR/<setting>/; measured: wall time (s, split into set-up and steps), CPU time (s), peak
+/// resident memory (MB), steps, wall time per step and per simulated hour; errors: energy
+/// drift and angular-momentum drift over the run, the tree-gravity force error against
+/// direct summation (N ≤ 30,000) and the interior density error of a single planet against
+/// its profile at the end, for colliding slabs the largest relative error of the shocked
+/// state and the shock speed against the Rankine–Hugoniot jump, and, against the reference
+/// setting, the relative differences of the bound (remnant) mass and the disc mass at the
+/// end. Where settings differ only in particles (or only in threads), the report fits how
+/// the cost per step grows with N (the exponent of N) and gives the parallel efficiency.
 #[derive(Debug, clap::Args)]
 pub struct CostArgs {
     /// Scene file (TOML).
@@ -56,7 +61,17 @@ type Setting = Vec<(String, String)>;
 pub struct Cost {
     pub setting: String,
     pub particles: usize,
+    /// Threads of the run's pool.
+    #[serde(default)]
+    pub threads: usize,
+    /// Simulated time reached (s).
+    #[serde(default)]
+    pub simulated_s: f64,
+    /// Wall time (s) in all, and of the set-up before the first step (bodies, tables,
+    /// initial forces).
     pub wall_s: f64,
+    #[serde(default)]
+    pub setup_wall_s: f64,
     pub cpu_s: f64,
     pub peak_memory_mb: f64,
     pub steps: u64,
@@ -72,6 +87,10 @@ pub struct Cost {
     /// profile: how far an equilibrium planet has moved from its model).
     #[serde(default)]
     pub density_error: Option<f64>,
+    /// Largest relative error of the shocked density, pressure, energy and front speed
+    /// against the Rankine–Hugoniot jump (colliding slabs only).
+    #[serde(default)]
+    pub rankine_hugoniot_error: Option<f64>,
     /// Relative differences against the reference (filled in after the sweep).
     #[serde(default)]
     pub remnant_mass_error: f64,
@@ -82,7 +101,7 @@ pub struct Cost {
 /// Most particles for which the direct-summation force reference is computed.
 const FORCE_ERROR_MAX_N: usize = 30_000;
 
-const KNOBS: [&str; 9] = [
+const KNOBS: [&str; 10] = [
     "particles",
     "opening_angle",
     "neighbours",
@@ -92,6 +111,7 @@ const KNOBS: [&str; 9] = [
     "energy",
     "surface_correction",
     "time_steps",
+    "threads",
 ];
 
 fn parse_vary(s: &str) -> anyhow::Result<(String, Vec<String>)> {
@@ -174,10 +194,24 @@ fn apply(scene: &Scene, setting: &Setting) -> anyhow::Result<Scene> {
                     _ => return Err(bad(k, v)),
                 }
             }
+            // The run's thread pool, not the scene: applied in measure_run.
+            "threads" => {}
             _ => unreachable!("knobs are checked when parsed"),
         }
     }
     Ok(s)
+}
+
+/// The threads a setting asks for (None: rayon's default pool).
+fn threads_of(setting: &Setting) -> anyhow::Result<Option<usize>> {
+    setting
+        .iter()
+        .find(|(k, _)| k == "threads")
+        .map(|(_, v)| match v.parse::<usize>() {
+            Ok(n) if n > 0 => Ok(n),
+            _ => bail!("knob threads: '{v}' is not a thread count ≥ 1"),
+        })
+        .transpose()
 }
 
 /// (user + system) CPU seconds of this process so far.
@@ -208,7 +242,32 @@ fn peak_memory_mb() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
-fn measure_run(loaded: &LoadedScene, dir: &Path, until: f64, name: &str) -> anyhow::Result<Cost> {
+/// The largest error against the Rankine–Hugoniot jump of a slab collision, over the run's
+/// snapshots (fronts' speed through all, shocked state of the last); `None` for other
+/// scenes or before a shocked band has formed.
+fn rankine_hugoniot_error(
+    loaded: &LoadedScene,
+    snapshots: &[PathBuf],
+) -> anyhow::Result<Option<f64>> {
+    let Some(slabs) = SlabCollision::of(&loaded.scene) else {
+        return Ok(None);
+    };
+    let snaps = snapshots
+        .iter()
+        .map(|p| Snapshot::read(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let jump = slabs.jump(&snaps[0].materials)?;
+    let states: Vec<_> = snaps.iter().map(|s| (s.time_s, &s.particles)).collect();
+    Ok(slabs.compare(&jump, &states).map(|e| e.largest()))
+}
+
+fn measure_run(
+    loaded: &LoadedScene,
+    dir: &Path,
+    until: f64,
+    name: &str,
+    threads: Option<usize>,
+) -> anyhow::Result<Cost> {
     let result = dir.join("cost.json");
     if let Ok(text) = std::fs::read_to_string(&result) {
         if let Ok(c) = serde_json::from_str::<Cost>(&text) {
@@ -218,16 +277,24 @@ fn measure_run(loaded: &LoadedScene, dir: &Path, until: f64, name: &str) -> anyh
     }
     // Reset the high-water mark so each run's peak is its own.
     let _ = std::fs::write("/proc/self/clear_refs", "5");
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        pool = pool.num_threads(n);
+    }
+    let pool = pool.build().context("building the thread pool")?;
     let (wall, cpu0) = (Instant::now(), cpu_seconds());
-    let summary = start(
-        loaded,
-        &RunOptions {
-            out_dir: dir.to_path_buf(),
-            until_s: Some(until),
-            ..RunOptions::default()
-        },
-    )
-    .with_context(|| format!("setting {name}"))?;
+    let summary = pool
+        .install(|| {
+            start(
+                loaded,
+                &RunOptions {
+                    out_dir: dir.to_path_buf(),
+                    until_s: Some(until),
+                    ..RunOptions::default()
+                },
+            )
+        })
+        .with_context(|| format!("setting {name}"))?;
     let (wall_s, cpu_s, peak) = (
         wall.elapsed().as_secs_f64(),
         cpu_seconds() - cpu0,
@@ -290,7 +357,10 @@ fn measure_run(loaded: &LoadedScene, dir: &Path, until: f64, name: &str) -> anyh
     let cost = Cost {
         setting: name.to_string(),
         particles: snap.particles.len(),
+        threads: pool.current_num_threads(),
+        simulated_s: summary.time_s,
         wall_s,
+        setup_wall_s: wall_s - summary.wall_s,
         cpu_s,
         peak_memory_mb: peak,
         steps: summary.steps,
@@ -300,6 +370,7 @@ fn measure_run(loaded: &LoadedScene, dir: &Path, until: f64, name: &str) -> anyh
         disc_mass_kg: d.disc_mass_kg,
         gravity_force_error,
         density_error,
+        rankine_hugoniot_error: rankine_hugoniot_error(loaded, &summary.snapshots)?,
         remnant_mass_error: 0.0,
         disc_mass_error: 0.0,
     };
@@ -312,13 +383,30 @@ fn optional(v: Option<f64>) -> String {
     v.map_or("—".into(), |x| format!("{x:.2e}"))
 }
 
+impl Cost {
+    /// Wall time of the steps (s).
+    fn stepping_wall_s(&self) -> f64 {
+        self.wall_s - self.setup_wall_s
+    }
+
+    /// Wall time per step (s).
+    fn wall_per_step_s(&self) -> f64 {
+        self.stepping_wall_s() / self.steps.max(1) as f64
+    }
+
+    /// Wall time of the steps per simulated hour (s).
+    fn wall_per_simulated_hour_s(&self) -> f64 {
+        self.stepping_wall_s() / self.simulated_s * 3600.0
+    }
+}
+
 fn markdown(costs: &[Cost], reference: &str) -> String {
     let mut s = format!(
-        "# What accuracy costs\n\nReference setting: `{reference}`. Errors: energy drift and angular-momentum drift over the run (L_z change relative to |L_z(0)|, or for a body without spin to Σ m|x||v| at the end); tree-gravity force error (RMS relative, against direct summation) and the interior density error of a single planet against its profile at the end; remnant and disc mass relative to the reference's (relative to its remnant mass).\n\n| setting | N | wall (s) | CPU (s) | peak memory (MB) | steps | energy drift | L drift | force error | density error | remnant mass error | disc mass error |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "# What accuracy costs\n\nReference setting: `{reference}`. Wall time is split into set-up (bodies, tables, initial forces) and steps; per step and per simulated hour count the steps only. Errors: energy drift and angular-momentum drift over the run (L_z change relative to |L_z(0)|, or for a body without spin to Σ m|x||v| at the end); tree-gravity force error (RMS relative, against direct summation) and the interior density error of a single planet against its profile at the end; for colliding slabs the largest relative error of the shocked ρ, P, u and the front speed against the Rankine–Hugoniot jump; remnant and disc mass relative to the reference's (relative to its remnant mass).\n\n| setting | N | threads | wall (s) | set-up (s) | CPU (s) | peak memory (MB) | steps | wall/step (s) | wall/simulated h (s) | energy drift | L drift | force error | density error | RH error | remnant mass error | disc mass error |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for c in costs {
         s.push_str(&format!(
-            "| `{}`{} | {} | {:.2} | {:.2} | {:.0} | {} | {:.2e} | {:.2e} | {} | {} | {:.2e} | {:.2e} |\n",
+            "| `{}`{} | {} | {} | {:.2} | {:.2} | {:.2} | {:.0} | {} | {:.3e} | {:.3e} | {:.2e} | {:.2e} | {} | {} | {} | {:.2e} | {:.2e} |\n",
             c.setting,
             if c.setting == reference {
                 " (reference)"
@@ -326,17 +414,106 @@ fn markdown(costs: &[Cost], reference: &str) -> String {
                 ""
             },
             c.particles,
+            c.threads,
             c.wall_s,
+            c.setup_wall_s,
             c.cpu_s,
             c.peak_memory_mb,
             c.steps,
+            c.wall_per_step_s(),
+            c.wall_per_simulated_hour_s(),
             c.energy_drift,
             c.angular_momentum_drift,
             optional(c.gravity_force_error),
             optional(c.density_error),
+            optional(c.rankine_hugoniot_error),
             c.remnant_mass_error,
             c.disc_mass_error
         ));
+    }
+    s.push_str(&scaling(costs));
+    s
+}
+
+/// The settings grouped by every knob but `knob`: the groups in which only `knob` varies.
+fn groups_varying<'a>(costs: &'a [Cost], knob: &str) -> Vec<(String, Vec<&'a Cost>)> {
+    let mut groups: Vec<(String, Vec<&Cost>)> = Vec::new();
+    for c in costs {
+        let rest: Vec<&str> = c
+            .setting
+            .split(',')
+            .filter(|kv| !kv.starts_with(&format!("{knob}=")))
+            .collect();
+        let key = if rest.is_empty() {
+            "the scene".to_string()
+        } else {
+            format!("`{}`", rest.join(","))
+        };
+        match groups.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, g)) => g.push(c),
+            None => groups.push((key, vec![c])),
+        }
+    }
+    groups.retain(|(_, g)| g.len() > 1);
+    groups
+}
+
+/// The exponent k of y ∝ x^k: the least-squares slope in log–log.
+fn power_law_exponent(points: &[(f64, f64)]) -> f64 {
+    let logs: Vec<(f64, f64)> = points.iter().map(|&(x, y)| (x.ln(), y.ln())).collect();
+    let n = logs.len() as f64;
+    let (xm, ym) = (
+        logs.iter().map(|p| p.0).sum::<f64>() / n,
+        logs.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    logs.iter().map(|p| (p.0 - xm) * (p.1 - ym)).sum::<f64>()
+        / logs.iter().map(|p| (p.0 - xm).powi(2)).sum::<f64>()
+}
+
+/// The report's scaling section: how the cost per step and per simulated hour grow with N
+/// where only N varies (N log N has a local exponent of 1 + 1/ln N ≈ 1.1), and the parallel
+/// efficiency t(1 thread)/(n t(n threads)) where only the threads vary.
+fn scaling(costs: &[Cost]) -> String {
+    let mut s = String::new();
+    let by_n = groups_varying(costs, "particles");
+    if !by_n.is_empty() {
+        s.push_str("\n## Scaling with N\n\nExponent k of cost ∝ N^k (least squares in log–log; N log N gives k ≈ 1.1 over 1e4–1e6, N² gives 2). Per simulated hour also counts the steps, which grow as N^(1/3) when Δt follows the smoothing length.\n\n| other knobs | N | k per step | k per simulated hour |\n|---|---|---|---|\n");
+        for (key, g) in &by_n {
+            let per = |f: fn(&Cost) -> f64| {
+                power_law_exponent(
+                    &g.iter()
+                        .map(|c| (c.particles as f64, f(c)))
+                        .collect::<Vec<_>>(),
+                )
+            };
+            let (lo, hi) = g.iter().fold((usize::MAX, 0), |(lo, hi), c| {
+                (lo.min(c.particles), hi.max(c.particles))
+            });
+            s.push_str(&format!(
+                "| {key} | {lo}–{hi} | {:.3} | {:.3} |\n",
+                per(Cost::wall_per_step_s),
+                per(Cost::wall_per_simulated_hour_s)
+            ));
+        }
+    }
+    let by_threads = groups_varying(costs, "threads");
+    if !by_threads.is_empty() {
+        s.push_str("\n## Scaling with threads\n\nSpeed-up of the steps against the fewest threads, and parallel efficiency (speed-up per thread added).\n\n| other knobs | threads | wall/step (s) | speed-up | efficiency |\n|---|---|---|---|---|\n");
+        for (key, g) in &by_threads {
+            let base = g
+                .iter()
+                .min_by_key(|c| c.threads)
+                .expect("a group has members");
+            for c in g {
+                let speed_up = base.wall_per_step_s() / c.wall_per_step_s();
+                s.push_str(&format!(
+                    "| {key} | {} | {:.3e} | {speed_up:.2} | {:.2} |\n",
+                    c.threads,
+                    c.wall_per_step_s(),
+                    speed_up * base.threads as f64 / c.threads as f64
+                ));
+            }
+        }
     }
     s
 }
@@ -387,7 +564,13 @@ pub fn run(args: CostArgs) -> anyhow::Result<()> {
             loaded.base_dir.clone(),
         )?;
         let dir = args.out.join(name.replace(['=', ','], "_"));
-        costs.push(measure_run(&variant, &dir, args.until, &name)?);
+        costs.push(measure_run(
+            &variant,
+            &dir,
+            args.until,
+            &name,
+            threads_of(setting)?,
+        )?);
     }
     let ref_name = if reference.is_empty() {
         "scene".to_string()
@@ -422,7 +605,14 @@ pub fn run(args: CostArgs) -> anyhow::Result<()> {
             c.gravity_force_error.unwrap_or(0.0)
         }),
         ("density_error", |c: &Cost| c.density_error.unwrap_or(0.0)),
+        ("rankine_hugoniot_error", |c: &Cost| {
+            c.rankine_hugoniot_error.unwrap_or(0.0)
+        }),
     ] {
+        // A metric the scene has no value for gets no figure.
+        if costs.iter().all(|c| get(c) == 0.0) {
+            continue;
+        }
         let series: Vec<Series> = costs
             .iter()
             .map(|c| Series {

@@ -10,6 +10,7 @@
 
 pub mod bodies;
 pub mod impact;
+pub mod slabs;
 
 use crate::gravity::DEFAULT_OPENING_ANGLE;
 use crate::ic::Method;
