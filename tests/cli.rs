@@ -672,7 +672,8 @@ fn cost_sweeps_knobs_resumes_and_refuses_unknown_ones() {
 #[test]
 fn cost_reports_scaling_with_particles_and_threads() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = small_planet_scene(dir.path(), 300.0);
+    // Cut at 200 s, off the 300 s cadence: the state measured is the one at the cut.
+    let scene = small_planet_scene(dir.path(), 600.0);
     let out = dir.path().join("cost");
     let v = gi_json(&[
         "cost",
@@ -684,7 +685,7 @@ fn cost_reports_scaling_with_particles_and_threads() {
         "--reference",
         "particles=2,threads=2",
         "--until",
-        "300",
+        "200",
         "--out",
         out.to_str().unwrap(),
         "--json",
@@ -698,7 +699,14 @@ fn cost_reports_scaling_with_particles_and_threads() {
             setting.ends_with(&format!("threads={threads}")),
             "{setting}"
         );
-        assert_eq!(r["simulated_s"].as_f64().unwrap(), 300.0);
+        assert_eq!(r["simulated_s"].as_f64().unwrap(), 200.0);
+        let l_drift = r["angular_momentum_drift"]
+            .as_f64()
+            .expect("a finite L drift");
+        assert!(
+            l_drift != 0.0 && l_drift.abs() < 1e-2,
+            "{setting}: L drift {l_drift}"
+        );
         let (wall, setup) = (
             r["wall_s"].as_f64().unwrap(),
             r["setup_wall_s"].as_f64().unwrap(),

@@ -305,6 +305,7 @@ fn measure_run(
         .snapshots
         .last()
         .context("the run wrote no snapshot")?;
+    debug_assert!(summary.time_s >= until * (1.0 - 1e-9));
     let snap = Snapshot::read(last)?;
     // The change of L_z relative to |L_z(0)|, or, for a body without spin (L = 0), to
     // Σ m |x||v| at the end: the angular momentum the motions could carry.
@@ -319,8 +320,9 @@ fn measure_run(
             snap.particles.masses_kg[i] * n(x) * n(v)
         })
         .sum();
+    // Without spin and without motion at the end L_z is exactly zero throughout.
     let l_drift = match (l.first(), l.last()) {
-        (Some(&a), Some(&b)) => (b - a) / a.abs().max(budget).max(f64::MIN_POSITIVE),
+        (Some(&a), Some(&b)) if a.abs().max(budget) > 0.0 => (b - a) / a.abs().max(budget),
         _ => 0.0,
     };
     let b = bound::analyse(&snap.particles, &BoundOptions::default());
@@ -556,7 +558,9 @@ pub fn run(args: CostArgs) -> anyhow::Result<()> {
         } else {
             name_of(setting)
         };
-        let scene = apply(&loaded.scene, setting)?;
+        let mut scene = apply(&loaded.scene, setting)?;
+        // Cut the scene itself, so that its last snapshot (the state measured) is at the cut.
+        scene.run.end_time_s = scene.run.end_time_s.min(args.until);
         let text = toml::to_string_pretty(&scene)?;
         let variant = LoadedScene::from_str(
             &text,

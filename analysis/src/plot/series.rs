@@ -84,9 +84,15 @@ pub fn draw_series(
     root.present().map_err(|e| err(e.to_string()))
 }
 
+/// A point log axes can show: both coordinates positive and finite (an infinite one would
+/// make the axis range infinite).
+fn drawable(p: (f64, f64)) -> bool {
+    p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite()
+}
+
 /// Draws each series' points (x, y > 0) on log–log axes, one colour and legend entry a
 /// series (e.g. error against wall time, one point a setting: a Pareto plot). Points with
-/// y ≤ 0 cannot be shown on a log axis and are counted in the title.
+/// a coordinate ≤ 0 or not finite cannot be shown on log axes and are counted in the title.
 pub fn draw_points(
     path: &Path,
     title: &str,
@@ -98,7 +104,7 @@ pub fn draw_points(
     let shown: Vec<(f64, f64)> = series
         .iter()
         .flat_map(|s| s.points.iter().copied())
-        .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+        .filter(|&p| drawable(p))
         .collect();
     let hidden = series.iter().map(|s| s.points.len()).sum::<usize>() - shown.len();
     if shown.is_empty() {
@@ -116,7 +122,7 @@ pub fn draw_points(
     let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let caption = if hidden > 0 {
-        format!("{title} ({hidden} zero values not shown)")
+        format!("{title} ({hidden} zero or non-finite values not shown)")
     } else {
         title.to_string()
     };
@@ -143,7 +149,7 @@ pub fn draw_points(
             .draw_series(
                 s.points
                     .iter()
-                    .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+                    .filter(|&&p| drawable(p))
                     .map(|&p| Circle::new(p, 6, colour.filled())),
             )
             .map_err(|e| err(e.to_string()))?
