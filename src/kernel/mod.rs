@@ -35,9 +35,11 @@ impl Kernel {
         }
     }
 
-    /// The shape f(q) for 0 ≤ q < 1.
+    /// The shape f(q) for q ≥ 0, zero from q = 1 on: t = 1 − q is clamped at zero rather
+    /// than tested, so the hot loops have no branch at the kernel's edge to mispredict.
+    #[inline]
     fn shape(self, q: f64) -> f64 {
-        let t = 1.0 - q;
+        let t = (1.0 - q).max(0.0);
         match self {
             Kernel::CubicSpline => {
                 if q < 0.5 {
@@ -52,9 +54,10 @@ impl Kernel {
         }
     }
 
-    /// df/dq for 0 ≤ q < 1.
+    /// df/dq for q ≥ 0, zero from q = 1 on (clamped like [`Kernel::shape`]).
+    #[inline]
     fn shape_derivative(self, q: f64) -> f64 {
-        let t = 1.0 - q;
+        let t = (1.0 - q).max(0.0);
         match self {
             Kernel::CubicSpline => {
                 if q < 0.5 {
@@ -72,21 +75,27 @@ impl Kernel {
     /// W(r, H) in m⁻³.
     #[inline]
     pub fn w(self, r: f64, h_support: f64) -> f64 {
-        let q = r / h_support;
-        if q >= 1.0 {
-            return 0.0;
-        }
-        self.sigma() / h_support.powi(3) * self.shape(q)
+        self.at_support(h_support).w(r)
     }
 
     /// ∂W/∂r (m⁻⁴).
     #[inline]
     pub fn dw_dr(self, r: f64, h_support: f64) -> f64 {
-        let q = r / h_support;
-        if q >= 1.0 {
-            return 0.0;
+        self.at_support(h_support).dw_dr(r)
+    }
+
+    /// The kernel at one support radius H (m), its factors 1/H, σ/H³ and σ/H⁴ computed once:
+    /// the form the hot loops evaluate, a multiply instead of two divisions per pair.
+    #[inline]
+    pub fn at_support(self, h_support: f64) -> ScaledKernel {
+        let inv_h = 1.0 / h_support;
+        let w_norm = self.sigma() * inv_h * inv_h * inv_h;
+        ScaledKernel {
+            kernel: self,
+            inv_h,
+            w_norm,
+            dw_norm: w_norm * inv_h,
         }
-        self.sigma() / h_support.powi(4) * self.shape_derivative(q)
     }
 
     /// The paper's fitted free-surface coefficients (a, b) of v_fac = a f_imb + b (Fig. 3),
@@ -97,6 +106,31 @@ impl Kernel {
             Kernel::CubicSpline => Some((-2.39701, 1.02918)),
             _ => None,
         }
+    }
+}
+
+/// A kernel at a fixed support radius (see [`Kernel::at_support`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScaledKernel {
+    kernel: Kernel,
+    /// 1/H (m⁻¹).
+    inv_h: f64,
+    /// σ/H³ (m⁻³) and σ/H⁴ (m⁻⁴).
+    w_norm: f64,
+    dw_norm: f64,
+}
+
+impl ScaledKernel {
+    /// W(r) in m⁻³.
+    #[inline]
+    pub fn w(&self, r: f64) -> f64 {
+        self.w_norm * self.kernel.shape(r * self.inv_h)
+    }
+
+    /// ∂W/∂r (m⁻⁴).
+    #[inline]
+    pub fn dw_dr(&self, r: f64) -> f64 {
+        self.dw_norm * self.kernel.shape_derivative(r * self.inv_h)
     }
 }
 

@@ -7,9 +7,10 @@
 //! with W̄_ij = ½[W(r_ij, H_i) + W(r_ij, H_j)]. Both sums run over the same pairs with
 //! antisymmetric gradients, so momentum and total energy are conserved to round-off.
 
-use super::per_leaf;
-use crate::kernel::Kernel;
+use super::{gather_within, per_group, Scratch};
+use crate::kernel::{Kernel, ScaledKernel};
 use crate::tree::Tree;
+use rayon::prelude::*;
 
 /// Artificial viscosity parameters.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -74,7 +75,7 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// curl of the particle's own kernel and h = H/2.
 pub fn balsara_factors(inp: &HydroInput) -> Vec<f64> {
     let x = &inp.tree.positions;
-    per_leaf(
+    per_group(
         inp.tree,
         |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
         None,
@@ -114,30 +115,52 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
         _ => None,
     };
     let x = &inp.tree.positions;
-    let rows: Vec<([f64; 3], f64, f64, f64)> = per_leaf(
+    // Per-particle factors, computed once instead of once per pair: P/ρ² and the kernel at
+    // each support radius.
+    let p_rho2: Vec<f64> = inp
+        .p_pa
+        .par_iter()
+        .zip(inp.rho_kg_m3)
+        .map(|(&p, &rho)| p / (rho * rho))
+        .collect();
+    let kernels: Vec<ScaledKernel> = inp
+        .h_m
+        .par_iter()
+        .map(|&h| inp.kernel.at_support(h))
+        .collect();
+    let rows: Vec<([f64; 3], f64, f64, f64)> = per_group(
         inp.tree,
         |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
-        Some(&node_h),
+        Some((&node_h, inp.h_m)),
         inp.active,
-        |i, cands, _| {
+        |i, cands, scratch| {
             let hi = inp.h_m[i];
-            let pi_rho2 = inp.p_pa[i] / (inp.rho_kg_m3[i] * inp.rho_kg_m3[i]);
+            let pi_rho2 = p_rho2[i];
             let (mut a, mut du_p, mut du_v, mut max_mu) = ([0.0; 3], 0.0, 0.0, 0.0f64);
-            for &j in cands {
-                let rij = sub(x[i], x[j]);
-                let q2 = dot(rij, rij);
-                let hj = inp.h_m[j];
-                let reach = hi.max(hj);
-                if q2 == 0.0 || q2 >= reach * reach {
+            // The pairs within the larger support radius of the two.
+            let Scratch { a: d2, near, .. } = scratch;
+            gather_within(
+                x,
+                i,
+                cands.iter().copied(),
+                |j| hi.max(inp.h_m[j]),
+                near,
+                d2,
+            );
+            for (&j, &q2) in near.iter().zip(d2.iter()) {
+                if q2 == 0.0 {
                     continue;
                 }
+                let rij = sub(x[i], x[j]);
+                let hj = inp.h_m[j];
                 let r = q2.sqrt();
                 // ∇_i W̄_ij = ½ [W'(r, H_i) + W'(r, H_j)] r̂_ij.
-                let dw = 0.5 * (inp.kernel.dw_dr(r, hi) + inp.kernel.dw_dr(r, hj));
+                let dw = 0.5 * (kernels[i].dw_dr(r) + kernels[j].dw_dr(r));
                 let vij = sub(inp.velocities_m_s[i], inp.velocities_m_s[j]);
-                let grad = [dw * rij[0] / r, dw * rij[1] / r, dw * rij[2] / r];
+                let g = dw / r;
+                let grad = [g * rij[0], g * rij[1], g * rij[2]];
                 let mj = inp.masses_kg[j];
-                let pj_rho2 = inp.p_pa[j] / (inp.rho_kg_m3[j] * inp.rho_kg_m3[j]);
+                let pj_rho2 = p_rho2[j];
                 let vr = dot(vij, rij);
                 let mut pi_ij = 0.0;
                 if let Some(v) = inp.viscosity {

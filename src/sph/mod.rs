@@ -22,31 +22,41 @@ pub struct DensityEstimate {
 }
 
 /// Runs `per_particle(i, candidates)` for every particle i in tree order, walking the tree
-/// once per leaf: `candidates` are the tree-order indices of all particles within
-/// `leaf_reach(leaf particles)` (plus `node_reach` of each visited node, when given) of the
-/// leaf's cell. Results come back in tree order. Particle arrays must be in tree order.
-/// With `active`, only the active particles are computed (the others get `T::default()`)
-/// and leaves without one are not walked.
-pub(crate) fn per_leaf<T: Send + Default>(
+/// once per group of particles ([`Tree::groups`]): `candidates` are the tree-order indices of
+/// the particles within `group_reach(group's particles)` of the box bounding the group, or, with
+/// `neighbour_reach = (per node, per particle)`, within the larger of that and the
+/// particle's own reach (gather–scatter pairs). Results come back in tree order. Particle
+/// arrays must be in tree order. With `active`, only the active particles are computed (the
+/// others get `T::default()`) and leaves without one are not walked.
+pub(crate) fn per_group<T: Send + Default>(
     tree: &Tree,
-    leaf_reach: impl Fn(std::ops::Range<usize>) -> f64 + Sync,
-    node_reach: Option<&[f64]>,
+    group_reach: impl Fn(std::ops::Range<usize>) -> f64 + Sync,
+    neighbour_reach: Option<(&[f64], &[f64])>,
     active: Option<&[bool]>,
     per_particle: impl Fn(usize, &[usize], &mut Scratch) -> T + Sync,
 ) -> Vec<T> {
-    let leaves = tree.leaf_nodes();
+    let groups = tree.groups();
+    let x = &tree.positions;
     let is_active = |i: usize| active.is_none_or(|a| a[i]);
-    let chunks: Vec<Vec<T>> = leaves
+    let chunks: Vec<Vec<T>> = groups
         .par_iter()
         .map_init(
             || (Vec::new(), Scratch::default()),
-            |(cands, scratch), &leaf| {
-                let node = &tree.nodes[leaf];
+            |(cands, scratch), &group| {
+                let node = &tree.nodes[group];
                 let range = node.start..node.end;
                 if !range.clone().any(is_active) {
                     return range.map(|_| T::default()).collect();
                 }
-                tree.near_leaf(leaf, leaf_reach(range.clone()), node_reach, cands);
+                let reach = group_reach(range.clone());
+                tree.near_node(group, reach, neighbour_reach.map(|r| r.0), cands);
+                // The walk takes whole leaves, many of whose particles are out of reach: one
+                // test per candidate here saves one per candidate and particle in the sums.
+                let (lo, hi) = bounding_box(&x[range.clone()]);
+                cands.retain(|&j| {
+                    let r = neighbour_reach.map_or(reach, |(_, p)| reach.max(p[j]));
+                    box_dist2(&x[j], &lo, &hi) < r * r
+                });
                 range
                     .map(|i| {
                         if is_active(i) {
@@ -62,11 +72,61 @@ pub(crate) fn per_leaf<T: Send + Default>(
     chunks.into_iter().flatten().collect()
 }
 
+/// Into `near` and `d2` (cleared first): the candidates j within `reach(j)` of particle i
+/// (i itself among them when a candidate), and their squared distances (tree order). Written without a branch on the distance,
+/// which near the kernel's edge is a coin toss the processor would keep mispredicting.
+pub(crate) fn gather_within(
+    x: &[[f64; 3]],
+    i: usize,
+    candidates: impl ExactSizeIterator<Item = usize>,
+    reach: impl Fn(usize) -> f64,
+    near: &mut Vec<usize>,
+    d2: &mut Vec<f64>,
+) {
+    let len = candidates.len();
+    near.clear();
+    near.resize(len, 0);
+    d2.clear();
+    d2.resize(len, 0.0);
+    let mut n = 0;
+    for j in candidates {
+        let q2 = dist2(&x[i], &x[j]);
+        let r = reach(j);
+        near[n] = j;
+        d2[n] = q2;
+        n += (q2 < r * r) as usize;
+    }
+    near.truncate(n);
+    d2.truncate(n);
+}
+
+/// The corners of the box bounding `points`.
+fn bounding_box(points: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
+    points.iter().fold(
+        ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+        |(mut lo, mut hi), p| {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+            (lo, hi)
+        },
+    )
+}
+
+/// Squared distance from `p` to the box [lo, hi] (0 inside).
+fn box_dist2(p: &[f64; 3], lo: &[f64; 3], hi: &[f64; 3]) -> f64 {
+    (0..3)
+        .map(|k| (lo[k] - p[k]).max(p[k] - hi[k]).max(0.0).powi(2))
+        .sum()
+}
+
 /// Per-thread buffers a per-particle computation may reuse instead of allocating.
 #[derive(Default)]
 pub(crate) struct Scratch {
     pub a: Vec<f64>,
     pub b: Vec<f64>,
+    pub near: Vec<usize>,
 }
 
 /// The support radius of particle at `x` holding exactly `neighbours` particles (itself
@@ -125,35 +185,40 @@ pub fn smoothing_lengths_and_densities(
         x.len() > neighbours,
         "more particles than neighbours are needed"
     );
-    let rows: Vec<[f64; 4]> = per_leaf(
+    let rows: Vec<[f64; 4]> = per_group(
         tree,
         |range| 1.1 * guess_m[range].iter().copied().fold(0.0, f64::max),
         None,
         active,
         |i, cands, scratch| {
             let reach = 1.1 * guess_m[i];
-            let Scratch { a: d2, b: work } = scratch;
-            d2.clear();
-            d2.extend(cands.iter().map(|&j| dist2(&x[i], &x[j])));
+            let Scratch {
+                a: d2,
+                b: work,
+                near,
+            } = scratch;
+            // Only candidates within the reach can be among the neighbours (and the midway
+            // rule needs the next one inside it too): keep those, so that the selection and
+            // the sums see ~1.3 n particles instead of the group's whole candidate list.
+            gather_within(x, i, cands.iter().copied(), |_| reach, near, d2);
             work.clear();
             work.extend_from_slice(d2);
-            let (h, from) = match midway(work, neighbours, reach) {
-                Some(h) => (h, None),
+            let h = match midway(work, neighbours, reach) {
+                Some(h) => h,
                 // Too few candidates: search this particle alone, wider.
                 None => {
                     let h = support_radius(tree, &x[i], neighbours, 1.5 * reach);
                     let mut far = Vec::new();
                     tree.for_each_within(&x[i], h, |j, _| far.push(j));
-                    d2.clear();
-                    d2.extend(far.iter().map(|&j| dist2(&x[i], &x[j])));
-                    (h, Some(far))
+                    gather_within(x, i, far.into_iter(), |_| h, near, d2);
+                    h
                 }
             };
-            let list = from.as_deref().unwrap_or(cands);
+            let k = kernel.at_support(h);
             let (mut rho, mut f) = (0.0, [0.0; 3]);
-            for (&j, &q2) in list.iter().zip(d2.iter()) {
+            for (&j, &q2) in near.iter().zip(d2.iter()) {
                 if q2 < h * h {
-                    let w = masses_kg[j] * kernel.w(q2.sqrt(), h);
+                    let w = masses_kg[j] * k.w(q2.sqrt());
                     rho += w;
                     for c in 0..3 {
                         f[c] += (x[i][c] - x[j][c]) * w;

@@ -13,6 +13,8 @@ use rayon::prelude::*;
 
 /// Particles per leaf at most.
 pub const LEAF_SIZE: usize = 16;
+/// Most particles in a neighbour-walk group (see [`Tree::groups`]).
+pub const GROUP_SIZE: usize = 64;
 /// Bits of the Morton key per axis.
 const BITS: u32 = 21;
 
@@ -57,6 +59,8 @@ pub struct Tree {
     pub positions: Vec<[f64; 3]>,
     /// Leaf node indices in Morton order, found once at build for every walk to share.
     leaves: Vec<usize>,
+    /// The walk groups (see [`Tree::groups`]) in Morton order.
+    groups: Vec<usize>,
 }
 
 /// Spreads the low 21 bits of `v` to every third bit.
@@ -109,11 +113,13 @@ impl Tree {
         split(&mut nodes, 0, &keys, 3 * BITS);
         let mut leaves: Vec<usize> = (0..nodes.len()).filter(|&n| nodes[n].is_leaf()).collect();
         leaves.sort_by_key(|&n| nodes[n].start);
+        let groups = walk_groups(&nodes);
         Tree {
             nodes,
             order,
             positions: sorted,
             leaves,
+            groups,
         }
     }
 
@@ -147,6 +153,22 @@ impl Tree {
     }
 }
 
+/// See [`Tree::groups`].
+fn walk_groups(nodes: &[Node]) -> Vec<usize> {
+    let mut groups = Vec::new();
+    let mut stack = vec![0usize];
+    while let Some(n) = stack.pop() {
+        let node = &nodes[n];
+        if node.is_leaf() || node.end - node.start <= GROUP_SIZE {
+            groups.push(n);
+        } else {
+            stack.extend(node.child_indices());
+        }
+    }
+    groups.sort_by_key(|&n| nodes[n].start);
+    groups
+}
+
 impl Tree {
     /// True when the particles are already in the tree's Morton order.
     pub fn is_identity_order(&self) -> bool {
@@ -164,18 +186,25 @@ impl Tree {
         &self.leaves
     }
 
+    /// The nodes neighbour walks start from, in Morton order: the largest holding at most
+    /// [`GROUP_SIZE`] particles (or leaves, which can hold more only where particles
+    /// coincide). Octree leaves hold ~5 particles on average, too few to share a walk's cost.
+    pub fn groups(&self) -> &[usize] {
+        &self.groups
+    }
+
     /// Tree-order indices of the particles in every leaf whose cell comes within
-    /// `reach` (+ `node_reach[n]` of the visited node, when given) of leaf `leaf`'s cell, into
-    /// `out` (cleared first). One walk serves all the leaf's particles.
-    pub fn near_leaf(
+    /// `reach` (+ `node_reach[n]` of the visited node, when given) of node `group`'s cell,
+    /// into `out` (cleared first). One walk serves all the group's particles.
+    pub fn near_node(
         &self,
-        leaf: usize,
+        group: usize,
         reach: f64,
         node_reach: Option<&[f64]>,
         out: &mut Vec<usize>,
     ) {
         out.clear();
-        let l = &self.nodes[leaf];
+        let l = &self.nodes[group];
         let mut stack = vec![0usize];
         while let Some(n) = stack.pop() {
             let node = &self.nodes[n];
