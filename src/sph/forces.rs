@@ -81,15 +81,16 @@ pub fn balsara_factors(inp: &HydroInput) -> Vec<f64> {
         None,
         // Neighbours' switches enter Π_ij, so every particle's factor is needed.
         None,
-        |i, cands, _| {
+        |i, cands, scratch| {
             let hi = inp.h_m[i];
             let (mut div, mut curl) = (0.0, [0.0; 3]);
-            for &j in cands {
-                let rij = sub(x[i], x[j]);
-                let q2 = dot(rij, rij);
-                if q2 == 0.0 || q2 >= hi * hi {
+            let Scratch { a: d2, near, .. } = scratch;
+            gather_within(&x[i], hi, cands, near, d2);
+            for (&j, &q2) in near.iter().zip(d2.iter()) {
+                if q2 == 0.0 {
                     continue;
                 }
+                let rij = sub(x[i], x[j]);
                 let r = q2.sqrt();
                 let dw = inp.kernel.dw_dr(r, hi);
                 let vij = sub(inp.velocities_m_s[i], inp.velocities_m_s[j]);
@@ -139,14 +140,7 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
             let (mut a, mut du_p, mut du_v, mut max_mu) = ([0.0; 3], 0.0, 0.0, 0.0f64);
             // The pairs within the larger support radius of the two.
             let Scratch { a: d2, near, .. } = scratch;
-            gather_within(
-                x,
-                i,
-                cands.iter().copied(),
-                |j| hi.max(inp.h_m[j]),
-                near,
-                d2,
-            );
+            gather_within(&x[i], hi, cands, near, d2);
             for (&j, &q2) in near.iter().zip(d2.iter()) {
                 if q2 == 0.0 {
                     continue;

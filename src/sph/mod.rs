@@ -33,7 +33,7 @@ pub(crate) fn per_group<T: Send + Default>(
     group_reach: impl Fn(std::ops::Range<usize>) -> f64 + Sync,
     neighbour_reach: Option<(&[f64], &[f64])>,
     active: Option<&[bool]>,
-    per_particle: impl Fn(usize, &[usize], &mut Scratch) -> T + Sync,
+    per_particle: impl Fn(usize, &Candidates, &mut Scratch) -> T + Sync,
 ) -> Vec<T> {
     let groups = tree.groups();
     let x = &tree.positions;
@@ -41,8 +41,8 @@ pub(crate) fn per_group<T: Send + Default>(
     let chunks: Vec<Vec<T>> = groups
         .par_iter()
         .map_init(
-            || (Vec::new(), Scratch::default()),
-            |(cands, scratch), &group| {
+            || (Vec::new(), Candidates::default(), Scratch::default()),
+            |(cands, near, scratch), &group| {
                 let node = &tree.nodes[group];
                 let range = node.start..node.end;
                 if !range.clone().any(is_active) {
@@ -57,10 +57,11 @@ pub(crate) fn per_group<T: Send + Default>(
                     let r = neighbour_reach.map_or(reach, |(_, p)| reach.max(p[j]));
                     box_dist2(&x[j], &lo, &hi) < r * r
                 });
+                near.fill(cands, x, neighbour_reach.map(|r| r.1));
                 range
                     .map(|i| {
                         if is_active(i) {
-                            per_particle(i, cands, scratch)
+                            per_particle(i, near, scratch)
                         } else {
                             T::default()
                         }
@@ -72,27 +73,65 @@ pub(crate) fn per_group<T: Send + Default>(
     chunks.into_iter().flatten().collect()
 }
 
-/// Into `near` and `d2` (cleared first): the candidates j within `reach(j)` of particle i
-/// (i itself among them when a candidate), and their squared distances (tree order). Written without a branch on the distance,
-/// which near the kernel's edge is a coin toss the processor would keep mispredicting.
+/// A group's neighbour candidates, their positions and own reaches copied side by side, so
+/// that every particle's scan over them reads memory in order.
+#[derive(Default)]
+pub(crate) struct Candidates {
+    /// Tree-order indices.
+    pub idx: Vec<usize>,
+    /// Positions (m), one array a coordinate.
+    x: [Vec<f64>; 3],
+    /// Each candidate's own reach (m; 0 where pairs only count within the particle's).
+    reach: Vec<f64>,
+}
+
+impl Candidates {
+    /// Refills with the particles `idx` (tree order) of `x`, with their reaches if given.
+    fn fill(&mut self, idx: &[usize], x: &[[f64; 3]], reach: Option<&[f64]>) {
+        self.idx.clear();
+        self.idx.extend_from_slice(idx);
+        for (k, col) in self.x.iter_mut().enumerate() {
+            col.clear();
+            col.extend(idx.iter().map(|&j| x[j][k]));
+        }
+        self.reach.clear();
+        match reach {
+            Some(r) => self.reach.extend(idx.iter().map(|&j| r[j])),
+            None => self.reach.resize(idx.len(), 0.0),
+        }
+    }
+}
+
+/// Into `near` and `d2` (cleared first): the candidates j within max(`reach_i`, j's own
+/// reach) of `x_i` (the particle itself among them when a candidate), and their squared
+/// distances (tree order). Written without a branch on the distance, which near the
+/// kernel's edge is a coin toss the processor would keep mispredicting.
 pub(crate) fn gather_within(
-    x: &[[f64; 3]],
-    i: usize,
-    candidates: impl ExactSizeIterator<Item = usize>,
-    reach: impl Fn(usize) -> f64,
+    x_i: &[f64; 3],
+    reach_i: f64,
+    c: &Candidates,
     near: &mut Vec<usize>,
     d2: &mut Vec<f64>,
 ) {
-    let len = candidates.len();
+    let len = c.idx.len();
+    // First every squared distance, in a loop the compiler vectorises; then the compaction.
+    d2.clear();
+    d2.extend(
+        c.x[0]
+            .iter()
+            .zip(&c.x[1])
+            .zip(&c.x[2])
+            .map(|((&x, &y), &z)| {
+                (x - x_i[0]).powi(2) + (y - x_i[1]).powi(2) + (z - x_i[2]).powi(2)
+            }),
+    );
     near.clear();
     near.resize(len, 0);
-    d2.clear();
-    d2.resize(len, 0.0);
     let mut n = 0;
-    for j in candidates {
-        let q2 = dist2(&x[i], &x[j]);
-        let r = reach(j);
-        near[n] = j;
+    for k in 0..len {
+        let q2 = d2[k];
+        let r = reach_i.max(c.reach[k]);
+        near[n] = c.idx[k];
         d2[n] = q2;
         n += (q2 < r * r) as usize;
     }
@@ -200,7 +239,7 @@ pub fn smoothing_lengths_and_densities(
             // Only candidates within the reach can be among the neighbours (and the midway
             // rule needs the next one inside it too): keep those, so that the selection and
             // the sums see ~1.3 n particles instead of the group's whole candidate list.
-            gather_within(x, i, cands.iter().copied(), |_| reach, near, d2);
+            gather_within(&x[i], reach, cands, near, d2);
             work.clear();
             work.extend_from_slice(d2);
             let h = match midway(work, neighbours, reach) {
@@ -210,7 +249,9 @@ pub fn smoothing_lengths_and_densities(
                     let h = support_radius(tree, &x[i], neighbours, 1.5 * reach);
                     let mut far = Vec::new();
                     tree.for_each_within(&x[i], h, |j, _| far.push(j));
-                    gather_within(x, i, far.into_iter(), |_| h, near, d2);
+                    let mut wide = Candidates::default();
+                    wide.fill(&far, x, None);
+                    gather_within(&x[i], h, &wide, near, d2);
                     h
                 }
             };
@@ -235,10 +276,6 @@ pub fn smoothing_lengths_and_densities(
         rho_corrected_kg_m3: rows.iter().map(|r| r[2]).collect(),
         f_imb: rows.iter().map(|r| r[3]).collect(),
     }
-}
-
-fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
 }
 
 /// Gather densities with `neighbours` particles (the particle itself included) inside each
