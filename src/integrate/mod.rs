@@ -14,6 +14,7 @@ use crate::sph::smoothing_lengths_and_densities;
 use crate::tree::{permute, Tree};
 use gi_analysis::material::MaterialTable;
 use gi_analysis::snapshot::Particles;
+use rayon::prelude::*;
 
 /// ISPH tabulates isentropes with labels (u at ρ0) up to this multiple of u_s'. Labels of
 /// hot expanded states are large: vapour at u = 20 u_s' (a 20 km/s impact's ½v²) expanded
@@ -405,10 +406,19 @@ impl Simulation {
                 self.follow_isentropes(&mask)?;
             }
             let (v_pred, u_pred) = self.predicted(lead);
+            let states: Vec<_> = (0..n)
+                .into_par_iter()
+                .map(|i| {
+                    mask[i].then(|| {
+                        self.eos[self.eos_index[i]]
+                            .state(self.particles.densities_kg_m3[i], u_pred[i])
+                    })
+                })
+                .collect();
             let p = &mut self.particles;
             let mut floors = FloorCounts::default();
-            for i in (0..n).filter(|&i| mask[i]) {
-                let s = self.eos[self.eos_index[i]].state(p.densities_kg_m3[i], u_pred[i]);
+            for (i, s) in states.into_iter().enumerate() {
+                let Some(s) = s else { continue };
                 p.pressures_pa[i] = s.pressure_pa;
                 self.sound_speed_m_s[i] = s.sound_speed_m_s;
                 floors.pressure_floor += s.pressure_floored as u64;
@@ -473,32 +483,47 @@ impl Simulation {
             return self.relabel(|_| true, "a state outside its isentrope table (below the cold curve, or hotter than its largest label)");
         };
         let p = &self.particles;
-        let mut u = p.internal_energies_j_kg.clone();
-        for i in (0..p.len()).filter(|&i| mask[i]) {
-            u[i] = self.isentropes[self.eos_index[i]]
-                .energy(p.densities_kg_m3[i], labels[i])
-                .ok_or_else(|| self.bad_state(i, "a density outside its isentrope table"))?;
-        }
-        self.particles.internal_energies_j_kg = u;
+        let u: Vec<Option<f64>> = (0..p.len())
+            .into_par_iter()
+            .map(|i| match mask[i] {
+                true => self.isentropes[self.eos_index[i]].energy(p.densities_kg_m3[i], labels[i]),
+                false => Some(p.internal_energies_j_kg[i]),
+            })
+            .collect();
+        self.particles.internal_energies_j_kg =
+            self.all_or_first_bad(u, "a density outside its isentrope table")?;
         Ok(())
     }
 
     /// ISPH: the label of the current (ρ, u) of each particle `which` selects, e.g. after
     /// viscous heating moved it to another isentrope; the others keep theirs (with no labels
     /// yet, every particle must be selected).
-    fn relabel(&mut self, which: impl Fn(usize) -> bool, failure: &str) -> Result<(), RunError> {
+    fn relabel(
+        &mut self,
+        which: impl Fn(usize) -> bool + Sync,
+        failure: &str,
+    ) -> Result<(), RunError> {
         let p = &self.particles;
-        let mut labels = p
-            .isentrope_labels_j_kg
-            .clone()
-            .unwrap_or_else(|| vec![f64::NAN; p.len()]);
-        for i in (0..p.len()).filter(|&i| which(i)) {
-            labels[i] = self.isentropes[self.eos_index[i]]
-                .label(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
-                .ok_or_else(|| self.bad_state(i, failure))?;
-        }
-        self.particles.isentrope_labels_j_kg = Some(labels);
+        let old = p.isentrope_labels_j_kg.as_deref();
+        let labels: Vec<Option<f64>> = (0..p.len())
+            .into_par_iter()
+            .map(|i| match (which(i), old) {
+                (false, Some(old)) => Some(old[i]),
+                _ => self.isentropes[self.eos_index[i]]
+                    .label(p.densities_kg_m3[i], p.internal_energies_j_kg[i]),
+            })
+            .collect();
+        self.particles.isentrope_labels_j_kg = Some(self.all_or_first_bad(labels, failure)?);
         Ok(())
+    }
+
+    /// The values, or the bad state of the first particle (lowest index, so the error does
+    /// not depend on thread scheduling) that has none.
+    fn all_or_first_bad(&self, values: Vec<Option<f64>>, what: &str) -> Result<Vec<f64>, RunError> {
+        match values.iter().position(Option::is_none) {
+            Some(i) => Err(self.bad_state(i, what)),
+            None => Ok(values.into_iter().flatten().collect()),
+        }
     }
 
     fn bad_state(&self, i: usize, what: &str) -> RunError {
@@ -593,25 +618,31 @@ impl Simulation {
     /// The global time step (s): the smallest any particle allows.
     pub fn time_step(&self) -> f64 {
         (0..self.particles.len())
+            .into_par_iter()
             .map(|i| self.particle_time_step(i))
-            .fold(f64::INFINITY, f64::min)
+            .reduce(|| f64::INFINITY, f64::min)
     }
 
     /// Kicks particle i by `dt(i)` (s; 0 leaves it alone).
-    fn kick(&mut self, dt: impl Fn(usize) -> f64) -> Result<(), RunError> {
+    fn kick(&mut self, dt: impl Fn(usize) -> f64 + Sync) -> Result<(), RunError> {
         let tau = self.physics.damping_timescale_s;
         let p = &mut self.particles;
-        for i in 0..p.len() {
-            let dt = dt(i);
-            if dt == 0.0 {
-                continue;
-            }
-            let damp = tau.map_or(1.0, |tau| (-dt / tau).exp());
-            for k in 0..3 {
-                p.velocities_m_s[i][k] = (p.velocities_m_s[i][k] + self.acc_m_s2[i][k] * dt) * damp;
-            }
-            p.internal_energies_j_kg[i] += self.du_dt[i] * dt;
-        }
+        let (acc, du_dt) = (&self.acc_m_s2, &self.du_dt);
+        p.velocities_m_s
+            .par_iter_mut()
+            .zip(p.internal_energies_j_kg.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (v, u))| {
+                let dt = dt(i);
+                if dt == 0.0 {
+                    return;
+                }
+                let damp = tau.map_or(1.0, |tau| (-dt / tau).exp());
+                for k in 0..3 {
+                    v[k] = (v[k] + acc[i][k] * dt) * damp;
+                }
+                *u += du_dt[i] * dt;
+            });
         if self.physics.energy == EnergyScheme::Isph {
             // Only particles viscous heating just moved need a new label.
             let moved: Vec<bool> = (0..self.du_dt.len())
@@ -629,11 +660,14 @@ impl Simulation {
 
     fn drift(&mut self, dt: f64) {
         let p = &mut self.particles;
-        for (x, v) in p.positions_m.iter_mut().zip(&p.velocities_m_s) {
-            for k in 0..3 {
-                x[k] += v[k] * dt;
-            }
-        }
+        p.positions_m
+            .par_iter_mut()
+            .zip(&p.velocities_m_s)
+            .for_each(|(x, v)| {
+                for k in 0..3 {
+                    x[k] += v[k] * dt;
+                }
+            });
     }
 
     /// One KDK step of length `dt` (s).
@@ -665,6 +699,7 @@ impl Simulation {
     pub fn step_block_within(&mut self, max_rungs: u32, max_delta_s: f64) -> Result<f64, RunError> {
         let n = self.particles.len();
         let dts: Vec<f64> = (0..n)
+            .into_par_iter()
             .map(|i| self.particle_time_step(i).min(max_delta_s))
             .collect();
         let dt_min = dts.iter().copied().fold(f64::INFINITY, f64::min);
@@ -741,6 +776,7 @@ impl Simulation {
     pub fn below_cold_curve(&self) -> usize {
         let p = &self.particles;
         (0..p.len())
+            .into_par_iter()
             .filter(|&i| {
                 p.internal_energies_j_kg[i]
                     < self.eos[self.eos_index[i]].cold_energy(p.densities_kg_m3[i])

@@ -76,14 +76,20 @@ impl SlabCollision {
             (b, a)
         };
         let u_p = left.velocity_m_s[0];
-        let on_axis = |x: [f64; 3]| x[1] == 0.0 && x[2] == 0.0;
-        let touching = left.position_m[0] == -0.5 * size[0] && right.position_m[0] == 0.5 * size[0];
-        let head_on = u_p > 0.0 && right.velocity_m_s == [-u_p, 0.0, 0.0];
+        // Equal to rounding: lengths against the slab size, speeds against u_p.
+        let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-9 * scale;
+        let on_axis = |x: [f64; 3]| close(x[1], 0.0, size[0]) && close(x[2], 0.0, size[0]);
+        let touching = close(left.position_m[0], -0.5 * size[0], size[0])
+            && close(right.position_m[0], 0.5 * size[0], size[0]);
+        let v = right.velocity_m_s;
+        let head_on =
+            u_p > 0.0 && close(v[0], -u_p, u_p) && close(v[1], 0.0, u_p) && close(v[2], 0.0, u_p);
         (touching
             && head_on
             && on_axis(left.position_m)
             && on_axis(right.position_m)
-            && on_axis(left.velocity_m_s))
+            && close(left.velocity_m_s[1], 0.0, u_p)
+            && close(left.velocity_m_s[2], 0.0, u_p))
         .then(|| SlabCollision {
             material: a.material.clone().unwrap_or_default(),
             density_kg_m3: la.density_kg_m3,
