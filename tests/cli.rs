@@ -787,4 +787,8 @@ fn cost_measures_slabs_against_rankine_hugoniot() {
     println!("4 km/s slabs, 40 spacings wide: largest Rankine–Hugoniot error {rh:.3e}");
     assert!(rh > 0.0 && rh < 0.05, "Rankine–Hugoniot error {rh}");
     assert!(out.join("rankine_hugoniot_error_vs_wall.png").exists());
+    assert!(
+        v[0]["remnant_mass_kg"].is_null() && v[0]["remnant_mass_error"].is_null(),
+        "no bound mass without self-gravity"
+    );
 }

@@ -77,8 +77,9 @@ pub struct Cost {
     pub steps: u64,
     pub energy_drift: f64,
     pub angular_momentum_drift: f64,
-    pub remnant_mass_kg: f64,
-    pub disc_mass_kg: f64,
+    /// Bound (remnant) and disc mass at the end (kg); `None` without self-gravity.
+    pub remnant_mass_kg: Option<f64>,
+    pub disc_mass_kg: Option<f64>,
     /// RMS relative tree-gravity force error against direct summation at the end (None
     /// without gravity or above FORCE_ERROR_MAX_N particles).
     #[serde(default)]
@@ -93,9 +94,9 @@ pub struct Cost {
     pub rankine_hugoniot_error: Option<f64>,
     /// Relative differences against the reference (filled in after the sweep).
     #[serde(default)]
-    pub remnant_mass_error: f64,
+    pub remnant_mass_error: Option<f64>,
     #[serde(default)]
-    pub disc_mass_error: f64,
+    pub disc_mass_error: Option<f64>,
 }
 
 /// Most particles for which the direct-summation force reference is computed.
@@ -325,15 +326,22 @@ fn measure_run(
         (Some(&a), Some(&b)) if a.abs().max(budget) > 0.0 => (b - a) / a.abs().max(budget),
         _ => 0.0,
     };
-    let b = bound::analyse(&snap.particles, &BoundOptions::default());
-    let d = disc::analyse(
-        &snap.particles,
-        &b,
-        &snap.materials,
-        DiscDefinition::Density,
-        1,
-    );
     let physics = loaded.scene.physics();
+    // Bound and disc masses mean something only under self-gravity (not for slabs).
+    let (remnant_mass_kg, disc_mass_kg) = match physics.gravity {
+        Some(_) => {
+            let b = bound::analyse(&snap.particles, &BoundOptions::default());
+            let d = disc::analyse(
+                &snap.particles,
+                &b,
+                &snap.materials,
+                DiscDefinition::Density,
+                1,
+            );
+            (Some(b.remnant_mass_kg), Some(d.disc_mass_kg))
+        }
+        None => (None, None),
+    };
     let p = &snap.particles;
     let gravity_force_error = match physics.gravity {
         Some(crate::integrate::Gravity::Tree { theta }) if p.len() <= FORCE_ERROR_MAX_N => {
@@ -368,13 +376,13 @@ fn measure_run(
         steps: summary.steps,
         energy_drift: log.energy_drift().last().copied().unwrap_or(0.0),
         angular_momentum_drift: l_drift,
-        remnant_mass_kg: b.remnant_mass_kg,
-        disc_mass_kg: d.disc_mass_kg,
+        remnant_mass_kg,
+        disc_mass_kg,
         gravity_force_error,
         density_error,
         rankine_hugoniot_error: rankine_hugoniot_error(loaded, &summary.snapshots)?,
-        remnant_mass_error: 0.0,
-        disc_mass_error: 0.0,
+        remnant_mass_error: None,
+        disc_mass_error: None,
     };
     std::fs::write(&result, serde_json::to_string_pretty(&cost)?)
         .with_context(|| format!("writing {}", result.display()))?;
@@ -408,7 +416,7 @@ fn markdown(costs: &[Cost], reference: &str) -> String {
     );
     for c in costs {
         s.push_str(&format!(
-            "| `{}`{} | {} | {} | {:.2} | {:.2} | {:.2} | {:.0} | {} | {:.3e} | {:.3e} | {:.2e} | {:.2e} | {} | {} | {} | {:.2e} | {:.2e} |\n",
+            "| `{}`{} | {} | {} | {:.2} | {:.2} | {:.2} | {:.0} | {} | {:.3e} | {:.3e} | {:.2e} | {:.2e} | {} | {} | {} | {} | {} |\n",
             c.setting,
             if c.setting == reference {
                 " (reference)"
@@ -429,8 +437,8 @@ fn markdown(costs: &[Cost], reference: &str) -> String {
             optional(c.gravity_force_error),
             optional(c.density_error),
             optional(c.rankine_hugoniot_error),
-            c.remnant_mass_error,
-            c.disc_mass_error
+            optional(c.remnant_mass_error),
+            optional(c.disc_mass_error)
         ));
     }
     s.push_str(&scaling(costs));
@@ -586,10 +594,12 @@ pub fn run(args: CostArgs) -> anyhow::Result<()> {
         .find(|c| c.setting == ref_name)
         .cloned()
         .expect("the reference is one of the settings");
-    let total = r.remnant_mass_kg.max(1.0);
-    for c in &mut costs {
-        c.remnant_mass_error = (c.remnant_mass_kg - r.remnant_mass_kg) / total;
-        c.disc_mass_error = (c.disc_mass_kg - r.disc_mass_kg) / total;
+    if let (Some(r_remnant), Some(r_disc)) = (r.remnant_mass_kg, r.disc_mass_kg) {
+        let total = r_remnant.max(1.0);
+        for c in &mut costs {
+            c.remnant_mass_error = c.remnant_mass_kg.map(|m| (m - r_remnant) / total);
+            c.disc_mass_error = c.disc_mass_kg.map(|m| (m - r_disc) / total);
+        }
     }
     let md = markdown(&costs, &ref_name);
     std::fs::write(args.out.join("report.md"), &md)?;
