@@ -622,7 +622,7 @@ fn cost_sweeps_knobs_resumes_and_refuses_unknown_ones() {
         "cost",
         scene.to_str().unwrap(),
         "--vary",
-        "courant=0.6,0.15",
+        "courant=0.6,0.3,0.15",
         "--reference",
         "courant=0.15",
         "--until",
@@ -633,27 +633,35 @@ fn cost_sweeps_knobs_resumes_and_refuses_unknown_ones() {
     ];
     let v = gi_json(&args);
     let rows = v.as_array().unwrap();
-    assert_eq!(rows.len(), 2);
+    assert_eq!(rows.len(), 3);
+    let (coarse, fine) = (0, 2);
     let drift = |k: usize| rows[k]["energy_drift"].as_f64().unwrap().abs();
     let steps = |k: usize| rows[k]["steps"].as_u64().unwrap();
     println!(
         "courant 0.6: {} steps, drift {:.2e}; 0.15: {} steps, drift {:.2e}",
-        steps(0),
-        drift(0),
-        steps(1),
-        drift(1)
+        steps(coarse),
+        drift(coarse),
+        steps(fine),
+        drift(fine)
     );
     assert!(
-        steps(1) > 3 * steps(0),
+        steps(fine) > 3 * steps(coarse),
         "a smaller Courant factor takes more steps"
     );
-    assert!(drift(1) < drift(0), "and conserves energy better");
+    assert!(drift(fine) < drift(coarse), "and conserves energy better");
     assert_eq!(
-        rows[1]["remnant_mass_error"].as_f64().unwrap(),
+        rows[fine]["remnant_mass_error"].as_f64().unwrap(),
         0.0,
         "the reference against itself"
     );
-    assert!(out.join("report.md").exists() && out.join("energy_drift_vs_wall.png").exists());
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("`courant=0.15` (reference)"));
+    assert!(
+        report.contains("`courant=0.3` (the scene's own)")
+            && report.matches("(the scene's own)").count() == 1,
+        "the default Courant factor is marked, and only it"
+    );
+    assert!(out.join("energy_drift_vs_wall.png").exists());
     // Resumed: the kept results come back unchanged.
     let again = gi_json(&args);
     assert_eq!(again, v);

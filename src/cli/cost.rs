@@ -410,19 +410,25 @@ impl Cost {
     }
 }
 
-fn markdown(costs: &[Cost], reference: &str) -> String {
+/// What a setting is, besides its knobs: the reference, and/or the scene's own setting.
+fn marks(setting: &str, reference: &str, as_scene: &[String]) -> &'static str {
+    match (setting == reference, as_scene.iter().any(|s| s == setting)) {
+        (true, true) => " (reference; the scene's own)",
+        (true, false) => " (reference)",
+        (false, true) => " (the scene's own)",
+        (false, false) => "",
+    }
+}
+
+fn markdown(costs: &[Cost], reference: &str, as_scene: &[String]) -> String {
     let mut s = format!(
-        "# What accuracy costs\n\nReference setting: `{reference}`. Wall time is split into set-up (bodies, tables, initial forces) and steps; per step and per simulated hour count the steps only. Errors: energy drift and angular-momentum drift over the run (L_z change relative to |L_z(0)|, or for a body without spin to Σ m|x||v| at the end); tree-gravity force error (RMS relative, against direct summation) and the interior density error of a single planet against its profile at the end; for colliding slabs the largest relative error of the shocked ρ, P, u and the front speed against the Rankine–Hugoniot jump; remnant and disc mass relative to the reference's (relative to its remnant mass).\n\n| setting | N | threads | wall (s) | set-up (s) | CPU (s) | peak memory (MB) | steps | wall/step (s) | wall/simulated h (s) | energy drift | L drift | force error | density error | RH error | remnant mass error | disc mass error |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "# What accuracy costs\n\nReference setting: `{reference}`; \"the scene's own\" marks the setting that changes nothing in the scene (its defaults). Wall time is split into set-up (bodies, tables, initial forces) and steps; per step and per simulated hour count the steps only. Errors: energy drift and angular-momentum drift over the run (L_z change relative to |L_z(0)|, or for a body without spin to Σ m|x||v| at the end); tree-gravity force error (RMS relative, against direct summation) and the interior density error of a single planet against its profile at the end; for colliding slabs the largest relative error of the shocked ρ, P, u and the front speed against the Rankine–Hugoniot jump; remnant and disc mass relative to the reference's (relative to its remnant mass).\n\n| setting | N | threads | wall (s) | set-up (s) | CPU (s) | peak memory (MB) | steps | wall/step (s) | wall/simulated h (s) | energy drift | L drift | force error | density error | RH error | remnant mass error | disc mass error |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for c in costs {
         s.push_str(&format!(
             "| `{}`{} | {} | {} | {:.2} | {:.2} | {:.2} | {:.0} | {} | {:.3e} | {:.3e} | {:.2e} | {:.2e} | {} | {} | {} | {} | {} |\n",
             c.setting,
-            if c.setting == reference {
-                " (reference)"
-            } else {
-                ""
-            },
+            marks(&c.setting, reference, as_scene),
             c.particles,
             c.threads,
             c.wall_s,
@@ -560,6 +566,9 @@ pub fn run(args: CostArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let mut costs = Vec::new();
+    // The settings that change nothing: the scene's own (its defaults), marked in the report.
+    let mut as_scene = Vec::new();
+    let all_threads = rayon::current_num_threads();
     for setting in &settings {
         let name = if setting.is_empty() {
             "scene".to_string()
@@ -567,6 +576,9 @@ pub fn run(args: CostArgs) -> anyhow::Result<()> {
             name_of(setting)
         };
         let mut scene = apply(&loaded.scene, setting)?;
+        if scene == loaded.scene && threads_of(setting)?.is_none_or(|n| n == all_threads) {
+            as_scene.push(name.clone());
+        }
         // Cut the scene itself, so that its last snapshot (the state measured) is at the cut.
         scene.run.end_time_s = scene.run.end_time_s.min(args.until);
         let text = toml::to_string_pretty(&scene)?;
@@ -601,7 +613,7 @@ pub fn run(args: CostArgs) -> anyhow::Result<()> {
             c.disc_mass_error = c.disc_mass_kg.map(|m| (m - r_disc) / total);
         }
     }
-    let md = markdown(&costs, &ref_name);
+    let md = markdown(&costs, &ref_name, &as_scene);
     std::fs::write(args.out.join("report.md"), &md)?;
     std::fs::write(
         args.out.join("cost.json"),
@@ -630,15 +642,7 @@ pub fn run(args: CostArgs) -> anyhow::Result<()> {
         let series: Vec<Series> = costs
             .iter()
             .map(|c| Series {
-                label: format!(
-                    "{}{}",
-                    c.setting,
-                    if c.setting == ref_name {
-                        " (reference)"
-                    } else {
-                        ""
-                    }
-                ),
+                label: format!("{}{}", c.setting, marks(&c.setting, &ref_name, &as_scene)),
                 points: vec![(c.wall_s, get(c))],
             })
             .collect();
