@@ -204,11 +204,12 @@ impl<'a> GravityTree<'a> {
                 }
             }
         }
-        (a, phi)
+        ([G * a[0], G * a[1], G * a[2]], G * phi)
     }
 }
 
-/// Adds the monopole and quadrupole field of node moments `m` at offset `r` (|r| = d).
+/// Adds the monopole and quadrupole field of node moments `m` at offset `r` (|r| = d), in
+/// units of G.
 fn multipole(m: &Moments, r: [f64; 3], d: f64, a: &mut [f64; 3], phi: &mut f64) {
     let inv = 1.0 / d;
     let inv2 = inv * inv;
@@ -221,15 +222,17 @@ fn multipole(m: &Moments, r: [f64; 3], d: f64, a: &mut [f64; 3], phi: &mut f64) 
         q[4] * r[0] + q[5] * r[1] + q[2] * r[2],
     ];
     let rqr = r[0] * qr[0] + r[1] * qr[1] + r[2] * qr[2];
-    // φ = −G M/d − (G/2) r·Q·r/d⁵;  a = −∇φ.
+    // φ = −G M/d − (G/2) r·Q·r/d⁵;  a = −∇φ. G is applied once per particle by the caller.
+    let radial = -m.mass * inv3 - 2.5 * rqr * inv5 * inv2;
     for k in 0..3 {
-        a[k] += G * (-m.mass * r[k] * inv3 + qr[k] * inv5 - 2.5 * rqr * r[k] * inv5 * inv2);
+        a[k] += radial * r[k] + qr[k] * inv5;
     }
-    *phi += -G * m.mass * inv - 0.5 * G * rqr * inv5;
+    *phi += -m.mass * inv - 0.5 * rqr * inv5;
 }
 
 /// Adds the softened field of mass `m` at offset `r` (target minus source) with softening
-/// support `eps`: cubic-spline softening inside, Newtonian outside.
+/// support `eps`: cubic-spline softening inside, Newtonian outside. In units of G (the caller
+/// multiplies once per particle).
 #[inline]
 fn pair(r: [f64; 3], m: f64, eps: f64, a: &mut [f64; 3], phi: &mut f64) {
     let r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
@@ -247,21 +250,23 @@ fn pair(r: [f64; 3], m: f64, eps: f64, a: &mut [f64; 3], phi: &mut f64) {
                 h_inv * (-2.8 + u * u * (5.333333333333 + u * u * (6.4 * u - 9.6))),
             )
         } else {
+            let inv_u = 1.0 / u;
             (
                 h3 * (21.333333333333 - 48.0 * u + 38.4 * u * u
                     - 10.666666666667 * u * u * u
-                    - 0.066666666667 / (u * u * u)),
+                    - 0.066666666667 * inv_u * inv_u * inv_u),
                 h_inv
                     * (-3.2
-                        + 0.066666666667 / u
+                        + 0.066666666667 * inv_u
                         + u * u * (10.666666666667 + u * (-16.0 + u * (9.6 - 2.133333333333 * u)))),
             )
         }
     };
+    let f = m * fac;
     for k in 0..3 {
-        a[k] -= G * m * fac * r[k];
+        a[k] -= f * r[k];
     }
-    *phi += G * m * pot;
+    *phi += m * pot;
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -289,7 +294,7 @@ pub fn direct(
                     pair(sub(*x, *y), masses[j], eps, &mut a, &mut phi);
                 }
             }
-            (a, phi)
+            ([G * a[0], G * a[1], G * a[2]], G * phi)
         })
         .unzip()
 }
@@ -323,7 +328,7 @@ mod tests {
     fn field(d: f64, eps: f64) -> (f64, f64) {
         let (mut a, mut phi) = ([0.0; 3], 0.0);
         pair([d, 0.0, 0.0], 1.0, eps, &mut a, &mut phi);
-        (a[0], phi)
+        (G * a[0], G * phi)
     }
 
     #[test]
