@@ -265,7 +265,6 @@ fn rankine_hugoniot_error(
 fn measure_run(
     loaded: &LoadedScene,
     dir: &Path,
-    until: f64,
     name: &str,
     threads: Option<usize>,
 ) -> anyhow::Result<Cost> {
@@ -290,7 +289,6 @@ fn measure_run(
                 loaded,
                 &RunOptions {
                     out_dir: dir.to_path_buf(),
-                    until_s: Some(until),
                     ..RunOptions::default()
                 },
             )
@@ -306,7 +304,6 @@ fn measure_run(
         .snapshots
         .last()
         .context("the run wrote no snapshot")?;
-    debug_assert!(summary.time_s >= until * (1.0 - 1e-9));
     let snap = Snapshot::read(last)?;
     // The change of L_z relative to |L_z(0)|, or, for a body without spin (L = 0), to
     // Σ m |x||v| at the end: the angular momentum the motions could carry.
@@ -588,13 +585,7 @@ pub fn run(args: CostArgs) -> anyhow::Result<()> {
             loaded.base_dir.clone(),
         )?;
         let dir = args.out.join(name.replace(['=', ','], "_"));
-        costs.push(measure_run(
-            &variant,
-            &dir,
-            args.until,
-            &name,
-            threads_of(setting)?,
-        )?);
+        costs.push(measure_run(&variant, &dir, &name, threads_of(setting)?)?);
     }
     let ref_name = if reference.is_empty() {
         "scene".to_string()
