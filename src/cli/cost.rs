@@ -26,7 +26,7 @@ use std::time::Instant;
 /// DIR/<setting>/; measured: wall time (s, split into set-up and steps), CPU time (s), peak
 /// resident memory (MB), steps, wall time per step and per simulated hour; errors: energy
 /// drift and angular-momentum drift over the run, the tree-gravity force error against
-/// direct summation (N ≤ 30,000) and the interior density error of a single planet against
+/// direct summation (over at most 5000 sampled particles) and the interior density error of a single planet against
 /// its profile at the end, for colliding slabs the largest relative error of the shocked
 /// state and the shock speed against the Rankine–Hugoniot jump, and, against the reference
 /// setting, the relative differences of the bound (remnant) mass and the disc mass at the
@@ -80,8 +80,8 @@ pub struct Cost {
     /// Bound (remnant) and disc mass at the end (kg); `None` without self-gravity.
     pub remnant_mass_kg: Option<f64>,
     pub disc_mass_kg: Option<f64>,
-    /// RMS relative tree-gravity force error against direct summation at the end (None
-    /// without gravity or above FORCE_ERROR_MAX_N particles).
+    /// RMS relative tree-gravity force error against direct summation at the end, over at
+    /// most FORCE_ERROR_SAMPLES particles (None without tree gravity).
     #[serde(default)]
     pub gravity_force_error: Option<f64>,
     /// RMS of ρ_SPH/ρ_model − 1 in the interior at the end (a single planet with its
@@ -99,8 +99,8 @@ pub struct Cost {
     pub disc_mass_error: Option<f64>,
 }
 
-/// Most particles for which the direct-summation force reference is computed.
-const FORCE_ERROR_MAX_N: usize = 30_000;
+/// Most particles whose tree force is compared with direct summation (each costs O(N)).
+const FORCE_ERROR_SAMPLES: usize = 5_000;
 
 const KNOBS: [&str; 10] = [
     "particles",
@@ -341,7 +341,7 @@ fn measure_run(
     };
     let p = &snap.particles;
     let gravity_force_error = match physics.gravity {
-        Some(crate::integrate::Gravity::Tree { theta }) if p.len() <= FORCE_ERROR_MAX_N => {
+        Some(crate::integrate::Gravity::Tree { theta }) => {
             let soft: Vec<f64> = p
                 .smoothing_lengths_m
                 .iter()
@@ -352,6 +352,7 @@ fn measure_run(
                 &p.masses_kg,
                 &soft,
                 theta,
+                FORCE_ERROR_SAMPLES,
             ))
         }
         _ => None,
@@ -419,7 +420,7 @@ fn marks(setting: &str, reference: &str, as_scene: &[String]) -> &'static str {
 
 fn markdown(costs: &[Cost], reference: &str, as_scene: &[String]) -> String {
     let mut s = format!(
-        "# What accuracy costs\n\nReference setting: `{reference}`; \"the scene's own\" marks the setting that changes nothing in the scene (its defaults). Wall time is split into set-up (bodies, tables, initial forces) and steps; per step and per simulated hour count the steps only. Errors: energy drift and angular-momentum drift over the run (L_z change relative to |L_z(0)|, or for a body without spin to Σ m|x||v| at the end); tree-gravity force error (RMS relative, against direct summation) and the interior density error of a single planet against its profile at the end; for colliding slabs the largest relative error of the shocked ρ, P, u and the front speed against the Rankine–Hugoniot jump; remnant and disc mass relative to the reference's (relative to its remnant mass).\n\n| setting | N | threads | wall (s) | set-up (s) | CPU (s) | peak memory (MB) | steps | wall/step (s) | wall/simulated h (s) | energy drift | L drift | force error | density error | RH error | remnant mass error | disc mass error |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "# What accuracy costs\n\nReference setting: `{reference}`; \"the scene's own\" marks the setting that changes nothing in the scene (its defaults). Wall time is split into set-up (bodies, tables, initial forces) and steps; per step and per simulated hour count the steps only. Errors: energy drift and angular-momentum drift over the run (L_z change relative to |L_z(0)|, or for a body without spin to Σ m|x||v| at the end); tree-gravity force error (RMS relative, against direct summation over at most 5000 evenly sampled particles) and the interior density error of a single planet against its profile at the end; for colliding slabs the largest relative error of the shocked ρ, P, u and the front speed against the Rankine–Hugoniot jump; remnant and disc mass relative to the reference's (relative to its remnant mass).\n\n| setting | N | threads | wall (s) | set-up (s) | CPU (s) | peak memory (MB) | steps | wall/step (s) | wall/simulated h (s) | energy drift | L drift | force error | density error | RH error | remnant mass error | disc mass error |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for c in costs {
         s.push_str(&format!(

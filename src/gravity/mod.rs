@@ -115,7 +115,7 @@ impl<'a> GravityTree<'a> {
             .leaf_nodes()
             .par_iter()
             .map_init(
-                || (Vec::new(), Vec::new()),
+                || (Multipoles::default(), Vec::new()),
                 |(far, near), &leaf| {
                     let node = &t.nodes[leaf];
                     let range = node.start..node.end;
@@ -144,13 +144,13 @@ impl<'a> GravityTree<'a> {
         (acc, pot)
     }
 
-    /// The multipole nodes (`far`) and the leaves summed particle by particle (`near`) for
-    /// every particle of `leaf`.
+    /// The multipoles (`far`) and the leaves summed particle by particle (`near`) for every
+    /// particle of `leaf`.
     fn interaction_lists(
         &self,
         leaf: usize,
         theta: f64,
-        far: &mut Vec<usize>,
+        far: &mut Multipoles,
         near: &mut Vec<usize>,
     ) {
         let t = self.tree;
@@ -169,7 +169,7 @@ impl<'a> GravityTree<'a> {
             let d = d2.sqrt();
             let encloses = node.start <= l.start && l.end <= node.end;
             if !encloses && 2.0 * node.half < theta * d && d > m.bmax + eps_leaf.max(m.eps_max) {
-                far.push(n);
+                far.push(m);
             } else if node.is_leaf() {
                 near.push(n);
             } else {
@@ -179,16 +179,11 @@ impl<'a> GravityTree<'a> {
     }
 
     /// The field at tree particle `s` from its leaf's interaction lists.
-    fn field_at(&self, s: usize, far: &[usize], near: &[usize]) -> ([f64; 3], f64) {
+    fn field_at(&self, s: usize, far: &Multipoles, near: &[usize]) -> ([f64; 3], f64) {
         let t = self.tree;
         let x = t.positions[s];
         let eps_i = self.softening[s];
-        let (mut a, mut phi) = ([0.0; 3], 0.0);
-        for &n in far {
-            let m = &self.moments[n];
-            let r = sub(x, m.com);
-            multipole(m, r, norm(r), &mut a, &mut phi);
-        }
+        let (mut a, mut phi) = far.field_at(x);
         for &n in near {
             let node = &t.nodes[n];
             for j in node.start..node.end {
@@ -208,26 +203,97 @@ impl<'a> GravityTree<'a> {
     }
 }
 
-/// Adds the monopole and quadrupole field of node moments `m` at offset `r` (|r| = d), in
-/// units of G.
-fn multipole(m: &Moments, r: [f64; 3], d: f64, a: &mut [f64; 3], phi: &mut f64) {
-    let inv = 1.0 / d;
-    let inv2 = inv * inv;
-    let inv3 = inv2 * inv;
-    let inv5 = inv3 * inv2;
-    let q = &m.quad;
-    let qr = [
-        q[0] * r[0] + q[3] * r[1] + q[4] * r[2],
-        q[3] * r[0] + q[1] * r[1] + q[5] * r[2],
-        q[4] * r[0] + q[5] * r[1] + q[2] * r[2],
-    ];
-    let rqr = r[0] * qr[0] + r[1] * qr[1] + r[2] * qr[2];
-    // φ = −G M/d − (G/2) r·Q·r/d⁵;  a = −∇φ. G is applied once per particle by the caller.
-    let radial = -m.mass * inv3 - 2.5 * rqr * inv5 * inv2;
-    for k in 0..3 {
-        a[k] += radial * r[k] + qr[k] * inv5;
+/// The nodes a leaf takes as multipoles, their moments copied side by side in blocks of
+/// [`LANES`], so that each of the leaf's particles reads them in order and evaluates a block
+/// at once. The last block is padded with massless nodes far away, which add exactly zero.
+#[derive(Default)]
+struct Multipoles {
+    blocks: Vec<MultipoleBlock>,
+    len: usize,
+}
+
+/// Nodes evaluated side by side: independent sums the compiler can hold in one vector
+/// register each (four f64 fill an AVX2 register).
+const LANES: usize = 4;
+
+/// Where padding nodes sit (m): far enough that their (zero) field stays finite and zero.
+const PADDING_DISTANCE_M: f64 = 1e100;
+
+#[derive(Clone, Copy)]
+struct MultipoleBlock {
+    com: [[f64; LANES]; 3],
+    mass: [f64; LANES],
+    /// Traceless quadrupole, xx, yy, zz, xy, xz, yz.
+    quad: [[f64; LANES]; 6],
+}
+
+const PADDING_BLOCK: MultipoleBlock = MultipoleBlock {
+    com: [[PADDING_DISTANCE_M; LANES]; 3],
+    mass: [0.0; LANES],
+    quad: [[0.0; LANES]; 6],
+};
+
+impl Multipoles {
+    fn clear(&mut self) {
+        self.blocks.clear();
+        self.len = 0;
     }
-    *phi += -m.mass * inv - 0.5 * rqr * inv5;
+
+    fn push(&mut self, m: &Moments) {
+        let l = self.len % LANES;
+        if l == 0 {
+            self.blocks.push(PADDING_BLOCK);
+        }
+        let b = self.blocks.last_mut().expect("a block was just pushed");
+        b.mass[l] = m.mass;
+        for k in 0..3 {
+            b.com[k][l] = m.com[k];
+        }
+        for k in 0..6 {
+            b.quad[k][l] = m.quad[k];
+        }
+        self.len += 1;
+    }
+
+    /// The summed monopole and quadrupole field at `x`, in units of G:
+    /// φ = −M/d − ½ r·Q·r/d⁵, a = −∇φ. Floating-point sums are not reassociated by the
+    /// compiler, so each lane keeps its own partial sums (which lets the arithmetic of a
+    /// block run as vectors).
+    fn field_at(&self, x: [f64; 3]) -> ([f64; 3], f64) {
+        let mut sums = [[0.0; LANES]; 4];
+        for b in &self.blocks {
+            // One lane index addresses thirteen arrays at once: clearer than thirteen zips.
+            #[allow(clippy::needless_range_loop)]
+            for l in 0..LANES {
+                let r = [x[0] - b.com[0][l], x[1] - b.com[1][l], x[2] - b.com[2][l]];
+                let q = [
+                    b.quad[0][l],
+                    b.quad[1][l],
+                    b.quad[2][l],
+                    b.quad[3][l],
+                    b.quad[4][l],
+                    b.quad[5][l],
+                ];
+                let inv = 1.0 / (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+                let inv2 = inv * inv;
+                let inv3 = inv2 * inv;
+                let inv5 = inv3 * inv2;
+                let qr = [
+                    q[0] * r[0] + q[3] * r[1] + q[4] * r[2],
+                    q[3] * r[0] + q[1] * r[1] + q[5] * r[2],
+                    q[4] * r[0] + q[5] * r[1] + q[2] * r[2],
+                ];
+                let rqr = r[0] * qr[0] + r[1] * qr[1] + r[2] * qr[2];
+                let radial = -b.mass[l] * inv3 - 2.5 * rqr * inv5 * inv2;
+                sums[0][l] += radial * r[0] + qr[0] * inv5;
+                sums[1][l] += radial * r[1] + qr[1] * inv5;
+                sums[2][l] += radial * r[2] + qr[2] * inv5;
+                sums[3][l] += -b.mass[l] * inv - 0.5 * rqr * inv5;
+            }
+        }
+        let total = |c: usize| sums[c].iter().sum::<f64>();
+        ([total(0), total(1), total(2)], total(3))
+    }
 }
 
 /// Adds the softened field of mass `m` at offset `r` (target minus source) with softening
@@ -283,42 +349,56 @@ pub fn direct(
     masses: &[f64],
     softening: &[f64],
 ) -> (Vec<[f64; 3]>, Vec<f64>) {
-    positions
-        .par_iter()
-        .enumerate()
-        .map(|(i, x)| {
-            let (mut a, mut phi) = ([0.0; 3], 0.0);
-            for (j, y) in positions.iter().enumerate() {
-                if i != j {
-                    let eps = softening[i].max(softening[j]);
-                    pair(sub(*x, *y), masses[j], eps, &mut a, &mut phi);
-                }
-            }
-            ([G * a[0], G * a[1], G * a[2]], G * phi)
-        })
+    (0..positions.len())
+        .into_par_iter()
+        .map(|i| direct_field(i, positions, masses, softening))
         .unzip()
 }
 
-/// RMS over the particles of |a_tree − a_direct| / |a_direct| at opening angle `theta`: what
-/// the tree's approximation costs in accuracy (O(N²): for N up to a few 1e4).
+/// The field (m/s², J/kg) at particle `i` by direct summation over all the others.
+fn direct_field(
+    i: usize,
+    positions: &[[f64; 3]],
+    masses: &[f64],
+    softening: &[f64],
+) -> ([f64; 3], f64) {
+    let x = positions[i];
+    let (mut a, mut phi) = ([0.0; 3], 0.0);
+    for (j, y) in positions.iter().enumerate() {
+        if i != j {
+            let eps = softening[i].max(softening[j]);
+            pair(sub(x, *y), masses[j], eps, &mut a, &mut phi);
+        }
+    }
+    ([G * a[0], G * a[1], G * a[2]], G * phi)
+}
+
+/// RMS of |a_tree − a_direct| / |a_direct| at opening angle `theta`: what the tree's
+/// approximation costs in accuracy. Direct summation is O(N) a particle, so the RMS is taken
+/// over every k-th particle, k chosen so that at most `samples` are compared (all of them
+/// when N ≤ `samples`); the tree field is computed for all, as in a run.
 pub fn tree_force_error(
     positions: &[[f64; 3]],
     masses: &[f64],
     softening: &[f64],
     theta: f64,
+    samples: usize,
 ) -> f64 {
-    let (exact, _) = direct(positions, masses, softening);
+    let n = positions.len();
+    let stride = n.div_ceil(samples.max(1)).max(1);
+    let sampled: Vec<usize> = (0..n).step_by(stride).collect();
     let tree = Tree::build(positions);
     let (approx, _) = GravityTree::new(&tree, masses, softening).accelerations(theta, None);
-    let sum: f64 = approx
-        .iter()
-        .zip(&exact)
-        .map(|(a, b)| {
+    let sum: f64 = sampled
+        .par_iter()
+        .map(|&i| {
+            let (b, _) = direct_field(i, positions, masses, softening);
+            let a = approx[i];
             let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-            norm(d).powi(2) / norm(*b).powi(2).max(f64::MIN_POSITIVE)
+            norm(d).powi(2) / norm(b).powi(2).max(f64::MIN_POSITIVE)
         })
         .sum();
-    (sum / positions.len().max(1) as f64).sqrt()
+    (sum / sampled.len().max(1) as f64).sqrt()
 }
 
 #[cfg(test)]

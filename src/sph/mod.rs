@@ -53,11 +53,7 @@ pub(crate) fn per_group<T: Send + Default>(
                 // The walk takes whole leaves, many of whose particles are out of reach: one
                 // test per candidate here saves one per candidate and particle in the sums.
                 let (lo, hi) = bounding_box(&x[range.clone()]);
-                cands.retain(|&j| {
-                    let r = neighbour_reach.map_or(reach, |(_, p)| reach.max(p[j]));
-                    box_dist2(&x[j], &lo, &hi) < r * r
-                });
-                near.fill(cands, x, neighbour_reach.map(|r| r.1));
+                near.fill_near_box(cands, x, neighbour_reach.map(|r| r.1), &lo, &hi, reach);
                 range
                     .map(|i| {
                         if is_active(i) {
@@ -100,6 +96,45 @@ impl Candidates {
             None => self.reach.resize(idx.len(), 0.0),
         }
     }
+
+    /// Refills with those of the particles `idx` (tree order) of `x` that lie within
+    /// max(`reach`, their own reach, if given) of the box [lo, hi]: the walk takes whole
+    /// leaves, many of whose particles are out of reach, and one test per candidate here
+    /// saves one per candidate and particle in the sums. Branch-free, like [`gather_within`].
+    fn fill_near_box(
+        &mut self,
+        idx: &[usize],
+        x: &[[f64; 3]],
+        own_reach: Option<&[f64]>,
+        lo: &[f64; 3],
+        hi: &[f64; 3],
+        reach: f64,
+    ) {
+        let len = idx.len();
+        self.idx.resize(len, 0);
+        for col in self.x.iter_mut() {
+            col.resize(len, 0.0);
+        }
+        self.reach.resize(len, 0.0);
+        let mut n = 0;
+        for &j in idx {
+            let p = x[j];
+            let rj = own_reach.map_or(0.0, |r| r[j]);
+            let r = if rj > reach { rj } else { reach };
+            // n ≤ the candidates seen so far < len: these writes stay in bounds.
+            self.idx[n] = j;
+            for (col, &pc) in self.x.iter_mut().zip(&p) {
+                col[n] = pc;
+            }
+            self.reach[n] = rj;
+            n += (box_dist2(&p, lo, hi) < r * r) as usize;
+        }
+        self.idx.truncate(n);
+        for col in self.x.iter_mut() {
+            col.truncate(n);
+        }
+        self.reach.truncate(n);
+    }
 }
 
 /// Into `near` and `d2` (cleared first): the candidates j within max(`reach_i`, j's own
@@ -127,13 +162,23 @@ pub(crate) fn gather_within(
     );
     near.clear();
     near.resize(len, 0);
+    let (out, dist, idx, reach) = (&mut near[..], &mut d2[..], &c.idx[..], &c.reach[..]);
+    assert!(dist.len() == len && reach.len() == len && idx.len() == len);
     let mut n = 0;
     for k in 0..len {
-        let q2 = d2[k];
-        let r = reach_i.max(c.reach[k]);
-        near[n] = c.idx[k];
-        d2[n] = q2;
-        n += (q2 < r * r) as usize;
+        // SAFETY: every slice is `len` long (asserted above) and n ≤ k < len, since n grows
+        // by at most one per k. Checked indexing here cost five bounds tests per candidate,
+        // three quarters of this function's time (perf, 1e5 planet).
+        unsafe {
+            let q2 = *dist.get_unchecked(k);
+            let rk = *reach.get_unchecked(k);
+            // Reaches are finite and non-negative: a plain comparison, not f64::max's NaN
+            // handling.
+            let r = if rk > reach_i { rk } else { reach_i };
+            *out.get_unchecked_mut(n) = *idx.get_unchecked(k);
+            *dist.get_unchecked_mut(n) = q2;
+            n += (q2 < r * r) as usize;
+        }
     }
     near.truncate(n);
     d2.truncate(n);
