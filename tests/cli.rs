@@ -800,3 +800,28 @@ fn cost_measures_slabs_against_rankine_hugoniot() {
         "no bound mass without self-gravity"
     );
 }
+
+#[test]
+fn restart_continues_in_its_own_directory_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = small_planet_scene(dir.path(), 600.0);
+    let run = dir.path().join("run");
+    let run_s = run.to_str().unwrap();
+    gi_stdout(&[
+        "sim",
+        scene.to_str().unwrap(),
+        "--out",
+        run_s,
+        "--until",
+        "300",
+    ]);
+    let out = gi_stdout(&["sim", "--restart", run_s]);
+    assert!(
+        out.contains(&run.join("log.csv").display().to_string()),
+        "the report must name the restarted run's log:\n{out}"
+    );
+    assert!(
+        run.join("snap_0002.h5").exists(),
+        "the restart reached 600 s"
+    );
+}

@@ -78,14 +78,15 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             start(&loaded, &opts)?
         }
     };
-    report(&summary, &opts);
+    // A restarted run writes into its own directory, not into --out.
+    report(&summary, args.restart.as_ref().unwrap_or(&opts.out_dir));
     if summary.interrupted {
         std::process::exit(130);
     }
     Ok(())
 }
 
-fn report(s: &RunSummary, opts: &RunOptions) {
+fn report(s: &RunSummary, out_dir: &std::path::Path) {
     println!(
         "{}: t = {:.1} s after {} steps in {:.1} s wall; {} snapshots written, energy drift {:+.3e}; log {}",
         if s.interrupted { "interrupted" } else { "done" },
@@ -94,6 +95,6 @@ fn report(s: &RunSummary, opts: &RunOptions) {
         s.wall_s,
         s.snapshots.len(),
         s.energy_drift,
-        opts.out_dir.join("log.csv").display()
+        out_dir.join("log.csv").display()
     );
 }
