@@ -761,15 +761,15 @@ fn cost_measures_slabs_against_rankine_hugoniot() {
     let scene = dir.path().join("slabs.toml");
     let body = |name: &str, sign: f64| {
         format!(
-            "[[body]]\nname = \"{name}\"\nmaterial = \"granite\"\nlattice = {{ shape = \"box\", size_m = [1.4e4, 4e4, 4e4], spacing_m = 1e3, density_kg_m3 = 2700.0, energy_j_kg = 1e5 }}\nposition_m = [{}, 0.0, 0.0]\nvelocity_m_s = [{}, 0.0, 0.0]\n",
-            sign * 7e3,
+            "[[body]]\nname = \"{name}\"\nmaterial = \"granite\"\nlattice = {{ shape = \"box\", size_m = [2e4, 4e4, 4e4], spacing_m = 1e3, density_kg_m3 = 2700.0, energy_j_kg = 1e5 }}\nposition_m = [{}, 0.0, 0.0]\nvelocity_m_s = [{}, 0.0, 0.0]\n",
+            sign * 1e4,
             -sign * 2000.0
         )
     };
     std::fs::write(
         &scene,
         format!(
-            "[run]\nend_time_s = 1.9\nsnapshot_interval_s = 0.38\ntime_steps = \"global\"\n[physics]\ngravity = \"none\"\nenergy = \"classic\"\n{}{}",
+            "[run]\nend_time_s = 2.3\nsnapshot_interval_s = 0.46\ntime_steps = \"global\"\n[physics]\ngravity = \"none\"\nenergy = \"classic\"\n{}{}",
             body("left", -1.0),
             body("right", 1.0)
         ),
@@ -784,7 +784,7 @@ fn cost_measures_slabs_against_rankine_hugoniot() {
         "--reference",
         "courant=0.3",
         "--until",
-        "1.9",
+        "2.3",
         "--out",
         out.to_str().unwrap(),
         "--json",
@@ -798,6 +798,55 @@ fn cost_measures_slabs_against_rankine_hugoniot() {
     assert!(
         v[0]["remnant_mass_kg"].is_null() && v[0]["remnant_mass_error"].is_null(),
         "no bound mass without self-gravity"
+    );
+    // The same run through `gi analyze slabs`: the same largest error, and the figure.
+    let run = out.join("courant_0.3");
+    let png = dir.path().join("profiles.png");
+    let a = gi_json(&[
+        "analyze",
+        "slabs",
+        run.to_str().unwrap(),
+        "--json",
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    let largest = [
+        "density_kg_m3",
+        "pressure_pa",
+        "energy_j_kg",
+        "front_speed_lab_m_s",
+    ]
+    .map(|k| a[k]["relative_error"].as_f64().unwrap().abs())
+    .into_iter()
+    .fold(0.0, f64::max);
+    assert!(
+        (largest - rh).abs() <= 1e-12,
+        "analyze slabs {largest} vs cost {rh}"
+    );
+    let rho = &a["density_kg_m3"];
+    let (sph, want) = (
+        rho["sph"].as_f64().unwrap(),
+        rho["rankine_hugoniot"].as_f64().unwrap(),
+    );
+    assert!(
+        want > 2700.0 && (sph / want - 1.0).abs() < 0.05,
+        "ρ {sph} vs {want}"
+    );
+    assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
+    // A run that is not a slab collision is refused, naming the snapshot.
+    let planet = dir.path().join("planet");
+    gi_stdout(&[
+        "sim",
+        small_planet_scene(dir.path(), 300.0).to_str().unwrap(),
+        "--out",
+        planet.to_str().unwrap(),
+    ]);
+    let o = gi(&["analyze", "slabs", planet.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("snap_0000.h5") && stderr(&o).contains("not a slab collision"),
+        "{}",
+        stderr(&o)
     );
 }
 

@@ -1,12 +1,12 @@
 //! Colliding granite slabs (the paper's §5 shock test, CI-sized): the shocked state near the
 //! axis and the shock speed agree with the Rankine–Hugoniot jump solved with the same
-//! Tillotson EOS, within 5 %, at an impact speed of 4 km/s. (At 6 and 10 km/s the shocked
-//! state stays within 5 % but the front runs 6 % and 16 % slow at this width: material
-//! leaves the column sideways; examples/slabs/README.md has the figures and the fix.)
+//! Tillotson EOS, within 5 %, at impact speeds of 4, 6 and 10 km/s.
 //!
-//! Each slab is 14 spacings thick and 48 wide; the state is measured between the contact
+//! Each slab is 20 spacings thick and 48 wide; the state is measured between the contact
 //! plane's first spacings (wall heating) and the shock front, within 8 spacings of the axis,
-//! before the rarefactions from the slabs' sides reach it.
+//! while the fronts run from 3 to 8 spacings: before the rarefactions from the slabs' sides
+//! reach the axis, and before the fronts reach the slabs' back surfaces (which move in at
+//! u_p: at 10 km/s the back of a 20-spacing slab is 9.4 spacings out when the front is at 8).
 
 use gi::integrate::Simulation;
 use gi::scene::slabs::SlabCollision;
@@ -18,15 +18,17 @@ const D: f64 = 1e3;
 const U0: f64 = 1e5;
 /// Slab width (m) across the collision.
 const WIDTH: f64 = 48.0 * D;
+/// Slab thickness (m) along the collision.
+const THICKNESS: f64 = 20.0 * D;
 
 fn scene(u_p: f64) -> LoadedScene {
     let body = |name: &str, sign: f64| {
         format!(
             "[[body]]\nname = \"{name}\"\nmaterial = \"granite\"\nlattice = {{ shape = \"box\", size_m = [{}, {}, {}], spacing_m = {D}, density_kg_m3 = 2700.0, energy_j_kg = {U0} }}\nposition_m = [{}, 0.0, 0.0]\nvelocity_m_s = [{}, 0.0, 0.0]\n",
-            14.0 * D,
+            THICKNESS,
             WIDTH,
             WIDTH,
-            sign * 7.0 * D,
+            sign * 0.5 * THICKNESS,
             -sign * u_p
         )
     };
@@ -84,6 +86,16 @@ fn slabs_match_rankine_hugoniot(u_p: f64) {
 #[test]
 fn slabs_at_4_km_s_match_rankine_hugoniot() {
     slabs_match_rankine_hugoniot(2000.0);
+}
+
+#[test]
+fn slabs_at_6_km_s_match_rankine_hugoniot() {
+    slabs_match_rankine_hugoniot(3000.0);
+}
+
+#[test]
+fn slabs_at_10_km_s_match_rankine_hugoniot() {
+    slabs_match_rankine_hugoniot(5000.0);
 }
 
 #[test]

@@ -58,8 +58,12 @@ impl ShockProbe {
 
     /// The shock fronts' |x| (m): where the near-axis mean density, binned in |x|, falls
     /// through `rho_mid_kg_m3` for the last time going outwards, interpolated linearly
-    /// within the bin. The outermost crossing is taken because the wall-heated particles at
-    /// the contact plane are under-dense too. `None` without such a crossing.
+    /// between the two bins, each placed at its particles' mean |x|. Empty bins (lattice
+    /// planes are about a bin apart) are skipped, not read as zero density, and placing a
+    /// bin at its particles rather than at its centre keeps the lattice's discreteness out
+    /// of the front's track (a bin-centred front jittered by a third of a spacing). The
+    /// outermost crossing is taken because the wall-heated particles at the contact plane
+    /// are under-dense too. `None` without such a crossing.
     pub fn front_m(&self, p: &Particles, rho_mid_kg_m3: f64) -> Option<f64> {
         let axis = self.near_axis(p);
         let extent = axis
@@ -67,20 +71,24 @@ impl ShockProbe {
             .map(|&i| p.positions_m[i][0].abs())
             .fold(0.0, f64::max);
         let bins = (extent / self.bin_m) as usize + 1;
-        let mut sum = vec![(0.0, 0usize); bins];
+        // Per bin: Σρ, Σ|x|, count.
+        let mut sum = vec![(0.0, 0.0, 0usize); bins];
         for i in axis {
-            let k = ((p.positions_m[i][0].abs() / self.bin_m) as usize).min(bins - 1);
+            let x = p.positions_m[i][0].abs();
+            let k = ((x / self.bin_m) as usize).min(bins - 1);
             sum[k].0 += p.densities_kg_m3[i];
-            sum[k].1 += 1;
+            sum[k].1 += x;
+            sum[k].2 += 1;
         }
-        let rho: Vec<f64> = sum
+        let profile: Vec<(f64, f64)> = sum
             .iter()
-            .map(|&(s, n)| if n > 0 { s / n as f64 } else { 0.0 })
+            .filter(|b| b.2 > 0)
+            .map(|&(rho, x, n)| (x / n as f64, rho / n as f64))
             .collect();
-        let k = (1..rho.len())
+        let k = (1..profile.len())
             .rev()
-            .find(|&k| rho[k - 1] >= rho_mid_kg_m3 && rho[k] < rho_mid_kg_m3)?;
-        let t = (rho[k - 1] - rho_mid_kg_m3) / (rho[k - 1] - rho[k]);
-        Some((k as f64 - 0.5 + t) * self.bin_m)
+            .find(|&k| profile[k - 1].1 >= rho_mid_kg_m3 && profile[k].1 < rho_mid_kg_m3)?;
+        let ((x0, r0), (x1, r1)) = (profile[k - 1], profile[k]);
+        Some(x0 + (r0 - rho_mid_kg_m3) / (r0 - r1) * (x1 - x0))
     }
 }

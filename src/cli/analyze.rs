@@ -1,5 +1,7 @@
-//! `gi analyze bound|disc`: what a snapshot says about the largest remnant and its disc.
-//! Works on gi snapshots and SWIFT planetary snapshots alike (through gi-analysis only).
+//! `gi analyze bound|disc|log|slabs`: what a snapshot says about the largest remnant and its
+//! disc, and what a run's log says. bound, disc and log work on gi snapshots and SWIFT
+//! planetary snapshots alike (through gi-analysis only); slabs (in `super::slabs`) also
+//! reads the scene stored in a gi run and solves the jump with gi's EOS.
 
 use anyhow::Context;
 use gi_analysis::bound::{self, BoundOptions, BoundReport, FateMasses, OriginRule};
@@ -56,6 +58,20 @@ enum What {
         #[arg(required = true)]
         runs: Vec<PathBuf>,
         /// Draw v_RMS(t) of every run to this PNG.
+        #[arg(long, value_name = "FILE.png")]
+        plot: Option<PathBuf>,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// A colliding-slabs run against the Rankine–Hugoniot jump solved with the same EOS:
+    /// the shocked density (kg/m³), pressure (Pa) and energy (J/kg) near the axis, between
+    /// the wall-heated contact and the front, and the fronts' speed (m/s, lab frame) fitted
+    /// through every snapshot before the fronts near the slabs' back surfaces.
+    Slabs {
+        /// The run directory (snap_*.h5; the scene is read from them).
+        run: PathBuf,
+        /// Draw ρ, P and u along the axis in the measured snapshot against the jump.
         #[arg(long, value_name = "FILE.png")]
         plot: Option<PathBuf>,
         /// Print JSON instead of a table.
@@ -181,6 +197,7 @@ fn run_logs(runs: &[PathBuf], plot: Option<&Path>, json: bool) -> anyhow::Result
 pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
     match args.what {
         What::Log { runs, plot, json } => run_logs(&runs, plot.as_deref(), json),
+        What::Slabs { run, plot, json } => super::slabs::run(&run, plot.as_deref(), json),
         What::Bound { common } => {
             let snap = read_snapshot(&common.snapshot)?;
             let b = bound::analyse(&snap.particles, &common.options()?);

@@ -11,6 +11,7 @@ mod phase_plot;
 mod planet;
 mod render;
 mod sim;
+mod slabs;
 mod view;
 
 use clap::{Parser, Subcommand};

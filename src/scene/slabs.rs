@@ -19,6 +19,10 @@ const WALL_HEATING_SPACINGS: f64 = 2.5;
 /// the first few spacings.
 const FORMED_SPACINGS: f64 = 3.0;
 
+/// Fronts closer than this many spacings to their slab's back surface are left out: the
+/// shock is about to break out there, and the release from the free surface runs back.
+const BACK_SURFACE_SPACINGS: f64 = 3.0;
+
 /// A slab collision read from a scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SlabCollision {
@@ -32,6 +36,8 @@ pub struct SlabCollision {
     pub spacing_m: f64,
     /// The slabs' smaller extent across the collision (m).
     pub width_m: f64,
+    /// Each slab's extent along the collision (m).
+    pub thickness_m: f64,
 }
 
 /// Relative errors of a slab state against the Rankine–Hugoniot jump.
@@ -43,6 +49,10 @@ pub struct JumpErrors {
     /// Of the fronts' speed in the lab frame against U_s − u_p (a least-squares line through
     /// the fronts' positions); `None` from fewer than two states with a front.
     pub front_speed: Option<f64>,
+    /// Simulated time (s) of the state whose shocked band was measured.
+    pub measured_time_s: f64,
+    /// The band measured: from the wall-heated contact to the front (|x|, m).
+    pub band_m: (f64, f64),
 }
 
 impl JumpErrors {
@@ -97,6 +107,7 @@ impl SlabCollision {
             particle_speed_m_s: u_p,
             spacing_m: la.spacing_m,
             width_m: size[1].min(size[2]),
+            thickness_m: size[0],
         })
     }
 
@@ -128,18 +139,26 @@ impl SlabCollision {
 
     /// Errors against the jump of `states` (simulated time in s, particles), in time order:
     /// the mean state of the last between the wall-heated contact and the front, and the
-    /// fronts' speed through all whose front has formed (3 spacings out). `None` before the fronts have left room
-    /// for a shocked band.
+    /// fronts' speed through all whose front has formed (3 spacings out). States whose front
+    /// has come within 3 spacings of the slab's back surface (which moves in at u_p) are left
+    /// out. `None` before the fronts have left room for a shocked band.
     pub fn compare(&self, jump: &ShockedState, states: &[(f64, &Particles)]) -> Option<JumpErrors> {
         let probe = self.probe();
         let rho_mid = self.front_density(jump);
-        let fronts: Vec<(f64, f64)> = states
+        let back_m = |t: f64| {
+            self.thickness_m - self.particle_speed_m_s * t - BACK_SURFACE_SPACINGS * self.spacing_m
+        };
+        let measured: Vec<(f64, &Particles, f64)> = states
             .iter()
-            .filter_map(|&(t, p)| probe.front_m(p, rho_mid).map(|x| (t, x)))
-            .filter(|&(_, x)| x >= FORMED_SPACINGS * self.spacing_m)
+            .filter_map(|&(t, p)| probe.front_m(p, rho_mid).map(|x| (t, p, x)))
+            .filter(|&(t, _, x)| x <= back_m(t))
             .collect();
-        let &(_, p_last) = states.last()?;
-        let front = probe.front_m(p_last, rho_mid)?;
+        let fronts: Vec<(f64, f64)> = measured
+            .iter()
+            .filter(|&&(_, _, x)| x >= FORMED_SPACINGS * self.spacing_m)
+            .map(|&(t, _, x)| (t, x))
+            .collect();
+        let &(t_last, p_last, front) = measured.last()?;
         let margin = WALL_HEATING_SPACINGS * self.spacing_m;
         if front - margin < margin + self.spacing_m {
             return None;
@@ -153,6 +172,8 @@ impl SlabCollision {
             pressure: rel(state.pressure_pa, jump.pressure_pa),
             energy: rel(state.energy_j_kg, jump.energy_j_kg),
             front_speed: least_squares_slope(&fronts).map(|v| rel(v, v_front)),
+            measured_time_s: t_last,
+            band_m: (margin, front - margin),
         })
     }
 }

@@ -67,14 +67,7 @@ pub fn draw_disc(path: &Path, d: &DiscReport, title: &str) -> Result<(), PlotErr
         .map_err(|e| err(e.to_string()))?
         .label("planet radius")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 15))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
+    super::draw_legend(&mut chart, SeriesLabelPosition::LowerRight).map_err(&err)?;
     let h_hi = hs.iter().copied().fold(0.0, f64::max).max(1e-3) * 1.1;
     let mut chart = ChartBuilder::on(&panels[1])
         .margin(15)

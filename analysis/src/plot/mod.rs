@@ -6,6 +6,7 @@ pub mod image;
 pub mod phase;
 pub mod profile;
 pub mod series;
+pub mod shock;
 
 use std::sync::Once;
 
@@ -23,6 +24,27 @@ pub fn register_fonts() {
         plotters::style::register_font(FONT, FontStyle::Bold, dejavu::sans::bold())
             .unwrap_or_else(|_| panic!("embedded DejaVu Sans Bold is not a valid font"));
     });
+}
+
+/// Draws a chart's legend in the figures' common style (white box, black border) at
+/// `position`.
+pub(crate) fn draw_legend<'a, DB, CT>(
+    chart: &mut plotters::chart::ChartContext<'a, DB, CT>,
+    position: plotters::chart::SeriesLabelPosition,
+) -> Result<(), String>
+where
+    DB: plotters::prelude::DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate,
+{
+    use plotters::style::{Color, BLACK, WHITE};
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font((FONT, 15))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())
 }
 
 /// Errors drawing a figure; they name the output file.

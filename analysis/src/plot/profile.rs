@@ -131,13 +131,6 @@ pub fn draw_density_check(
         .map_err(|e| err(e.to_string()))?
         .label("model ρ(r)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .label_font((FONT, 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
+    super::draw_legend(&mut chart, SeriesLabelPosition::LowerLeft).map_err(&err)?;
     root.present().map_err(|e| err(e.to_string()))
 }
