@@ -361,6 +361,9 @@ impl Simulation {
     ) -> Result<(), RunError> {
         let n = self.particles.len();
         let ph = self.physics;
+        // Every evaluation follows a drift, so the tree is rebuilt rather than refitted: the
+        // build (a parallel Morton sort) costs 0.5 % of a step at 1e5 particles (2 ms of
+        // 431 ms, `cargo bench --bench engine`), and it keeps the particles in curve order.
         let mut tree = Tree::build(&self.particles.positions_m);
         if !tree.is_identity_order() {
             self.reorder(&tree.order);
