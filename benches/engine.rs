@@ -1,7 +1,8 @@
 //! `cargo bench --bench engine`: the engine's phases for a 0.997 M⊕ granite BALLIC planet at
 //! N = 1e4, 1e5 and 1e6 on 1 and 2 threads. Throughput is particles per second, so the time
 //! per particle is its inverse; parallel efficiency is t(1 thread) / (2 t(2 threads)).
-//! Phases: tree build, smoothing lengths + density (with the surface correction), hydro
+//! Phases: tree build, smoothing lengths + density (with the paper's surface correction, and
+//! with the linear surface estimator as `..._linear_surface`), hydro
 //! forces (viscosity on), gravity (moments + walk at the default θ), one whole KDK step.
 //! Set GI_BENCH_MAX_N to skip the larger planets (e.g. GI_BENCH_MAX_N=100000).
 
@@ -10,10 +11,11 @@ use gi::eos::MaterialTable;
 use gi::gravity::{GravityTree, DEFAULT_OPENING_ANGLE};
 use gi::ic::{generate, IcOptions, Method};
 use gi::integrate::{Physics, Simulation};
-use gi::kernel::{Kernel, SurfaceFit};
+use gi::kernel::Kernel;
 use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use gi::sph::forces::{hydro_forces, HydroInput, Viscosity};
 use gi::sph::smoothing_lengths_and_densities;
+use gi::sph::surface::{SurfaceCorrection, SurfaceEstimator};
 use gi::tree::Tree;
 use std::hint::black_box;
 
@@ -37,7 +39,6 @@ fn bench_engine(c: &mut Criterion) {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(1_000_000);
-    let fit = SurfaceFit::derive(Kernel::WendlandC2);
     for n in [10_000usize, 100_000, 1_000_000]
         .into_iter()
         .filter(|&n| n <= max_n)
@@ -59,9 +60,15 @@ fn bench_engine(c: &mut Criterion) {
             g.bench_function(BenchmarkId::new("tree_build", threads), |b| {
                 b.iter(|| pool.install(|| Tree::build(black_box(&p.positions_m))))
             });
-            g.bench_function(
-                BenchmarkId::new("smoothing_length_and_density", threads),
-                |b| {
+            for (name, estimator) in [
+                ("smoothing_length_and_density", SurfaceEstimator::Paper),
+                (
+                    "smoothing_length_and_density_linear_surface",
+                    SurfaceEstimator::Linear,
+                ),
+            ] {
+                let surface = SurfaceCorrection::new(Kernel::WendlandC2, estimator);
+                g.bench_function(BenchmarkId::new(name, threads), |b| {
                     b.iter(|| {
                         pool.install(|| {
                             smoothing_lengths_and_densities(
@@ -70,13 +77,13 @@ fn bench_engine(c: &mut Criterion) {
                                 80,
                                 &p.masses_kg,
                                 Kernel::WendlandC2,
-                                &fit,
+                                &surface,
                                 None,
                             )
                         })
                     })
-                },
-            );
+                });
+            }
             g.bench_function(BenchmarkId::new("hydro_forces", threads), |b| {
                 b.iter(|| {
                     pool.install(|| {

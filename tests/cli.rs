@@ -364,33 +364,73 @@ fn planet_writes_ics_profile_and_swift_layout() {
     );
 }
 
+/// `gi ic-quality --json` of a 0.997 M⊕ granite planet made by `gi planet --method method`.
+fn granite_planet_quality(dir: &Path, method: &str, particles: usize) -> serde_json::Value {
+    let out = dir.join(format!("{method}.h5"));
+    let o = gi(&[
+        "planet",
+        "--layer",
+        "granite:1.0",
+        "--mass",
+        "0.997",
+        "--particles",
+        &particles.to_string(),
+        "--method",
+        method,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    gi_json(&["ic-quality", out.to_str().unwrap(), "--json"])
+}
+
 #[test]
 fn ballic_is_quieter_than_lattice_and_random_shells() {
     let dir = tempfile::tempdir().unwrap();
     let mut std_of = std::collections::BTreeMap::new();
     for method in ["ballic", "lattice", "random"] {
-        let out = dir.path().join(format!("{method}.h5"));
-        let o = gi(&[
-            "planet",
-            "--layer",
-            "granite:1.0",
-            "--mass",
-            "0.997",
-            "--particles",
-            "20000",
-            "--method",
-            method,
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let v = gi_json(&["ic-quality", out.to_str().unwrap(), "--json"]);
+        let v = granite_planet_quality(dir.path(), method, 20_000);
         let s = v["plain"]["interior"]["std"].as_f64().unwrap();
         println!("{method}: interior std {:.3} %", 100.0 * s);
         std_of.insert(method, s);
     }
     assert!(std_of["ballic"] < 0.5 * std_of["lattice"], "{std_of:?}");
     assert!(std_of["ballic"] < 0.2 * std_of["random"], "{std_of:?}");
+}
+
+#[test]
+fn linear_surface_estimator_puts_the_outermost_shell_at_the_model_density() {
+    // The paper's correction reads the planet's density gradient as missing volume and
+    // overshoots in the outermost shell (its §3, under Fig. 4); the linear estimator places
+    // the surface geometrically and fits the gradient, and leaves the interior alone.
+    let dir = tempfile::tempdir().unwrap();
+    let v = granite_planet_quality(dir.path(), "ballic", 20_000);
+    let get = |estimator: &str, set: &str, stat: &str| v[estimator][set][stat].as_f64().unwrap();
+    let (plain, paper, linear) = (
+        get("plain", "outer_shell", "mean"),
+        get("paper_corrected", "outer_shell", "mean"),
+        get("linear_corrected", "outer_shell", "mean"),
+    );
+    println!(
+        "outermost shell: plain {:+.2} %, paper {:+.2} %, linear {:+.2} %",
+        100.0 * plain,
+        100.0 * paper,
+        100.0 * linear
+    );
+    assert!(plain < -0.15, "plain {plain}");
+    assert!(paper > 0.1, "paper {paper}");
+    assert!(linear.abs() < 0.03, "linear {linear}");
+    for stat in ["mean", "std"] {
+        let (a, b) = (
+            get("plain", "interior", stat),
+            get("linear_corrected", "interior", stat),
+        );
+        assert!(
+            (a - b).abs() < 1e-5,
+            "interior {stat}: plain {a}, linear {b}"
+        );
+    }
+    assert_eq!(v["linear_fallbacks"].as_u64(), Some(0));
 }
 
 #[test]

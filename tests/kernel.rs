@@ -1,7 +1,7 @@
 //! Kernels: normalisation, gradients, compact support; the free-surface law of Fig. 3
 //! derived from a plane-cut kernel against the paper's coefficients.
 
-use gi::kernel::{cut_kernel, Kernel, SurfaceFit};
+use gi::kernel::{cut_kernel, CutMoments, Kernel, SurfaceFit};
 
 #[test]
 fn kernels_are_normalised_with_compact_support() {
@@ -77,5 +77,36 @@ fn derived_surface_fit_reproduces_the_papers_coefficients() {
                 fit.b
             );
         }
+    }
+}
+
+#[test]
+fn cut_moments_agree_with_the_cut_kernel_and_the_whole_one() {
+    for k in Kernel::ALL {
+        let m = CutMoments::derive(k);
+        for d in [0.0, 0.13, 0.5, 0.77] {
+            let [i0, i1, _] = m.at(d);
+            let (v, f) = cut_kernel(k, d);
+            assert!((i0 - v).abs() < 1e-3, "{k:?} d = {d}: I0 {i0} vs v {v}");
+            assert!((i1.abs() / i0 - f).abs() < 1e-3, "{k:?} d = {d}: f_imb");
+        }
+        // Whole kernel: normalised, centred, and I2 = <z²> = ∫ r² W dV / 3 by quadrature.
+        let [i0, i1, i2] = m.at(1.0);
+        let n = 20_000;
+        let r2: f64 = (0..n)
+            .map(|i| {
+                let r = (i as f64 + 0.5) / n as f64;
+                4.0 * std::f64::consts::PI * r.powi(4) * k.w(r, 1.0) / n as f64
+            })
+            .sum();
+        assert!(
+            (i0 - 1.0).abs() < 1e-4 && i1.abs() < 1e-6,
+            "{k:?}: {i0} {i1}"
+        );
+        assert!(
+            (i2 / (r2 / 3.0) - 1.0).abs() < 1e-3,
+            "{k:?}: I2 {i2} vs {}",
+            r2 / 3.0
+        );
     }
 }

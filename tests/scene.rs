@@ -3,6 +3,7 @@
 
 use gi::integrate::{EnergyScheme, Gravity};
 use gi::scene::{LoadedScene, SceneError, BUILTIN_SCENE};
+use gi::sph::surface::SurfaceEstimator;
 
 const SMALL: &str = r#"
 name = "t"
@@ -42,6 +43,7 @@ fn resolved_scene_fills_defaults_and_reads_back_the_same() {
         "neighbours",
         "courant",
         "surface_pressure_pa",
+        "surface_estimator",
     ] {
         assert!(
             resolved.contains(key),
@@ -53,6 +55,24 @@ fn resolved_scene_fills_defaults_and_reads_back_the_same() {
     let ph = s.scene.physics();
     assert_eq!(ph.gravity, Some(Gravity::Direct));
     assert_eq!(ph.energy, EnergyScheme::Isph);
+    assert_eq!(ph.surface_estimator, SurfaceEstimator::Paper);
+}
+
+#[test]
+fn surface_estimator_is_chosen_by_the_scene() {
+    let text = SMALL.replace(
+        "energy = \"isph\"",
+        "energy = \"isph\"\nsurface_estimator = \"linear\"",
+    );
+    assert_eq!(
+        load(&text).unwrap().scene.physics().surface_estimator,
+        SurfaceEstimator::Linear
+    );
+    let e = err(&SMALL.replace(
+        "energy = \"isph\"",
+        "energy = \"isph\"\nsurface_estimator = \"quadratic\"",
+    ));
+    assert!(e.contains("line 11") && e.contains("quadratic"), "{e}");
 }
 
 #[test]

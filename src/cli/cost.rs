@@ -7,6 +7,7 @@
 use crate::run::{start, RunOptions};
 use crate::scene::slabs::SlabCollision;
 use crate::scene::{EnergyKind, LoadedScene, Scene, TimeSteps};
+use crate::sph::surface::SurfaceEstimator;
 use anyhow::{bail, Context};
 use gi_analysis::bound::{self, BoundOptions};
 use gi_analysis::disc::{self, DiscDefinition};
@@ -21,7 +22,8 @@ use std::time::Instant;
 ///
 /// Knobs (--vary KNOB=V1,V2,...; several --vary give every combination): particles (a
 /// factor on every planet body's particle number), opening_angle, neighbours, kernel,
-/// courant, accel_eta, energy (classic|isph), surface_correction (true|false), time_steps
+/// courant, accel_eta, energy (classic|isph), surface_correction (true|false),
+/// surface_estimator (linear|paper), time_steps
 /// (block|global), threads (of the run's thread pool). Each setting runs to --until (s) in
 /// DIR/<setting>/; measured: wall time (s, split into set-up and steps), CPU time (s), peak
 /// resident memory (MB), steps, wall time per step and per simulated hour; errors: energy
@@ -102,7 +104,7 @@ pub struct Cost {
 /// Most particles whose tree force is compared with direct summation (each costs O(N)).
 const FORCE_ERROR_SAMPLES: usize = 5_000;
 
-const KNOBS: [&str; 10] = [
+const KNOBS: [&str; 11] = [
     "particles",
     "opening_angle",
     "neighbours",
@@ -111,6 +113,7 @@ const KNOBS: [&str; 10] = [
     "accel_eta",
     "energy",
     "surface_correction",
+    "surface_estimator",
     "time_steps",
     "threads",
 ];
@@ -188,6 +191,11 @@ fn apply(scene: &Scene, setting: &Setting) -> anyhow::Result<Scene> {
                 }
             }
             "surface_correction" => ph.surface_correction = v.parse().map_err(|_| bad(k, v))?,
+            "surface_estimator" => {
+                ph.surface_estimator = toml::Value::String(v.clone())
+                    .try_into()
+                    .map_err(|_| bad(k, v))?
+            }
             "time_steps" => {
                 s.run.time_steps = match v.as_str() {
                     "block" => TimeSteps::Block,
@@ -361,7 +369,14 @@ fn measure_run(
         .profile
         .as_ref()
         .and_then(|_| crate::ic::quality::measure(&snap, physics.kernel, physics.neighbours).ok())
-        .map(|q| q.surface_corrected.interior.rms);
+        .map(|q| {
+            let used = match (physics.surface_correction, physics.surface_estimator) {
+                (false, _) => q.plain,
+                (true, SurfaceEstimator::Paper) => q.paper_corrected,
+                (true, SurfaceEstimator::Linear) => q.linear_corrected,
+            };
+            used.interior.rms
+        });
     let cost = Cost {
         setting: name.to_string(),
         particles: snap.particles.len(),

@@ -8,7 +8,8 @@ use std::path::PathBuf;
 /// Compare the SPH density of every particle with the profile the file records.
 ///
 /// Gather density with the given kernel and neighbour number (the particle itself counted),
-/// plain (eq. 7) and with the free-surface correction (eqs. 3–6). δ = ρ_SPH/ρ_model − 1.
+/// plain (eq. 7), with the paper's free-surface correction (eqs. 3–6) and with gi's linear
+/// one (a geometric surface, a density linear across it). δ = ρ_SPH/ρ_model − 1.
 /// Interior: kernel support inside the planet. Outermost shell: particles within half a
 /// spacing of the outermost radius. Radial scatter: standard deviation of the interior shells'
 /// mean δ; angular scatter: mean standard deviation within a shell.
@@ -64,9 +65,8 @@ pub fn run(args: IcQualityArgs) -> anyhow::Result<()> {
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?;
     pb.finish_and_clear();
     if let (Some(path), Some(profile)) = (&args.plot, &snap.profile) {
-        let pts: Vec<[f64; 3]> = report.points.iter().map(|p| [p[0], p[1], p[2]]).collect();
         let title = format!("{}: SPH density against the model", args.file.display());
-        gi_analysis::plot::profile::draw_density_check(path, &pts, profile, &title)?;
+        gi_analysis::plot::profile::draw_density_check(path, &report.points, profile, &title)?;
         eprintln!("wrote {}", path.display());
     }
     if args.json {
@@ -82,8 +82,18 @@ pub fn run(args: IcQualityArgs) -> anyhow::Result<()> {
     );
     print_estimator("plain estimator (eq. 7)", &report.plain);
     print_estimator(
-        "free-surface corrected (eqs. 3-6)",
-        &report.surface_corrected,
+        "free-surface corrected, paper (eqs. 3-6)",
+        &report.paper_corrected,
     );
+    print_estimator(
+        "free-surface corrected, linear (gi)",
+        &report.linear_corrected,
+    );
+    if report.linear_fallbacks > 0 {
+        println!(
+            "  {} particles' linear estimate fell back to the uniform one",
+            report.linear_fallbacks
+        );
+    }
     Ok(())
 }

@@ -13,7 +13,8 @@
 //!   mean of the standard deviation of δ within each interior shell.
 
 use crate::kernel::Kernel;
-use crate::sph::{gather_density, DensityEstimate};
+use crate::sph::gather_density;
+use crate::sph::surface::SurfaceEstimator;
 use gi_analysis::profile::RadialProfile;
 use gi_analysis::snapshot::Snapshot;
 use serde::Serialize;
@@ -51,8 +52,14 @@ pub struct QualityReport {
     pub kernel: Kernel,
     pub neighbours: usize,
     pub plain: EstimatorQuality,
-    pub surface_corrected: EstimatorQuality,
-    /// (r in m, ρ_SPH plain, ρ_SPH corrected, ρ_model) per particle, for the figure.
+    /// With the paper's free-surface correction (eqs. 3–6).
+    pub paper_corrected: EstimatorQuality,
+    /// With gi's linear free-surface estimator (`sph::surface`).
+    pub linear_corrected: EstimatorQuality,
+    /// Particles whose linear estimate fell back to the uniform one.
+    pub linear_fallbacks: usize,
+    /// (r in m, ρ_SPH plain, paper-corrected, linear-corrected; kg/m³) per particle, for
+    /// the figure.
     #[serde(skip)]
     pub points: Vec<[f64; 4]>,
 }
@@ -181,7 +188,11 @@ pub fn measure(
             p.len()
         ));
     }
-    let est: DensityEstimate = gather_density(&p.positions_m, &p.masses_kg, kernel, neighbours);
+    let estimate = |e| gather_density(&p.positions_m, &p.masses_kg, kernel, neighbours, e);
+    let (paper, linear) = (
+        estimate(SurfaceEstimator::Paper),
+        estimate(SurfaceEstimator::Linear),
+    );
     let radius: Vec<f64> = p
         .positions_m
         .iter()
@@ -199,34 +210,29 @@ pub fn measure(
     let i_max = radius.iter().position(|&r| r == r_max).unwrap_or(0);
     let spacing = (p.masses_kg[i_max] / model[i_max]).cbrt();
     let interior: Vec<bool> = (0..p.len())
-        .map(|i| radius[i] + est.h_m[i] < big_r)
+        .map(|i| radius[i] + paper.h_m[i] < big_r)
         .collect();
     let outer: Vec<bool> = radius.iter().map(|&r| r > r_max - 0.5 * spacing).collect();
     let groups = shells(&radius, spacing);
     let delta =
         |rho: &[f64]| -> Vec<f64> { (0..p.len()).map(|i| rho[i] / model[i] - 1.0).collect() };
-    let d_plain = delta(&est.rho_kg_m3);
-    let d_corr = delta(&est.rho_corrected_kg_m3);
+    let quality =
+        |rho: &[f64]| estimator_quality(&delta(rho), rho, snap, &interior, &outer, &groups);
     Ok(QualityReport {
         particles: p.len(),
         kernel,
         neighbours,
-        plain: estimator_quality(&d_plain, &est.rho_kg_m3, snap, &interior, &outer, &groups),
-        surface_corrected: estimator_quality(
-            &d_corr,
-            &est.rho_corrected_kg_m3,
-            snap,
-            &interior,
-            &outer,
-            &groups,
-        ),
+        plain: quality(&paper.rho_kg_m3),
+        paper_corrected: quality(&paper.rho_corrected_kg_m3),
+        linear_corrected: quality(&linear.rho_corrected_kg_m3),
+        linear_fallbacks: linear.surface_fallbacks,
         points: (0..p.len())
             .map(|i| {
                 [
                     radius[i],
-                    est.rho_kg_m3[i],
-                    est.rho_corrected_kg_m3[i],
-                    model[i],
+                    paper.rho_kg_m3[i],
+                    paper.rho_corrected_kg_m3[i],
+                    linear.rho_corrected_kg_m3[i],
                 ]
             })
             .collect(),

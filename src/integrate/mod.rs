@@ -8,9 +8,10 @@
 
 use crate::eos::{Eos, IsentropeTable, TillotsonEos};
 use crate::gravity::{direct, GravityTree, DEFAULT_OPENING_ANGLE};
-use crate::kernel::{Kernel, SurfaceFit};
+use crate::kernel::Kernel;
 use crate::sph::forces::{hydro_forces, HydroInput, Viscosity};
 use crate::sph::smoothing_lengths_and_densities;
+use crate::sph::surface::{SurfaceCorrection, SurfaceEstimator};
 use crate::tree::{permute, Tree};
 use gi_analysis::material::MaterialTable;
 use gi_analysis::snapshot::Particles;
@@ -81,8 +82,10 @@ pub struct Physics {
     pub hydro: bool,
     /// Artificial viscosity, or `None`.
     pub viscosity: Option<Viscosity>,
-    /// Use the free-surface-corrected density (eqs. 3–6) in the EOS.
+    /// Use the free-surface-corrected density in the EOS ...
     pub surface_correction: bool,
+    /// ... estimated this way (the paper's eqs. 3–6 or gi's linear extension).
+    pub surface_estimator: SurfaceEstimator,
     pub kernel: Kernel,
     /// Neighbours inside each support radius, the particle included.
     pub neighbours: usize,
@@ -104,6 +107,7 @@ impl Default for Physics {
             hydro: true,
             viscosity: Some(Viscosity::default()),
             surface_correction: true,
+            surface_estimator: SurfaceEstimator::Paper,
             kernel: Kernel::WendlandC2,
             neighbours: 80,
             courant: 0.3,
@@ -142,6 +146,8 @@ pub enum RunError {
 pub struct FloorCounts {
     pub pressure_floor: u64,
     pub min_sound_speed: u64,
+    /// Density evaluations whose linear surface estimate fell back to the uniform one.
+    pub surface_fallback: u64,
 }
 
 /// A running simulation.
@@ -154,7 +160,7 @@ pub struct Simulation {
     eos_index: Vec<usize>,
     /// Isentrope tables by material (ISPH only; never built otherwise).
     isentropes: Vec<IsentropeTable>,
-    fit: SurfaceFit,
+    surface: SurfaceCorrection,
     pub acc_m_s2: Vec<[f64; 3]>,
     pub du_dt: Vec<f64>,
     pub sound_speed_m_s: Vec<f64>,
@@ -303,7 +309,7 @@ impl Simulation {
             eos,
             eos_index,
             isentropes,
-            fit: SurfaceFit::derive(physics.kernel),
+            surface: SurfaceCorrection::new(physics.kernel, physics.surface_estimator),
             acc_m_s2: state.acc_m_s2,
             du_dt: state.du_dt,
             sound_speed_m_s: state.sound_speed_m_s,
@@ -386,12 +392,15 @@ impl Simulation {
                 ph.neighbours,
                 &self.particles.masses_kg,
                 ph.kernel,
-                &self.fit,
+                &self.surface,
                 mask_opt,
             )
         });
         let mut acc = vec![[0.0; 3]; n];
         if let Some(d) = &d {
+            if ph.hydro && ph.surface_correction {
+                self.floors.surface_fallback += d.surface_fallbacks as u64;
+            }
             let p = &mut self.particles;
             for i in (0..n).filter(|&i| mask[i]) {
                 p.smoothing_lengths_m[i] = d.h_m[i];

@@ -180,6 +180,48 @@ pub fn cut_kernel(kernel: Kernel, d: f64) -> (f64, f64) {
     cut_from_slabs(&slab_weights(kernel), d)
 }
 
+/// Moments of a unit-support kernel cut by a plane at height d above the particle (the
+/// material filling z < d, z along the outward normal): I_k(d) = ∫_{z<d} z^k W dV for
+/// k = 0, 1, 2, tabulated for 0 ≤ d ≤ 1 from the slab weights. They turn the masses and
+/// first moment a particle's kernel holds into a density at the particle that is exact for a
+/// density varying linearly across a plane surface (see `sph::surface`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CutMoments {
+    /// [I0, I1, I2] at d = k / (len − 1).
+    table: Vec<[f64; 3]>,
+}
+
+impl CutMoments {
+    pub fn derive(kernel: Kernel) -> CutMoments {
+        let slabs = slab_weights(kernel);
+        let dz = 2.0 / NZ as f64;
+        let mut sums = [0.0; 3];
+        // Slab k ends at z = −1 + (k + 1) dz; the upper half ends at d = 0, dz, …, 1.
+        let mut table = Vec::with_capacity(NZ / 2 + 1);
+        for (k, a) in slabs.iter().enumerate() {
+            let z = -1.0 + (k as f64 + 0.5) * dz;
+            sums[0] += a * dz;
+            sums[1] += z * a * dz;
+            sums[2] += z * z * a * dz;
+            if k + 1 >= NZ / 2 {
+                table.push(sums);
+            }
+        }
+        CutMoments { table }
+    }
+
+    /// [I0, I1, I2] at height d (units of H), linearly interpolated; d is taken to [0, 1]
+    /// (above 1 the kernel is whole).
+    pub fn at(&self, d: f64) -> [f64; 3] {
+        let last = self.table.len() - 1;
+        let t = d.clamp(0.0, 1.0) * last as f64;
+        let k = (t as usize).min(last - 1);
+        let w = t - k as f64;
+        let (lo, hi) = (self.table[k], self.table[k + 1]);
+        [0, 1, 2].map(|c| lo[c] + w * (hi[c] - lo[c]))
+    }
+}
+
 /// The linear law v_fac = a f_imb + b and the range of f_imb over which it was fitted.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurfaceFit {

@@ -72,6 +72,7 @@ pub fn write(
         scalar("NextSnapshot", progress.next_snapshot as u64)?;
         scalar("PressureFloorEvents", state.floors.pressure_floor)?;
         scalar("MinSoundSpeedEvents", state.floors.min_sound_speed)?;
+        scalar("SurfaceFallbackEvents", state.floors.surface_fallback)?;
         g.new_attr::<f64>()
             .create("Time")?
             .write_scalar(&state.time_s)
@@ -100,6 +101,10 @@ fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> 
             floors: FloorCounts {
                 pressure_floor: scalar("PressureFloorEvents")?,
                 min_sound_speed: scalar("MinSoundSpeedEvents")?,
+                // Checkpoints written before the linear surface estimator have none.
+                surface_fallback: g
+                    .attr("SurfaceFallbackEvents")
+                    .map_or(Ok(0), |a| a.read_scalar::<u64>())?,
             },
         },
         Progress {

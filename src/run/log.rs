@@ -1,6 +1,7 @@
 //! The per-step log of conserved quantities, `log.csv`: energies (kinetic, internal,
 //! potential, total; J), linear (kg m/s) and angular momentum (kg m²/s, about the origin),
-//! cumulative counts of pressure-floor and minimum-sound-speed events, the particles below
+//! cumulative counts of pressure-floor, minimum-sound-speed and surface-estimator fallback
+//! events (`sph::surface`), the particles below
 //! the cold curve (classic SPH can put them there; ISPH cannot), and the particles on
 //! each block rung (rung 0 the longest step).
 
@@ -22,7 +23,7 @@ pub struct Log {
 
 fn header(rungs: u32) -> String {
     let mut h = String::from(
-        "step,time_s,dt_s,e_kin_j,e_int_j,e_pot_j,e_tot_j,p_x_kg_m_s,p_y_kg_m_s,p_z_kg_m_s,l_x_kg_m2_s,l_y_kg_m2_s,l_z_kg_m2_s,pressure_floor_events,min_sound_speed_events,below_cold_curve",
+        "step,time_s,dt_s,e_kin_j,e_int_j,e_pot_j,e_tot_j,p_x_kg_m_s,p_y_kg_m_s,p_z_kg_m_s,l_x_kg_m2_s,l_y_kg_m2_s,l_z_kg_m2_s,pressure_floor_events,min_sound_speed_events,surface_fallback_events,below_cold_curve",
     );
     for k in 0..=rungs {
         h.push_str(&format!(",rung_{k}"));
@@ -94,8 +95,8 @@ impl Log {
         self.last_total_j = total;
         let (p, l) = sim.momenta();
         let mut row = format!(
-            "{step},{:.12e},{dt_s:.6e},{kin:.12e},{int:.12e},{pot:.12e},{total:.12e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{},{}",
-            sim.time_s, p[0], p[1], p[2], l[0], l[1], l[2], sim.floors.pressure_floor, sim.floors.min_sound_speed, sim.below_cold_curve()
+            "{step},{:.12e},{dt_s:.6e},{kin:.12e},{int:.12e},{pot:.12e},{total:.12e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{},{},{}",
+            sim.time_s, p[0], p[1], p[2], l[0], l[1], l[2], sim.floors.pressure_floor, sim.floors.min_sound_speed, sim.floors.surface_fallback, sim.below_cold_curve()
         );
         for k in 0..=self.rungs as usize {
             row.push_str(&format!(

@@ -18,6 +18,7 @@ use crate::integrate::{EnergyScheme, Gravity, Physics, Softening};
 use crate::kernel::Kernel;
 use crate::planet::Thermal;
 use crate::sph::forces::Viscosity;
+use crate::sph::surface::SurfaceEstimator;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -113,8 +114,10 @@ pub struct PhysicsSpec {
     pub viscosity_beta: f64,
     /// The Balsara switch on the viscosity.
     pub balsara: bool,
-    /// The free-surface density correction (eqs. 3–6).
+    /// The free-surface density correction ...
     pub surface_correction: bool,
+    /// ... by "linear" (gi's, see `sph::surface`) or "paper" (eqs. 3–6).
+    pub surface_estimator: SurfaceEstimator,
     /// "classic" (du/dt) or "isph" (u along isentropes, §4).
     pub energy: EnergyKind,
     /// "wendland_c2", "wendland_c4", "wendland_c6" or "cubic_spline".
@@ -145,6 +148,7 @@ impl Default for PhysicsSpec {
             viscosity_beta: v.beta,
             balsara: v.balsara,
             surface_correction: p.surface_correction,
+            surface_estimator: p.surface_estimator,
             energy: EnergyKind::Classic,
             kernel: p.kernel,
             neighbours: p.neighbours,
@@ -684,6 +688,7 @@ impl Scene {
                 balsara: ph.balsara,
             }),
             surface_correction: ph.surface_correction,
+            surface_estimator: ph.surface_estimator,
             kernel: ph.kernel,
             neighbours: ph.neighbours,
             courant: ph.courant,

@@ -3,22 +3,26 @@
 //! symmetric momentum and energy equations.
 
 pub mod forces;
+pub mod surface;
 
-use crate::kernel::{Kernel, SurfaceFit};
+use crate::kernel::Kernel;
 use crate::tree::{permute, Tree};
 use rayon::prelude::*;
+use surface::{SurfaceCorrection, SurfaceEstimator};
 
 /// Per-particle density estimates (original particle order).
 #[derive(Debug, Clone)]
 pub struct DensityEstimate {
     /// ρ_i = Σ_j m_j W(r_ij, H_i), self term included (kg/m³).
     pub rho_kg_m3: Vec<f64>,
-    /// ρ_i / v_fac(f_imb) (kg/m³), the free-surface-corrected density.
+    /// The free-surface-corrected density (kg/m³), by the estimator asked for.
     pub rho_corrected_kg_m3: Vec<f64>,
     /// Kernel support radius H_i enclosing exactly the neighbour number (m).
     pub h_m: Vec<f64>,
     /// The kernel imbalance f_imb of eq. 4.
     pub f_imb: Vec<f64>,
+    /// Particles whose linear surface estimate fell back to the uniform one.
+    pub surface_fallbacks: usize,
 }
 
 /// Runs `per_particle(i, candidates)` for every particle i in tree order, walking the tree
@@ -246,10 +250,13 @@ pub struct Densities {
     pub h_m: Vec<f64>,
     /// ρ_i = Σ_j m_j W(r_ij, H_i), self term included (kg/m³), eq. 7.
     pub rho_kg_m3: Vec<f64>,
-    /// ρ_i / v_fac(f_imb) (kg/m³), eqs. 3–6.
+    /// The free-surface-corrected density (kg/m³), by `surface`'s estimator.
     pub rho_corrected_kg_m3: Vec<f64>,
     /// The kernel imbalance f_imb of eq. 4.
     pub f_imb: Vec<f64>,
+    /// Particles whose linear surface estimate fell back to the uniform one
+    /// ([`surface::LinearSurface::fell_back`]).
+    pub surface_fallbacks: usize,
 }
 
 /// Solves each particle's support radius H_i (exactly `neighbours` particles inside, the
@@ -261,7 +268,7 @@ pub fn smoothing_lengths_and_densities(
     neighbours: usize,
     masses_kg: &[f64],
     kernel: Kernel,
-    fit: &SurfaceFit,
+    surface: &SurfaceCorrection,
     active: Option<&[bool]>,
 ) -> Densities {
     let x = &tree.positions;
@@ -269,7 +276,7 @@ pub fn smoothing_lengths_and_densities(
         x.len() > neighbours,
         "more particles than neighbours are needed"
     );
-    let rows: Vec<[f64; 4]> = per_group(
+    let rows: Vec<[f64; 5]> = per_group(
         tree,
         |range| 1.1 * guess_m[range].iter().copied().fold(0.0, f64::max),
         None,
@@ -311,8 +318,26 @@ pub fn smoothing_lengths_and_densities(
                     }
                 }
             }
-            let f_imb = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt() / (h * rho);
-            [h, rho, rho / fit.v_fac(f_imb), f_imb]
+            let f_len = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+            let f_imb = f_len / (h * rho);
+            let (corrected, fell_back) = if !surface.applies(f_imb) {
+                (rho, false)
+            } else if surface.estimator == SurfaceEstimator::Paper {
+                (surface.paper(rho, f_imb), false)
+            } else {
+                // f points from the kernel's centre of mass towards the vacuum.
+                let n = f.map(|c| c / f_len);
+                let top = near
+                    .iter()
+                    .zip(d2.iter())
+                    .filter(|&(_, &q2)| q2 < h * h)
+                    .map(|(&j, _)| (0..3).map(|c| n[c] * (x[j][c] - x[i][c])).sum::<f64>())
+                    .fold(0.0, f64::max)
+                    / h;
+                let s = surface.linear(rho, f_imb, top, masses_kg[i], h);
+                (s.rho_kg_m3, s.fell_back)
+            };
+            [h, rho, corrected, f_imb, f64::from(u8::from(fell_back))]
         },
     );
     Densities {
@@ -320,16 +345,19 @@ pub fn smoothing_lengths_and_densities(
         rho_kg_m3: rows.iter().map(|r| r[1]).collect(),
         rho_corrected_kg_m3: rows.iter().map(|r| r[2]).collect(),
         f_imb: rows.iter().map(|r| r[3]).collect(),
+        surface_fallbacks: rows.iter().filter(|r| r[4] > 0.0).count(),
     }
 }
 
 /// Gather densities with `neighbours` particles (the particle itself included) inside each
-/// support radius: the estimator `gi ic-quality` uses.
+/// support radius, corrected at free surfaces by `estimator`: the estimator `gi ic-quality`
+/// uses.
 pub fn gather_density(
     positions_m: &[[f64; 3]],
     masses_kg: &[f64],
     kernel: Kernel,
     neighbours: usize,
+    estimator: SurfaceEstimator,
 ) -> DensityEstimate {
     let mut tree = Tree::build(positions_m);
     let masses = permute(masses_kg, &tree.order);
@@ -348,14 +376,13 @@ pub fn gather_density(
         let volume: f64 = (0..3).map(|k| (hi[k] - lo[k]).max(1e-30)).product();
         (volume * neighbours as f64 / positions_m.len() as f64).cbrt() * 0.5
     };
-    let fit = SurfaceFit::derive(kernel);
     let d = smoothing_lengths_and_densities(
         &tree,
         &vec![guess; positions_m.len()],
         neighbours,
         &masses,
         kernel,
-        &fit,
+        &SurfaceCorrection::new(kernel, estimator),
         None,
     );
     // Back to the caller's order.
@@ -371,5 +398,6 @@ pub fn gather_density(
         rho_corrected_kg_m3: back(d.rho_corrected_kg_m3),
         h_m: back(d.h_m),
         f_imb: back(d.f_imb),
+        surface_fallbacks: d.surface_fallbacks,
     }
 }

@@ -68,10 +68,11 @@ pub fn draw_profile(path: &Path, p: &RadialProfile, title: &str) -> Result<(), P
     root.present().map_err(|e| err(e.to_string()))
 }
 
-/// SPH densities of particles, (r in m, ρ_plain, ρ_corrected), against the model ρ(r).
+/// SPH densities of particles, (r in m, then densities in kg/m³: plain, paper-corrected,
+/// linear-corrected), against the model ρ(r).
 pub fn draw_density_check(
     path: &Path,
-    points: &[[f64; 3]],
+    points: &[[f64; 4]],
     p: &RadialProfile,
     title: &str,
 ) -> Result<(), PlotError> {
@@ -82,7 +83,7 @@ pub fn draw_density_check(
     let r_max = p.radius_m() / 1e3 * 1.02;
     let hi = points
         .iter()
-        .map(|q| q[1].max(q[2]))
+        .flat_map(|q| q[1..].iter().copied())
         .chain(p.rho_kg_m3.iter().copied())
         .fold(0.0, f64::max)
         * 1.05;
@@ -101,25 +102,25 @@ pub fn draw_density_check(
         .axis_desc_style((FONT, 18))
         .draw()
         .map_err(|e| err(e.to_string()))?;
-    let grey = RGBColor(150, 150, 150);
-    chart
-        .draw_series(
-            points
-                .iter()
-                .map(|q| Circle::new((q[0] / 1e3, q[1]), 1, grey.filled())),
-        )
-        .map_err(|e| err(e.to_string()))?
-        .label("SPH, plain estimator")
-        .legend(move |(x, y)| Circle::new((x + 10, y), 4, grey.filled()));
-    chart
-        .draw_series(
-            points
-                .iter()
-                .map(|q| Circle::new((q[0] / 1e3, q[2]), 1, RED.filled())),
-        )
-        .map_err(|e| err(e.to_string()))?
-        .label("SPH, free-surface corrected")
-        .legend(|(x, y)| Circle::new((x + 10, y), 4, RED.filled()));
+    for (column, colour, label) in [
+        (1, RGBColor(150, 150, 150), "SPH, plain estimator (eq. 7)"),
+        (
+            2,
+            RGBColor(230, 140, 0),
+            "SPH, paper's surface correction (eqs. 3-6)",
+        ),
+        (3, RED, "SPH, linear surface estimator"),
+    ] {
+        chart
+            .draw_series(
+                points
+                    .iter()
+                    .map(|q| Circle::new((q[0] / 1e3, q[column]), 1, colour.filled())),
+            )
+            .map_err(|e| err(e.to_string()))?
+            .label(label)
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
+    }
     chart
         .draw_series(LineSeries::new(
             p.r_m
