@@ -108,6 +108,43 @@ pub fn balsara_factors(inp: &HydroInput) -> Vec<f64> {
     )
 }
 
+/// What a pair needs of each particle, side by side: one neighbour is then two cache lines
+/// instead of eight arrays (the pair loop is bound by these loads). P/ρ² and the kernel's
+/// factors at the particle's support radius are computed once, not once per pair.
+struct Partner {
+    kernel: ScaledKernel,
+    /// Velocity (m/s).
+    v: [f64; 3],
+    /// Mass (kg).
+    m: f64,
+    /// P/ρ² (m⁵ kg⁻¹ s⁻²).
+    p_rho2: f64,
+    /// Sound speed (m/s).
+    c: f64,
+    /// Density (kg/m³).
+    rho: f64,
+    /// Support radius H (m).
+    h: f64,
+}
+
+fn partners(inp: &HydroInput) -> Vec<Partner> {
+    (0..inp.h_m.len())
+        .into_par_iter()
+        .map(|i| {
+            let rho = inp.rho_kg_m3[i];
+            Partner {
+                kernel: inp.kernel.at_support(inp.h_m[i]),
+                v: inp.velocities_m_s[i],
+                m: inp.masses_kg[i],
+                p_rho2: inp.p_pa[i] / (rho * rho),
+                c: inp.c_m_s[i],
+                rho,
+                h: inp.h_m[i],
+            }
+        })
+        .collect()
+}
+
 /// Evaluates the hydrodynamic accelerations and heating rates.
 pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
     let node_h = inp.tree.node_max(inp.h_m);
@@ -116,27 +153,15 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
         _ => None,
     };
     let x = &inp.tree.positions;
-    // Per-particle factors, computed once instead of once per pair: P/ρ² and the kernel at
-    // each support radius.
-    let p_rho2: Vec<f64> = inp
-        .p_pa
-        .par_iter()
-        .zip(inp.rho_kg_m3)
-        .map(|(&p, &rho)| p / (rho * rho))
-        .collect();
-    let kernels: Vec<ScaledKernel> = inp
-        .h_m
-        .par_iter()
-        .map(|&h| inp.kernel.at_support(h))
-        .collect();
+    let partners = partners(inp);
     let rows: Vec<([f64; 3], f64, f64, f64)> = per_group(
         inp.tree,
         |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
         Some((&node_h, inp.h_m)),
         inp.active,
         |i, cands, scratch| {
-            let hi = inp.h_m[i];
-            let pi_rho2 = p_rho2[i];
+            let me = &partners[i];
+            let (hi, pi_rho2) = (me.h, me.p_rho2);
             let (mut a, mut du_p, mut du_v, mut max_mu) = ([0.0; 3], 0.0, 0.0, 0.0f64);
             // The pairs within the larger support radius of the two.
             let Scratch { a: d2, near, .. } = scratch;
@@ -145,16 +170,17 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
                 if q2 == 0.0 {
                     continue;
                 }
+                let other = &partners[j];
                 let rij = sub(x[i], x[j]);
-                let hj = inp.h_m[j];
+                let hj = other.h;
                 let r = q2.sqrt();
                 // ∇_i W̄_ij = ½ [W'(r, H_i) + W'(r, H_j)] r̂_ij.
-                let dw = 0.5 * (kernels[i].dw_dr(r) + kernels[j].dw_dr(r));
-                let vij = sub(inp.velocities_m_s[i], inp.velocities_m_s[j]);
+                let dw = 0.5 * (me.kernel.dw_dr(r) + other.kernel.dw_dr(r));
+                let vij = sub(me.v, other.v);
                 let g = dw / r;
                 let grad = [g * rij[0], g * rij[1], g * rij[2]];
-                let mj = inp.masses_kg[j];
-                let pj_rho2 = p_rho2[j];
+                let mj = other.m;
+                let pj_rho2 = other.p_rho2;
                 let vr = dot(vij, rij);
                 let mut pi_ij = 0.0;
                 if let Some(v) = inp.viscosity {
@@ -162,8 +188,8 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
                         // Monaghan (1992); h̄ is the mean of h = H/2.
                         let h_bar = 0.25 * (hi + hj);
                         let mu = h_bar * vr / (q2 + 0.01 * h_bar * h_bar);
-                        let c_bar = 0.5 * (inp.c_m_s[i] + inp.c_m_s[j]);
-                        let rho_bar = 0.5 * (inp.rho_kg_m3[i] + inp.rho_kg_m3[j]);
+                        let c_bar = 0.5 * (me.c + other.c);
+                        let rho_bar = 0.5 * (me.rho + other.rho);
                         pi_ij = (-v.alpha * c_bar * mu + v.beta * mu * mu) / rho_bar;
                         if let Some(f) = &balsara {
                             pi_ij *= 0.5 * (f[i] + f[j]);
