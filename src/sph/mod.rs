@@ -42,35 +42,47 @@ pub(crate) fn per_group<T: Send + Default>(
     let groups = tree.groups();
     let x = &tree.positions;
     let is_active = |i: usize| active.is_none_or(|a| a[i]);
-    let chunks: Vec<Vec<T>> = groups
-        .par_iter()
-        .map_init(
-            || (Vec::new(), Candidates::default(), Scratch::default()),
-            |(cands, near, scratch), &group| {
-                let node = &tree.nodes[group];
-                let range = node.start..node.end;
-                if !range.clone().any(is_active) {
-                    return range.map(|_| T::default()).collect();
+    // Each group writes its particles' results straight into its own slice of the output
+    // (the groups partition the tree order in sequence): no per-group vectors to gather
+    // and copy, which at 6.4e6 particles would hold the results twice.
+    let mut out: Vec<T> = std::iter::repeat_with(T::default).take(x.len()).collect();
+    let mut slots = Vec::with_capacity(groups.len());
+    let mut rest = &mut out[..];
+    let mut at = 0;
+    for &group in groups {
+        let node = &tree.nodes[group];
+        assert_eq!(
+            node.start, at,
+            "groups must cover the tree order in sequence"
+        );
+        let (slot, tail) = std::mem::take(&mut rest).split_at_mut(node.end - node.start);
+        slots.push(slot);
+        rest = tail;
+        at = node.end;
+    }
+    assert!(rest.is_empty(), "groups must cover every particle");
+    groups.par_iter().zip(slots).for_each_init(
+        || (Vec::new(), Candidates::default(), Scratch::default()),
+        |(cands, near, scratch), (&group, slot)| {
+            let node = &tree.nodes[group];
+            let range = node.start..node.end;
+            if !range.clone().any(is_active) {
+                return;
+            }
+            let reach = group_reach(range.clone());
+            tree.near_node(group, reach, neighbour_reach.map(|r| r.0), cands);
+            // The walk takes whole leaves, many of whose particles are out of reach: one
+            // test per candidate here saves one per candidate and particle in the sums.
+            let (lo, hi) = bounding_box(&x[range.clone()]);
+            near.fill_near_box(cands, x, neighbour_reach.map(|r| r.1), &lo, &hi, reach);
+            for (value, i) in slot.iter_mut().zip(range) {
+                if is_active(i) {
+                    *value = per_particle(i, near, scratch);
                 }
-                let reach = group_reach(range.clone());
-                tree.near_node(group, reach, neighbour_reach.map(|r| r.0), cands);
-                // The walk takes whole leaves, many of whose particles are out of reach: one
-                // test per candidate here saves one per candidate and particle in the sums.
-                let (lo, hi) = bounding_box(&x[range.clone()]);
-                near.fill_near_box(cands, x, neighbour_reach.map(|r| r.1), &lo, &hi, reach);
-                range
-                    .map(|i| {
-                        if is_active(i) {
-                            per_particle(i, near, scratch)
-                        } else {
-                            T::default()
-                        }
-                    })
-                    .collect()
-            },
-        )
-        .collect();
-    chunks.into_iter().flatten().collect()
+            }
+        },
+    );
+    out
 }
 
 /// A group's neighbour candidates, their positions and own reaches copied side by side, so
