@@ -396,8 +396,9 @@ impl Simulation {
                 mask_opt,
             )
         });
-        let mut acc = vec![[0.0; 3]; n];
-        if let Some(d) = &d {
+        // The estimates are copied into the particles and released here, before the forces
+        // and gravity allocate theirs (at 6.4e6 particles they are 200 MB).
+        if let Some(d) = d {
             if ph.hydro && ph.surface_correction {
                 self.floors.surface_fallback += d.surface_fallbacks as u64;
             }
@@ -413,6 +414,7 @@ impl Simulation {
                 }
             }
         }
+        let mut acc = vec![[0.0; 3]; n];
         if ph.hydro {
             if ph.energy == EnergyScheme::Isph {
                 self.follow_isentropes(&mask)?;

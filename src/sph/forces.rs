@@ -208,6 +208,9 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
             (a, pi_rho2 * du_p, du_v, max_mu)
         },
     );
+    // Released before the rows are split into the output's arrays: the peak is the larger
+    // of the two pairs, not all three.
+    drop(partners);
     HydroOutput {
         acc_m_s2: rows.iter().map(|r| r.0).collect(),
         du_dt_pressure: rows.iter().map(|r| r.1).collect(),
