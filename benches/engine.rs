@@ -77,7 +77,7 @@ fn bench_engine(c: &mut Criterion) {
                                 80,
                                 &p.masses_kg,
                                 Kernel::WendlandC2,
-                                &surface,
+                                Some(&surface),
                                 None,
                             )
                         })

@@ -392,25 +392,21 @@ impl Simulation {
                 ph.neighbours,
                 &self.particles.masses_kg,
                 ph.kernel,
-                &self.surface,
+                // Only hydro reads the corrected density; without it no estimator runs.
+                (ph.hydro && ph.surface_correction).then_some(&self.surface),
                 mask_opt,
             )
         });
         // The estimates are copied into the particles and released here, before the forces
         // and gravity allocate theirs (at 6.4e6 particles they are 200 MB).
         if let Some(d) = d {
-            if ph.hydro && ph.surface_correction {
-                self.floors.surface_fallback += d.surface_fallbacks as u64;
-            }
+            // Without the correction the corrected density is the plain one (and 0 fell back).
+            self.floors.surface_fallback += d.surface_fallbacks as u64;
             let p = &mut self.particles;
             for i in (0..n).filter(|&i| mask[i]) {
                 p.smoothing_lengths_m[i] = d.h_m[i];
                 if ph.hydro {
-                    p.densities_kg_m3[i] = if ph.surface_correction {
-                        d.rho_corrected_kg_m3[i]
-                    } else {
-                        d.rho_kg_m3[i]
-                    };
+                    p.densities_kg_m3[i] = d.rho_corrected_kg_m3[i];
                 }
             }
         }

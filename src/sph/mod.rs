@@ -273,14 +273,15 @@ pub struct Densities {
 
 /// Solves each particle's support radius H_i (exactly `neighbours` particles inside, the
 /// particle counted; searching from `guess_m`) and sums its density and kernel imbalance
-/// over the same candidates, in one walk per leaf (tree order throughout).
+/// over the same candidates, in one walk per leaf (tree order throughout). Without a
+/// `surface` correction the corrected density is the plain one and no estimator runs.
 pub fn smoothing_lengths_and_densities(
     tree: &Tree,
     guess_m: &[f64],
     neighbours: usize,
     masses_kg: &[f64],
     kernel: Kernel,
-    surface: &SurfaceCorrection,
+    surface: Option<&SurfaceCorrection>,
     active: Option<&[bool]>,
 ) -> Densities {
     let x = &tree.positions;
@@ -332,22 +333,24 @@ pub fn smoothing_lengths_and_densities(
             }
             let f_len = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
             let f_imb = f_len / (h * rho);
-            let (corrected, fell_back) = if !surface.applies(f_imb) {
-                (rho, false)
-            } else if surface.estimator == SurfaceEstimator::Paper {
-                (surface.paper(rho, f_imb), false)
-            } else {
-                // f points from the kernel's centre of mass towards the vacuum.
-                let n = f.map(|c| c / f_len);
-                let top = near
-                    .iter()
-                    .zip(d2.iter())
-                    .filter(|&(_, &q2)| q2 < h * h)
-                    .map(|(&j, _)| (0..3).map(|c| n[c] * (x[j][c] - x[i][c])).sum::<f64>())
-                    .fold(0.0, f64::max)
-                    / h;
-                let s = surface.linear(rho, f_imb, top, masses_kg[i], h);
-                (s.rho_kg_m3, s.fell_back)
+            let (corrected, fell_back) = match surface {
+                Some(s) if s.applies(f_imb) && s.estimator == SurfaceEstimator::Paper => {
+                    (s.paper(rho, f_imb), false)
+                }
+                Some(s) if s.applies(f_imb) => {
+                    // f points from the kernel's centre of mass towards the vacuum.
+                    let n = f.map(|c| c / f_len);
+                    let top = near
+                        .iter()
+                        .zip(d2.iter())
+                        .filter(|&(_, &q2)| q2 < h * h)
+                        .map(|(&j, _)| (0..3).map(|c| n[c] * (x[j][c] - x[i][c])).sum::<f64>())
+                        .fold(0.0, f64::max)
+                        / h;
+                    let l = s.linear(rho, f_imb, top, masses_kg[i], h);
+                    (l.rho_kg_m3, l.fell_back)
+                }
+                _ => (rho, false),
             };
             [h, rho, corrected, f_imb, f64::from(u8::from(fell_back))]
         },
@@ -394,7 +397,7 @@ pub fn gather_density(
         neighbours,
         &masses,
         kernel,
-        &SurfaceCorrection::new(kernel, estimator),
+        Some(&SurfaceCorrection::new(kernel, estimator)),
         None,
     );
     // Back to the caller's order.

@@ -50,8 +50,8 @@ pub struct LinearSurface {
     pub fell_back: bool,
 }
 
-/// Fixed-point iterations of the spacing s = (m/ρ)^(1/3) that places the surface; each
-/// changes ρ by a fraction of the last change, and six reach 1e-6 from the first guess.
+/// Most fixed-point iterations of the spacing s = (m/ρ)^(1/3) that places the surface; they
+/// stop earlier once a step moves ρ by less than 1e-9 of itself.
 const SPACING_ITERATIONS: usize = 8;
 
 impl SurfaceCorrection {
