@@ -365,21 +365,29 @@ fn planet_writes_ics_profile_and_swift_layout() {
 }
 
 /// `gi ic-quality --json` of a 0.997 M⊕ granite planet made by `gi planet --method method`.
-fn granite_planet_quality(dir: &Path, method: &str, particles: usize) -> serde_json::Value {
-    let out = dir.join(format!("{method}.h5"));
-    let o = gi(&[
+fn granite_planet_quality(
+    dir: &Path,
+    method: &str,
+    particles: usize,
+    extra: &[&str],
+) -> serde_json::Value {
+    let out = dir.join(format!("{method}{}.h5", extra.concat()));
+    let particles = particles.to_string();
+    let mut args = vec![
         "planet",
         "--layer",
         "granite:1.0",
         "--mass",
         "0.997",
         "--particles",
-        &particles.to_string(),
+        &particles,
         "--method",
         method,
         "--out",
         out.to_str().unwrap(),
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let o = gi(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     gi_json(&["ic-quality", out.to_str().unwrap(), "--json"])
 }
@@ -389,7 +397,7 @@ fn ballic_is_quieter_than_lattice_and_random_shells() {
     let dir = tempfile::tempdir().unwrap();
     let mut std_of = std::collections::BTreeMap::new();
     for method in ["ballic", "lattice", "random"] {
-        let v = granite_planet_quality(dir.path(), method, 20_000);
+        let v = granite_planet_quality(dir.path(), method, 20_000, &[]);
         let s = v["plain"]["interior"]["std"].as_f64().unwrap();
         println!("{method}: interior std {:.3} %", 100.0 * s);
         std_of.insert(method, s);
@@ -398,13 +406,60 @@ fn ballic_is_quieter_than_lattice_and_random_shells() {
     assert!(std_of["ballic"] < 0.2 * std_of["random"], "{std_of:?}");
 }
 
+/// Mean and RMS spread of the interior shells' mean δ (plain estimator) over the shells of more
+/// than 600 particles, and the interior scatter, from `gi ic-quality --json`.
+fn shell_oscillation(v: &serde_json::Value) -> (f64, f64, f64) {
+    let plain = &v["plain"];
+    let means: Vec<f64> = plain["shells"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| {
+            s["interior"].as_bool().unwrap() && s["delta"]["particles"].as_u64().unwrap() > 600
+        })
+        .map(|s| s["delta"]["mean"].as_f64().unwrap())
+        .collect();
+    assert!(means.len() > 5, "{} shells", means.len());
+    let mean = means.iter().sum::<f64>() / means.len() as f64;
+    let spread =
+        (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / means.len() as f64).sqrt();
+    (mean, spread, plain["interior"]["std"].as_f64().unwrap())
+}
+
+#[test]
+fn tuned_radii_remove_the_shell_to_shell_oscillation() {
+    // HEALPix allows 12 n_side² particles a shell, so shells at their mass midpoints have cells
+    // alternately a little flat and a little tall, and their mean SPH density oscillates from
+    // shell to shell. `--tune-radii` moves them until the quality report's estimator, computed
+    // here independently of the sampled one the tuning used, is flat.
+    let dir = tempfile::tempdir().unwrap();
+    let plain = granite_planet_quality(dir.path(), "ballic", 20_000, &[]);
+    let tuned = granite_planet_quality(dir.path(), "ballic", 20_000, &["--tune-radii"]);
+    let (m0, s0, i0) = shell_oscillation(&plain);
+    let (m1, s1, i1) = shell_oscillation(&tuned);
+    println!(
+        "mass midpoints: mean δ {:+.3} %, shell-to-shell {:.3} %, interior {:.3} %; tuned: {:+.3} %, {:.3} %, {:.3} %",
+        100.0 * m0,
+        100.0 * s0,
+        100.0 * i0,
+        100.0 * m1,
+        100.0 * s1,
+        100.0 * i1
+    );
+    assert!(s1 < 0.2 * s0, "shell-to-shell {s0} → {s1}");
+    assert!(s1 < 0.002, "shell-to-shell {s1}");
+    assert!(i1 < i0, "interior scatter {i0} → {i1}");
+    // The shells keep δ's mean at the estimator's own bias, not at a level they drifted to.
+    assert!((m1 - m0).abs() < 0.002, "mean δ {m0} → {m1}");
+}
+
 #[test]
 fn linear_surface_estimator_puts_the_outermost_shell_at_the_model_density() {
     // The paper's correction reads the planet's density gradient as missing volume and
     // overshoots in the outermost shell (its §3, under Fig. 4); the linear estimator places
     // the surface geometrically and fits the gradient, and leaves the interior alone.
     let dir = tempfile::tempdir().unwrap();
-    let v = granite_planet_quality(dir.path(), "ballic", 20_000);
+    let v = granite_planet_quality(dir.path(), "ballic", 20_000, &[]);
     let get = |estimator: &str, set: &str, stat: &str| v[estimator][set][stat].as_f64().unwrap();
     let (plain, paper, linear) = (
         get("plain", "outer_shell", "mean"),

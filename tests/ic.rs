@@ -1,5 +1,5 @@
 //! Particle realisations: exact total mass with equal masses, cubic cells, reproducibility,
-//! and the conventional generators.
+//! shell radii tuned within their bounds, and the conventional generators.
 
 use gi::eos::MaterialTable;
 use gi::ic::{generate, IcOptions, Method};
@@ -136,4 +136,66 @@ fn lattice_and_random_shells_are_conventional_realisations() {
             .collect()
     };
     assert_eq!(cells(&rep), cells(&rep_b));
+}
+
+#[test]
+fn ballic_radii_move_within_their_room_and_keep_shell_order() {
+    let prof = profile(&[("granite", 1.0)]);
+    let untuned = generate(&prof, &opts(Method::Ballic, 50_000)).unwrap().1;
+    assert!(untuned.radii.is_none(), "radii are tuned only when asked");
+    let tuned_opts = IcOptions {
+        tune_radii: true,
+        ..opts(Method::Ballic, 50_000)
+    };
+    let (p, report) = generate(&prof, &tuned_opts).unwrap();
+    let tuning = report.radii.expect("a 5e4 planet has shells to tune");
+    println!("{tuning:?}");
+    // All but the core's coarse shells and the outermost few.
+    assert!(
+        tuning.tuned_shells + 12 >= report.shells.len(),
+        "{tuning:?}"
+    );
+    assert!(
+        tuning.scatter_after < 0.5 * tuning.scatter_before,
+        "{tuning:?}"
+    );
+    let shells = &report.shells;
+    // The mass midpoints the shells started at (their mass boundaries do not move).
+    let midpoint: Vec<f64> = shells
+        .iter()
+        .map(|s| {
+            let m = |r: f64| prof.state_in_layer(r, s.material_id).m_kg;
+            prof.radius_enclosing(0.5 * (m(s.r_in_m) + m(s.r_out_m)))
+        })
+        .collect();
+    for (k, s) in shells.iter().enumerate() {
+        // Outermost first: strictly inwards.
+        if let Some(inner) = shells.get(k + 1) {
+            assert!(inner.r_m < s.r_m, "shells {k} and {} swapped", k + 1);
+        }
+        let below = midpoint[k] - midpoint.get(k + 1).copied().unwrap_or(0.0);
+        let room = match k.checked_sub(1) {
+            Some(o) => below.min(midpoint[o] - midpoint[k]),
+            None => below,
+        };
+        assert!(
+            (s.r_m - midpoint[k]).abs() <= gi::ic::RADII_MAX_SHIFT * room * 1.01,
+            "shell {k} at {} m, mass midpoint {} m, room {room} m",
+            s.r_m,
+            midpoint[k]
+        );
+    }
+    let r: Vec<f64> = p
+        .positions_m
+        .iter()
+        .map(|x| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt())
+        .collect();
+    let mut start = 0;
+    for s in shells {
+        let rs = &r[start..start + s.count()];
+        assert!(rs
+            .iter()
+            .all(|&x| (x - s.r_m).abs() <= 1e-9 * s.r_m.max(1.0)));
+        start += s.count();
+    }
 }

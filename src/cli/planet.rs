@@ -59,6 +59,11 @@ pub struct PlanetArgs {
     /// Put one particle at the centre.
     #[arg(long)]
     central_particle: bool,
+    /// BALLIC only: move each shell outside the core (by at most 0.45 of its gap to the shells
+    /// beside it) so that its mean SPH density (Wendland C2, 80 neighbours) matches the model:
+    /// no shell-to-shell density oscillation, but a larger first kick in an equilibrium run.
+    #[arg(long)]
+    tune_radii: bool,
     /// Seed of the shell rotations and random placements.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -180,6 +185,7 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
         seed: args.seed,
         central_particle: args.central_particle,
         lattice_uniform_energy: args.lattice_uniform_energy,
+        tune_radii: args.tune_radii,
         first_id: 0,
     };
     let (particles, report) = generate(prof, &opts)?;
@@ -202,6 +208,23 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
         report.shells.len(),
         out.display()
     );
+    if let Some(t) = &report.radii {
+        println!(
+            "  shell radii tuned on the SPH density: {} shells, spread of their mean ρ_SPH/ρ_model {:.3} % → {:.3} %{}",
+            t.tuned_shells,
+            100.0 * t.scatter_before,
+            100.0 * t.scatter_after,
+            if t.shells_at_bound > 0 {
+                format!(
+                    " ({} shells stopped at the largest move, {} of their room)",
+                    t.shells_at_bound,
+                    crate::ic::RADII_MAX_SHIFT
+                )
+            } else {
+                String::new()
+            }
+        );
+    }
     for (id, err) in &report.layer_mass_error_kg {
         println!(
             "  layer {}: particle mass − model mass = {err:+.3e} kg",

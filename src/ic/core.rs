@@ -15,7 +15,7 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 
 /// Shells with at most this many particles form the core (n_side ≤ 4).
-const CORE_MAX_COUNT: usize = 600;
+pub(super) const CORE_MAX_COUNT: usize = 600;
 /// Sampled particles per shell.
 const SAMPLES_PER_SHELL: usize = 16;
 /// Golden-section iterations per radius, and passes over the core.

@@ -12,6 +12,9 @@
 
 mod core;
 pub mod quality;
+mod radii;
+
+pub use radii::{RadiiTuning, MAX_SHIFT as RADII_MAX_SHIFT};
 
 use gi_analysis::profile::{ProfileState, RadialProfile};
 use gi_analysis::snapshot::Particles;
@@ -53,13 +56,18 @@ pub struct IcOptions {
     pub central_particle: bool,
     /// Lattice only: uniform u (the profile's mass-weighted mean) instead of u(r).
     pub lattice_uniform_energy: bool,
+    /// BALLIC only: move every shell outside the core so that its mean SPH density matches
+    /// the model (see `radii`). Removes the shell-to-shell density oscillation, but an
+    /// equilibrium run starts with a larger kick (`examples/equilibrium/README.md`), so it is
+    /// off by default.
+    pub tune_radii: bool,
     /// First particle ID.
     pub first_id: u64,
 }
 
 impl IcOptions {
-    /// `particles` placed by `method`, seed 1, no central particle, u from the profile, IDs
-    /// from 0.
+    /// `particles` placed by `method`, seed 1, no central particle, u from the profile, shells
+    /// at their mass midpoints (the core's tuned), IDs from 0.
     pub fn new(method: Method, particles: usize) -> Self {
         IcOptions {
             method,
@@ -67,6 +75,7 @@ impl IcOptions {
             seed: 1,
             central_particle: false,
             lattice_uniform_energy: false,
+            tune_radii: false,
             first_id: 0,
         }
     }
@@ -109,6 +118,9 @@ pub struct IcReport {
     /// Mass of each material in the particles minus the profile's (kg), by material ID.
     pub layer_mass_error_kg: Vec<(i32, f64)>,
     pub particle_mass_kg: f64,
+    /// How the BALLIC shell radii were tuned on the density estimator (`None` unless asked
+    /// for, or when no shell could be tuned).
+    pub radii: Option<RadiiTuning>,
 }
 
 /// Errors of particle generation.
@@ -132,19 +144,29 @@ pub fn generate(
     if profile.len() < 2 || profile.mass_kg() <= 0.0 {
         return Err(IcError::Invalid("the profile is empty".into()));
     }
-    let (positions, states, shells, m_p) = match opts.method {
+    let (positions, states, shells, m_p, radii) = match opts.method {
         Method::Ballic | Method::RandomShells => {
             let mut shells = shell_layout(profile, opts)?;
             let m_p = profile.mass_kg() / shells.iter().map(Shell::count).sum::<usize>() as f64;
+            let directions: Vec<Vec<Vector3<f64>>> = shells
+                .par_iter()
+                .enumerate()
+                .map(|(k, shell)| shell_directions(shell, k, opts))
+                .collect();
+            // The core's coarse shells first, then (if asked) every other shell about them.
+            let mut radii = None;
             if opts.method == Method::Ballic {
                 core::optimise_core(profile, &mut shells, m_p, opts);
+                if opts.tune_radii {
+                    radii = radii::tune(profile, &mut shells, &directions, m_p);
+                }
             }
-            let (x, s) = place_on_shells(profile, &shells, opts);
-            (x, s, shells, m_p)
+            let (x, s) = place_on_shells(profile, &shells, &directions);
+            (x, s, shells, m_p, radii)
         }
         Method::Lattice => {
             let (x, s, m_p) = lattice(profile, opts);
-            (x, s, Vec::new(), m_p)
+            (x, s, Vec::new(), m_p, None)
         }
     };
     let particles = to_particles(&positions, &states, m_p, opts.first_id);
@@ -155,6 +177,7 @@ pub fn generate(
             shells,
             layer_mass_error_kg,
             particle_mass_kg: m_p,
+            radii,
         },
     ))
 }
@@ -394,16 +417,17 @@ fn shell_directions(shell: &Shell, k: usize, opts: &IcOptions) -> Vec<Vector3<f6
         .collect()
 }
 
-fn place_on_shells(profile: &RadialProfile, shells: &[Shell], opts: &IcOptions) -> Placed {
+fn place_on_shells(
+    profile: &RadialProfile,
+    shells: &[Shell],
+    directions: &[Vec<Vector3<f64>>],
+) -> Placed {
     let per_shell: Vec<Placed> = shells
         .par_iter()
-        .enumerate()
-        .map(|(k, shell)| {
+        .zip(directions)
+        .map(|(shell, dirs)| {
             let state = profile.state_in_layer(shell.r_m, shell.material_id);
-            let x: Vec<[f64; 3]> = shell_directions(shell, k, opts)
-                .into_iter()
-                .map(|d| (d * shell.r_m).into())
-                .collect();
+            let x: Vec<[f64; 3]> = dirs.iter().map(|d| (d * shell.r_m).into()).collect();
             (x, vec![(state, shell.material_id); shell.count()])
         })
         .collect();

@@ -32,6 +32,16 @@ pub struct Stats {
     pub max_abs: f64,
 }
 
+/// δ over one shell (or radial bin).
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct ShellStats {
+    /// Mean radius of the shell's particles (m).
+    pub r_m: f64,
+    /// Whether every particle of the shell is interior (counted in the scatters).
+    pub interior: bool,
+    pub delta: Stats,
+}
+
 /// One density estimator's figures.
 #[derive(Debug, Clone, Serialize)]
 pub struct EstimatorQuality {
@@ -39,6 +49,8 @@ pub struct EstimatorQuality {
     pub outer_shell: Stats,
     pub radial_scatter: f64,
     pub angular_scatter: f64,
+    /// Every shell, innermost first.
+    pub shells: Vec<ShellStats>,
     /// Fraction of outer-shell mass with ρ_SPH < ρ_model.
     pub outer_mass_below_model: f64,
     /// Fraction of outer-shell mass with ρ_SPH < ρ0 of its material.
@@ -126,13 +138,25 @@ fn estimator_quality(
         let idx: Vec<usize> = (0..delta.len()).filter(|&i| mask[i]).collect();
         stats(idx.into_iter().map(|i| delta[i]))
     };
+    let radius = |i: usize| {
+        let x = p.positions_m[i];
+        (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
+    };
+    let shells: Vec<ShellStats> = groups
+        .iter()
+        .map(|g| ShellStats {
+            r_m: g.iter().map(|&i| radius(i)).sum::<f64>() / g.len() as f64,
+            interior: g.iter().all(|&i| interior[i]),
+            delta: stats(g.iter().map(|&i| delta[i])),
+        })
+        .collect();
     let mut means = Vec::new();
     let (mut ang, mut ang_mass) = (0.0, 0.0);
-    for g in groups {
-        if !g.iter().all(|&i| interior[i]) {
+    for (g, shell) in groups.iter().zip(&shells) {
+        if !shell.interior {
             continue;
         }
-        let s = stats(g.iter().map(|&i| delta[i]));
+        let s = shell.delta;
         means.push(s.mean);
         let m: f64 = g.iter().map(|&i| p.masses_kg[i]).sum();
         ang += s.std * m;
@@ -168,6 +192,7 @@ fn estimator_quality(
         },
         outer_mass_below_model: frac(&|i| delta[i] < 0.0),
         outer_mass_below_rho0: frac(&|i| rho[i] < rho0(i)),
+        shells,
     }
 }
 
