@@ -199,3 +199,53 @@ fn ballic_radii_move_within_their_room_and_keep_shell_order() {
         start += s.count();
     }
 }
+
+/// v_RMS (m/s) of a 1e4 BALLIC planet left alone (ISPH, tree gravity, the paper's free-surface
+/// correction, block steps), sampled every block step up to `t_end_s`.
+fn v_rms_history(p: gi_analysis::snapshot::Particles, t_end_s: f64) -> Vec<f64> {
+    use gi::integrate::{EnergyScheme, Physics, Simulation};
+    let table = MaterialTable::builtin();
+    let physics = Physics {
+        energy: EnergyScheme::Isph,
+        ..Physics::default()
+    };
+    let mass: f64 = p.masses_kg.iter().sum();
+    let mut sim = Simulation::new(p, &table, physics).unwrap();
+    let mut v = Vec::new();
+    while sim.time_s < t_end_s {
+        sim.step_block_within(8, t_end_s - sim.time_s).unwrap();
+        v.push((2.0 * sim.energies().0 / mass).sqrt());
+    }
+    v
+}
+
+#[test]
+fn balanced_shell_forces_give_a_quieter_start() {
+    // Shells at their mass midpoints feel a net radial force (up to several g in the core's
+    // 12-particle shells); moving them until the engine's force vanishes removes the first
+    // kick of an equilibrium run.
+    let prof = profile(&[("granite", 1.0)]);
+    let table = MaterialTable::builtin();
+    let (plain, _) = generate(&prof, &opts(Method::Ballic, 10_000)).unwrap();
+    let (mut balanced, mut report) = generate(&prof, &opts(Method::Ballic, 10_000)).unwrap();
+    let b = gi::ic::balance_forces(&prof, &mut balanced, &mut report, &table).unwrap();
+    println!("{b:?}");
+    assert!(b.rms_after < 0.2 * b.rms_before, "{b:?}");
+    assert!(b.max_after < 0.5 * b.max_before, "{b:?}");
+    // Mass and particles untouched; shells keep their order.
+    assert_eq!(balanced.masses_kg, plain.masses_kg);
+    assert!(report.shells.windows(2).all(|w| w[1].r_m < w[0].r_m));
+    let peak = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+    let (v0, v1) = (v_rms_history(plain, 150.0), v_rms_history(balanced, 150.0));
+    println!(
+        "v_RMS peak over 150 s: mass midpoints {:.1} m/s, balanced {:.1} m/s",
+        peak(&v0),
+        peak(&v1)
+    );
+    assert!(
+        peak(&v1) < 0.8 * peak(&v0),
+        "{} against {}",
+        peak(&v1),
+        peak(&v0)
+    );
+}

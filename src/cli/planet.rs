@@ -1,7 +1,7 @@
 //! `gi planet`: a hydrostatic planet model and its particle realisation.
 
 use crate::eos::MaterialTable;
-use crate::ic::{generate, IcOptions, Method};
+use crate::ic::{balance_forces, generate, IcOptions, Method};
 use crate::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
 use anyhow::{bail, Context};
 use gi_analysis::snapshot::{write_swift_ics, Snapshot, WriteOptions};
@@ -62,8 +62,14 @@ pub struct PlanetArgs {
     /// BALLIC only: move each shell outside the core (by at most 0.45 of its gap to the shells
     /// beside it) so that its mean SPH density (Wendland C2, 80 neighbours) matches the model:
     /// no shell-to-shell density oscillation, but a larger first kick in an equilibrium run.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "balance_forces")]
     tune_radii: bool,
+    /// BALLIC only: move each shell below the outermost three radially until the engine's
+    /// net radial force on it (tree gravity, SPH pressure with the free-surface correction)
+    /// vanishes: a quieter start for an equilibrium run. Up to 30 force evaluations (about 3 s
+    /// at 1e4 particles, 30 s at 1e5 here).
+    #[arg(long)]
+    balance_forces: bool,
     /// Seed of the shell rotations and random placements.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -188,7 +194,19 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
         tune_radii: args.tune_radii,
         first_id: 0,
     };
-    let (particles, report) = generate(prof, &opts)?;
+    let (mut particles, mut report) = generate(prof, &opts)?;
+    let balance = if args.balance_forces {
+        if args.method != Method::Ballic {
+            bail!(
+                "--balance-forces moves BALLIC shells; --method {:?} has none",
+                args.method
+            );
+        }
+        pb.set_message("balancing the shells' radial forces");
+        Some(balance_forces(prof, &mut particles, &mut report, &table)?)
+    } else {
+        None
+    };
     pb.set_message(format!("writing {}", out.display()));
     let mut snap = Snapshot::new(0.0, particles, &table);
     snap.profile = Some(prof.clone());
@@ -223,6 +241,12 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
             } else {
                 String::new()
             }
+        );
+    }
+    if let Some(b) = &balance {
+        println!(
+            "  shell radii balanced on the net radial force in {} iterations: ⟨a_r⟩/g RMS {:.4} → {:.4}, largest {:.3} → {:.3}",
+            b.iterations, b.rms_before, b.rms_after, b.max_before, b.max_after
         );
     }
     for (id, err) in &report.layer_mass_error_kg {

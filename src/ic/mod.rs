@@ -10,10 +10,12 @@
 //! - [`Method::Lattice`]: a Cartesian lattice cut to the sphere, equal masses, with u from the
 //!   profile (isentropic) or the profile's mass-weighted mean (uniform); the paper's Fig. 2.
 
+mod balance;
 mod core;
 pub mod quality;
 mod radii;
 
+pub use balance::{balance_forces, ForceBalance};
 pub use radii::{RadiiTuning, MAX_SHIFT as RADII_MAX_SHIFT};
 
 use gi_analysis::profile::{ProfileState, RadialProfile};
@@ -368,6 +370,16 @@ fn shell_layout(profile: &RadialProfile, opts: &IcOptions) -> Result<Vec<Shell>,
         m_top = m_bot;
     }
     Ok(shells)
+}
+
+/// The smaller of shell `k`'s gaps to the shells (or the centre) beside it (m); `radii` is
+/// outermost first.
+pub(super) fn room(radii: &[f64], k: usize) -> f64 {
+    let below = radii[k] - radii.get(k + 1).copied().unwrap_or(0.0);
+    match k.checked_sub(1) {
+        Some(o) => below.min(radii[o] - radii[k]),
+        None => below,
+    }
 }
 
 /// A uniformly random rotation (Shoemake 1992).

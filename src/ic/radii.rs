@@ -195,16 +195,8 @@ impl Problem<'_> {
 
 /// Each shell's room (m): the smaller of its gaps to the shells (or the centre) beside it.
 fn rooms(shells: &[Shell]) -> Vec<f64> {
-    (0..shells.len())
-        .map(|k| {
-            let inner = shells.get(k + 1).map_or(0.0, |s| s.r_m);
-            let below = shells[k].r_m - inner;
-            match k.checked_sub(1) {
-                Some(o) => below.min(shells[o].r_m - shells[k].r_m),
-                None => below,
-            }
-        })
-        .collect()
+    let radii: Vec<f64> = shells.iter().map(|s| s.r_m).collect();
+    (0..shells.len()).map(|k| super::room(&radii, k)).collect()
 }
 
 /// Standard deviation of the shell means.
