@@ -44,6 +44,7 @@ fn resolved_scene_fills_defaults_and_reads_back_the_same() {
         "courant",
         "surface_pressure_pa",
         "surface_estimator",
+        "balance_forces",
     ] {
         assert!(
             resolved.contains(key),
@@ -73,6 +74,20 @@ fn surface_estimator_is_chosen_by_the_scene() {
         "energy = \"isph\"\nsurface_estimator = \"quadratic\"",
     ));
     assert!(e.contains("line 11") && e.contains("quadratic"), "{e}");
+}
+
+#[test]
+fn balance_forces_is_a_ballic_body_key() {
+    let balanced = SMALL.replace("particles = 500", "particles = 500\nbalance_forces = true");
+    assert!(load(&balanced).unwrap().scene.bodies[0].balance_forces);
+    let e = err(&SMALL.replace(
+        "particles = 500",
+        "particles = 500\nmethod = \"lattice\"\nbalance_forces = true",
+    ));
+    assert!(
+        e.contains("balance_forces") && e.contains("Lattice") && e.contains("planet"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -200,6 +200,10 @@ pub struct BodySpec {
     pub method: Method,
     #[serde(default = "default_seed")]
     pub seed: u64,
+    /// BALLIC planets only: move the shells until the engine's net radial force on each
+    /// vanishes (`gi planet --balance-forces`; up to 30 force evaluations).
+    #[serde(default)]
+    pub balance_forces: bool,
     /// A body of uniform density and energy on a cubic lattice (test problems: slabs,
     /// uniform spheres), of the material `material`; replaces the planet keys.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -466,14 +470,17 @@ impl LoadedScene {
                 format!("two bodies are named '{}'", b.name),
             ));
         }
-        let planet_keys = b.mass_earth.is_some() || !b.layers.is_empty() || b.particles.is_some();
+        let planet_keys = b.mass_earth.is_some()
+            || !b.layers.is_empty()
+            || b.particles.is_some()
+            || b.balance_forces;
         if b.file.is_some() {
             if planet_keys || b.lattice.is_some() {
                 return Err(self.value_error(
                     "body",
                     k,
                     "file",
-                    "a body from a file takes no mass_earth, layers, particles or lattice".into(),
+                    "a body from a file takes no mass_earth, layers, particles, balance_forces or lattice".into(),
                 ));
             }
             return Ok(());
@@ -484,7 +491,8 @@ impl LoadedScene {
                     "body",
                     k,
                     "lattice",
-                    "a lattice body takes no mass_earth, layers or particles".into(),
+                    "a lattice body takes no mass_earth, layers, particles or balance_forces"
+                        .into(),
                 ));
             }
             return self.check_lattice(k, b, l);
@@ -528,6 +536,17 @@ impl LoadedScene {
                 k,
                 "layers",
                 format!("mass fractions must be > 0 and sum to 1, they sum to {total}"),
+            ));
+        }
+        if b.balance_forces && b.method != Method::Ballic {
+            return Err(self.value_error(
+                "body",
+                k,
+                "balance_forces",
+                format!(
+                    "balances BALLIC shells; body '{}' uses method {:?}",
+                    b.name, b.method
+                ),
             ));
         }
         match b.particles {
