@@ -454,6 +454,64 @@ fn tuned_radii_remove_the_shell_to_shell_oscillation() {
 }
 
 #[test]
+fn balanced_forces_show_in_the_quality_report() {
+    // `ic-quality --forces` groups particles by radius and recomputes the accelerations: an
+    // independent check of `planet --balance-forces`, which works shell by shell.
+    let dir = tempfile::tempdir().unwrap();
+    let forces = |extra: &[&str]| {
+        let out = dir.path().join(format!("p{}.h5", extra.concat()));
+        let mut args = vec![
+            "planet",
+            "--layer",
+            "granite:1.0",
+            "--mass",
+            "0.997",
+            "--particles",
+            "10000",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = gi(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v = gi_json(&["ic-quality", out.to_str().unwrap(), "--json", "--forces"]);
+        let f = &v["radial_forces"];
+        (
+            f["interior_rms_per_g"].as_f64().unwrap(),
+            f["interior_max_per_g"].as_f64().unwrap(),
+        )
+    };
+    let (plain, balanced) = (forces(&[]), forces(&["--balance-forces"]));
+    println!("<a_r>/g RMS, largest: mass midpoints {plain:?}, balanced {balanced:?}");
+    assert!(balanced.0 < 0.2 * plain.0, "{plain:?} → {balanced:?}");
+    assert!(balanced.1 < 0.5 * plain.1, "{plain:?} → {balanced:?}");
+    // Without --forces the report carries no force section.
+    let p = dir.path().join("p.h5");
+    let v = gi_json(&["ic-quality", p.to_str().unwrap(), "--json"]);
+    assert!(v.get("radial_forces").is_none());
+    // Lattice planets have no shells to balance.
+    let o = gi(&[
+        "planet",
+        "--layer",
+        "granite:1.0",
+        "--mass",
+        "0.1",
+        "--particles",
+        "2000",
+        "--method",
+        "lattice",
+        "--balance-forces",
+        "--out",
+        p.to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--balance-forces"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
 fn linear_surface_estimator_puts_the_outermost_shell_at_the_model_density() {
     // The paper's correction reads the planet's density gradient as missing volume and
     // overshoots in the outermost shell (its §3, under Fig. 4); the linear estimator places

@@ -1,6 +1,6 @@
 //! `gi ic-quality`: how quiet a planet's particles are (see `crate::ic::quality`).
 
-use crate::ic::quality::{measure, EstimatorQuality};
+use crate::ic::quality::{measure, radial_forces, EstimatorQuality};
 use crate::kernel::Kernel;
 use gi_analysis::snapshot::Snapshot;
 use std::path::PathBuf;
@@ -29,6 +29,20 @@ pub struct IcQualityArgs {
     /// Draw ρ_SPH and the model against r (the paper's Fig. 4) to this PNG.
     #[arg(long, value_name = "FILE.png")]
     plot: Option<PathBuf>,
+    /// Also compute every particle's acceleration with the engine (tree gravity, hydro with
+    /// the paper's free-surface correction) and report each shell's mean radial acceleration
+    /// over the model's g: the force a quiet planet must not have (one force evaluation).
+    #[arg(long)]
+    forces: bool,
+}
+
+/// The report, with the radial forces when asked for (JSON: `radial_forces`).
+#[derive(serde::Serialize)]
+struct Report<'a> {
+    #[serde(flatten)]
+    quality: &'a crate::ic::quality::QualityReport,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    radial_forces: Option<crate::ic::quality::RadialForces>,
 }
 
 fn print_estimator(name: &str, q: &EstimatorQuality) {
@@ -63,6 +77,15 @@ pub fn run(args: IcQualityArgs) -> anyhow::Result<()> {
     let pb = super::spinner("measuring SPH densities");
     let report = measure(&snap, args.kernel, args.neighbours)
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?;
+    let forces = if args.forces {
+        pb.set_message("computing the accelerations");
+        Some(
+            radial_forces(&snap, args.kernel, args.neighbours)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?,
+        )
+    } else {
+        None
+    };
     pb.finish_and_clear();
     if let (Some(path), Some(profile)) = (&args.plot, &snap.profile) {
         let title = format!("{}: SPH density against the model", args.file.display());
@@ -70,7 +93,11 @@ pub fn run(args: IcQualityArgs) -> anyhow::Result<()> {
         eprintln!("wrote {}", path.display());
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        let out = Report {
+            quality: &report,
+            radial_forces: forces,
+        };
+        println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
     println!(
@@ -93,6 +120,12 @@ pub fn run(args: IcQualityArgs) -> anyhow::Result<()> {
         println!(
             "  {} particles' linear estimate fell back to the uniform one",
             report.linear_fallbacks
+        );
+    }
+    if let Some(f) = forces {
+        println!(
+            "net radial acceleration of the interior shells: ⟨a_r⟩/g RMS {:.4}, largest {:.4}",
+            f.interior_rms_per_g, f.interior_max_per_g
         );
     }
     Ok(())

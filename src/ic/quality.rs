@@ -12,6 +12,7 @@
 //!   interior shells' mean δ (shell-to-shell oscillation), angular scatter = mass-weighted
 //!   mean of the standard deviation of δ within each interior shell.
 
+use crate::integrate::{Physics, Simulation};
 use crate::kernel::Kernel;
 use crate::sph::gather_density;
 use crate::sph::surface::SurfaceEstimator;
@@ -196,16 +197,28 @@ fn estimator_quality(
     }
 }
 
+/// Each particle's distance from the origin (m).
+fn radii_of(positions_m: &[[f64; 3]]) -> Vec<f64> {
+    positions_m
+        .iter()
+        .map(|x| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt())
+        .collect()
+}
+
+/// The profile `snap` records.
+fn stored_profile(snap: &Snapshot) -> Result<&RadialProfile, String> {
+    snap.profile
+        .as_ref()
+        .ok_or_else(|| "the snapshot has no /Profile to compare with (made by `gi planet`?)".into())
+}
+
 /// Measures the particles of `snap` against its profile.
 pub fn measure(
     snap: &Snapshot,
     kernel: Kernel,
     neighbours: usize,
 ) -> Result<QualityReport, String> {
-    let profile: &RadialProfile = snap
-        .profile
-        .as_ref()
-        .ok_or("the snapshot has no /Profile to compare with (made by `gi planet`?)")?;
+    let profile = stored_profile(snap)?;
     let p = &snap.particles;
     if p.len() <= neighbours {
         return Err(format!(
@@ -218,11 +231,7 @@ pub fn measure(
         estimate(SurfaceEstimator::Paper),
         estimate(SurfaceEstimator::Linear),
     );
-    let radius: Vec<f64> = p
-        .positions_m
-        .iter()
-        .map(|x| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt())
-        .collect();
+    let radius = radii_of(&p.positions_m);
     let model: Vec<f64> = (0..p.len())
         .map(|i| {
             profile
@@ -261,5 +270,76 @@ pub fn measure(
                 ]
             })
             .collect(),
+    })
+}
+
+/// The net radial acceleration of each shell at t = 0 (`gi ic-quality --forces`): what a
+/// planet that needs no relaxation must not have.
+#[derive(Debug, Clone, Serialize)]
+pub struct RadialForces {
+    /// Particle-weighted RMS over the interior shells of ⟨a_r⟩/g, g = G m(r)/r² of the profile.
+    pub interior_rms_per_g: f64,
+    /// Largest |⟨a_r⟩/g| of an interior shell.
+    pub interior_max_per_g: f64,
+    /// Every shell, innermost first: (mean radius in m, ⟨a_r⟩/g, interior).
+    pub shells: Vec<(f64, f64, bool)>,
+}
+
+/// Computes every particle's acceleration with the engine (tree gravity, hydro with the
+/// paper's free-surface correction, `kernel` with `neighbours`) and averages its radial part
+/// over each shell (grouped as in [`measure`]).
+pub fn radial_forces(
+    snap: &Snapshot,
+    kernel: Kernel,
+    neighbours: usize,
+) -> Result<RadialForces, String> {
+    let profile = stored_profile(snap)?;
+    let physics = Physics {
+        kernel,
+        neighbours,
+        ..Physics::default()
+    };
+    let mut sim = Simulation::new(snap.particles.clone(), &snap.materials, physics)
+        .map_err(|e| e.to_string())?;
+    sim.compute_forces().map_err(|e| e.to_string())?;
+    let p = &sim.particles;
+    let radius = radii_of(&p.positions_m);
+    let a_r: Vec<f64> = (0..p.len())
+        .map(|i| {
+            let (x, a) = (p.positions_m[i], sim.acc_m_s2[i]);
+            (a[0] * x[0] + a[1] * x[1] + a[2] * x[2]) / radius[i].max(f64::MIN_POSITIVE)
+        })
+        .collect();
+    let big_r = profile.radius_m();
+    let r_max = radius.iter().copied().fold(0.0, f64::max);
+    let i_max = radius.iter().position(|&r| r == r_max).unwrap_or(0);
+    let model = |r: f64| profile.state_in_layer(r, profile.material_at(r));
+    let spacing = (p.masses_kg[i_max] / model(r_max).rho_kg_m3).cbrt();
+    let groups = shells(&radius, spacing);
+    let shells: Vec<(f64, f64, bool)> = groups
+        .iter()
+        .map(|g| {
+            let n = g.len() as f64;
+            let r = g.iter().map(|&i| radius[i]).sum::<f64>() / n;
+            let gravity = crate::planet::G * model(r).m_kg / (r * r).max(f64::MIN_POSITIVE);
+            let a = g.iter().map(|&i| a_r[i]).sum::<f64>() / n;
+            let interior = g
+                .iter()
+                .all(|&i| radius[i] + p.smoothing_lengths_m[i] < big_r);
+            (r, a / gravity, interior)
+        })
+        .collect();
+    let (mut s2, mut w, mut max) = (0.0, 0.0, 0.0f64);
+    for (g, &(r, per_g, interior)) in groups.iter().zip(&shells) {
+        if interior && r > 0.0 {
+            s2 += g.len() as f64 * per_g * per_g;
+            w += g.len() as f64;
+            max = max.max(per_g.abs());
+        }
+    }
+    Ok(RadialForces {
+        interior_rms_per_g: (s2 / w).sqrt(),
+        interior_max_per_g: max,
+        shells,
     })
 }
