@@ -28,9 +28,9 @@
 //!
 //! Why it is off by default: a matched density is not a balanced force. The 1e5 planet left
 //! alone (`examples/equilibrium/ballic.toml`) kicks to v_RMS = 57 m/s at 37 s with tuned radii
-//! against 43 m/s without; moving the shells off their mass midpoints makes each shell's two
-//! gaps unequal, and the SPH pressure force feels that asymmetry. Tuning on the net radial
-//! force instead is the next step.
+//! against 43 m/s without. The shells' net radial acceleration says why: ⟨a_r⟩/g RMS 0.18
+//! over the same shells at their mass midpoints, 0.48 tuned, alternating in sign from shell to
+//! shell. `balance` tunes on that force instead.
 
 use super::{Shell, INITIAL_NEIGHBOURS};
 use crate::kernel::Kernel;
