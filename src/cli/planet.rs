@@ -197,10 +197,11 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
     let (mut particles, mut report) = generate(prof, &opts)?;
     let balance = if args.balance_forces {
         if args.method != Method::Ballic {
-            bail!(
-                "--balance-forces moves BALLIC shells; --method {:?} has none",
-                args.method
+            let method = clap::ValueEnum::to_possible_value(&args.method).map_or_else(
+                || format!("{:?}", args.method),
+                |v| v.get_name().to_string(),
             );
+            bail!("--balance-forces moves BALLIC shells; --method {method} has none");
         }
         pb.set_message("balancing the shells' radial forces");
         Some(balance_forces(prof, &mut particles, &mut report, &table)?)
