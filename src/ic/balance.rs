@@ -117,10 +117,22 @@ pub fn balance_forces(
         .enumerate()
         .flat_map(|(k, s)| std::iter::repeat_n(k, s.count()))
         .collect();
+    if shell_of.len() != particles.len() {
+        return Err(IcError::Invalid(format!(
+            "balancing forces: {} particles, but the shells hold {}",
+            particles.len(),
+            shell_of.len()
+        )));
+    }
     let first_id = particles.ids.iter().copied().min().unwrap_or(0);
     let movable: Vec<usize> = (SURFACE_SHELLS..n)
         .filter(|&k| shells[k].nside > 0)
         .collect();
+    if movable.is_empty() {
+        return Err(IcError::Invalid(format!(
+            "balancing forces: {n} shells leave none below the outermost {SURFACE_SHELLS} to move"
+        )));
+    }
     let weight: Vec<f64> = shells.iter().map(|s| s.count() as f64).collect();
     let stats = |f: &ShellForces| {
         let (mut s2, mut w) = (0.0, 0.0);
