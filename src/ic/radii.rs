@@ -206,7 +206,8 @@ fn spread(means: &[f64]) -> f64 {
     (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / n).sqrt()
 }
 
-/// Whether shell `k`'s kernels lie inside the planet and inside its own layer.
+/// Whether `shell` is outside the core (whose coarse shells `core` has placed) and its kernels
+/// lie inside the planet and inside its own layer.
 fn is_tunable(profile: &RadialProfile, shell: &Shell, m_p: f64) -> bool {
     if shell.count() <= super::core::CORE_MAX_COUNT {
         return false;
