@@ -18,7 +18,7 @@
 //! It costs one force evaluation an iteration, [`ITERATIONS`] at most: about 3 s at 1e4 and
 //! 30 s at 1e5 on this 2-core machine.
 
-use super::{room, IcError, IcReport};
+use super::{model_gravity, room, IcError, IcReport};
 use crate::eos::MaterialTable;
 use crate::integrate::{Physics, Simulation};
 use gi_analysis::profile::RadialProfile;
@@ -88,13 +88,7 @@ fn shell_forces(
         c2[k] += sim.sound_speed_m_s[i].powi(2);
         count[k] += 1;
     }
-    let g = radii
-        .iter()
-        .map(|&r| {
-            let m = profile.state_in_layer(r, profile.material_at(r)).m_kg;
-            crate::planet::G * m / (r * r).max(f64::MIN_POSITIVE)
-        })
-        .collect();
+    let g = radii.iter().map(|&r| model_gravity(profile, r)).collect();
     Ok(ShellForces {
         a_r: (0..n).map(|k| a_r[k] / count[k] as f64).collect(),
         g,

@@ -8,8 +8,7 @@
 //! the spread of ρ_SPH/ρ_model over that sample. The mass, the shells and their rotations
 //! are untouched; only where the core's particles sit changes.
 
-use super::{shell_directions, IcOptions, Shell, INITIAL_NEIGHBOURS};
-use crate::kernel::Kernel;
+use super::{sampled_density, shell_directions, IcOptions, Shell, INITIAL_NEIGHBOURS};
 use gi_analysis::profile::RadialProfile;
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -40,8 +39,6 @@ struct Core {
 
 /// δ = ρ_SPH/ρ_model − 1 of sampled particle `i` for the current radii.
 fn sample_delta(core: &Core, i: usize, shells: &[Shell], profile: &RadialProfile, m_p: f64) -> f64 {
-    let kernel = Kernel::WendlandC2;
-    let n_ngb = INITIAL_NEIGHBOURS as usize;
     let Sample {
         shell: k,
         direction: dir,
@@ -52,13 +49,9 @@ fn sample_delta(core: &Core, i: usize, shells: &[Shell], profile: &RadialProfile
         .iter()
         .map(|&(j, p)| (core.directions[j][p] * shells[j].r_m - x).norm_squared())
         .collect();
-    if d2.len() <= n_ngb {
+    let Some(rho) = sampled_density(&mut d2, m_p) else {
         return f64::INFINITY;
-    }
-    let (_, &mut nth, rest) = d2.select_nth_unstable_by(n_ngb - 1, f64::total_cmp);
-    let next = rest.iter().copied().fold(f64::INFINITY, f64::min);
-    let h = 0.5 * (nth.sqrt() + next.sqrt());
-    let rho: f64 = m_p * d2.iter().map(|&q| kernel.w(q.sqrt(), h)).sum::<f64>();
+    };
     let model = profile
         .state_in_layer(shells[*k].r_m, shells[*k].material_id)
         .rho_kg_m3;

@@ -372,6 +372,27 @@ fn shell_layout(profile: &RadialProfile, opts: &IcOptions) -> Result<Vec<Shell>,
     Ok(shells)
 }
 
+/// The gather density (kg/m³) at a point from the squared distances `d2` (m²) of its
+/// candidate neighbours, itself included, each of mass `m_p`: Wendland C2 with its support
+/// halfway between the [`INITIAL_NEIGHBOURS`]-th neighbour and the next, the estimator
+/// `gi ic-quality` reports. `None` with no more candidates than neighbours.
+pub(super) fn sampled_density(d2: &mut [f64], m_p: f64) -> Option<f64> {
+    let n_ngb = INITIAL_NEIGHBOURS as usize;
+    if d2.len() <= n_ngb {
+        return None;
+    }
+    let (_, &mut nth, rest) = d2.select_nth_unstable_by(n_ngb - 1, f64::total_cmp);
+    let next = rest.iter().copied().fold(f64::INFINITY, f64::min);
+    let kernel = crate::kernel::Kernel::WendlandC2.at_support(0.5 * (nth.sqrt() + next.sqrt()));
+    Some(m_p * d2.iter().map(|&q| kernel.w(q.sqrt())).sum::<f64>())
+}
+
+/// The profile's gravity g = G m(r)/r² at radius `r` (m/s²).
+pub(super) fn model_gravity(profile: &RadialProfile, r: f64) -> f64 {
+    let m = profile.state_in_layer(r, profile.material_at(r)).m_kg;
+    crate::planet::G * m / (r * r).max(f64::MIN_POSITIVE)
+}
+
 /// The smaller of shell `k`'s gaps to the shells (or the centre) beside it (m); `radii` is
 /// outermost first.
 pub(super) fn room(radii: &[f64], k: usize) -> f64 {

@@ -321,7 +321,7 @@ pub fn radial_forces(
         .map(|g| {
             let n = g.len() as f64;
             let r = g.iter().map(|&i| radius[i]).sum::<f64>() / n;
-            let gravity = crate::planet::G * model(r).m_kg / (r * r).max(f64::MIN_POSITIVE);
+            let gravity = super::model_gravity(profile, r);
             let a = g.iter().map(|&i| a_r[i]).sum::<f64>() / n;
             let interior = g
                 .iter()

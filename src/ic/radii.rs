@@ -32,8 +32,7 @@
 //! over the same shells at their mass midpoints, 0.48 tuned, alternating in sign from shell to
 //! shell. `balance` tunes on that force instead.
 
-use super::{Shell, INITIAL_NEIGHBOURS};
-use crate::kernel::Kernel;
+use super::{sampled_density, Shell, INITIAL_NEIGHBOURS};
 use crate::tree::Tree;
 use gi_analysis::profile::RadialProfile;
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -93,18 +92,14 @@ fn sample_delta(
     profile: &RadialProfile,
     m_p: f64,
 ) -> f64 {
-    let n_ngb = INITIAL_NEIGHBOURS as usize;
     let x = s.direction * radii[s.shell];
     let mut d2: Vec<f64> = s
         .near
         .iter()
         .map(|(j, d)| (d * radii[*j] - x).norm_squared())
         .collect();
-    let (_, &mut nth, rest) = d2.select_nth_unstable_by(n_ngb - 1, f64::total_cmp);
-    let next = rest.iter().copied().fold(f64::INFINITY, f64::min);
-    let h = 0.5 * (nth.sqrt() + next.sqrt());
-    let kernel = Kernel::WendlandC2.at_support(h);
-    let rho = m_p * d2.iter().map(|&q| kernel.w(q.sqrt())).sum::<f64>();
+    // Samples hold more candidates than neighbours (see `draw_samples`).
+    let rho = sampled_density(&mut d2, m_p).unwrap_or(f64::NAN);
     let model = profile
         .state_in_layer(radii[s.shell], shells[s.shell].material_id)
         .rho_kg_m3;
