@@ -317,19 +317,7 @@ fn planet_writes_ics_profile_and_swift_layout() {
     assert!((total / (0.5 * 5.972e24) - 1.0).abs() < 1e-12);
     assert!((profile.mass_kg() / (0.5 * 5.972e24) - 1.0).abs() < 1e-12);
     // The SWIFT layout: box-centred coordinates and SWIFT's h.
-    let o = gi(&[
-        "planet",
-        "--layer",
-        "granite:1.0",
-        "--mass",
-        "0.1",
-        "--particles",
-        "2000",
-        "--format",
-        "swift",
-        "--out",
-        &d("s.h5"),
-    ]);
+    let o = small_granite_planet(&d("s.h5"), &["--format", "swift"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let f = hdf5::File::open(d("s.h5")).unwrap();
     let b = f
@@ -365,6 +353,24 @@ fn planet_writes_ics_profile_and_swift_layout() {
 }
 
 /// `gi ic-quality --json` of a 0.997 M⊕ granite planet made by `gi planet --method method`.
+/// `gi planet` of a 0.1 M⊕ granite planet with 2000 particles written to `out`, with `extra`
+/// arguments.
+fn small_granite_planet(out: &str, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "planet",
+        "--layer",
+        "granite:1.0",
+        "--mass",
+        "0.1",
+        "--particles",
+        "2000",
+        "--out",
+        out,
+    ];
+    args.extend_from_slice(extra);
+    gi(&args)
+}
+
 fn granite_planet_quality(
     dir: &Path,
     method: &str,
@@ -454,6 +460,58 @@ fn tuned_radii_remove_the_shell_to_shell_oscillation() {
 }
 
 #[test]
+fn matched_density_is_quiet_in_the_quality_report() {
+    // `--match-density` moves every particle on its own copy of the estimator; the quality
+    // report recomputes the density from the written file and measures the whole interior,
+    // the particles near the surface included.
+    let dir = tempfile::tempdir().unwrap();
+    let plain = granite_planet_quality(dir.path(), "ballic", 20_000, &[]);
+    let matched = granite_planet_quality(dir.path(), "ballic", 20_000, &["--match-density"]);
+    let figure = |v: &serde_json::Value, estimator: &str, set: &str, key: &str| {
+        v[estimator][set][key].as_f64().unwrap()
+    };
+    let (s0, s1) = (
+        figure(&plain, "plain", "interior", "std"),
+        figure(&matched, "plain", "interior", "std"),
+    );
+    let (m0, m1) = (
+        figure(&plain, "plain", "interior", "mean"),
+        figure(&matched, "plain", "interior", "mean"),
+    );
+    let (r0, r1) = (
+        plain["plain"]["radial_scatter"].as_f64().unwrap(),
+        matched["plain"]["radial_scatter"].as_f64().unwrap(),
+    );
+    let outer = figure(&matched, "linear_corrected", "outer_shell", "mean");
+    println!(
+        "interior std {:.3} % → {:.3} %, mean {:+.3} % → {:+.3} %, shell-to-shell {:.3} % → {:.3} %; outermost shell (linear) {:+.2} %",
+        100.0 * s0,
+        100.0 * s1,
+        100.0 * m0,
+        100.0 * m1,
+        100.0 * r0,
+        100.0 * r1,
+        100.0 * outer
+    );
+    assert!(s1 < 0.25 * s0 && s1 < 0.003, "interior std {s0} → {s1}");
+    assert!(r1 < 0.25 * r0, "shell-to-shell {r0} → {r1}");
+    // The level stays at the kernel's own bias, and the surface stays where the free-surface
+    // estimator puts it.
+    assert!((m1 - m0).abs() < 0.002, "mean δ {m0} → {m1}");
+    assert!(outer.abs() < 0.03, "outermost shell {outer}");
+    // One placement refinement at a time.
+    let o = small_granite_planet(
+        dir.path().join("x.h5").to_str().unwrap(),
+        &["--match-density", "--balance-forces"],
+    );
+    assert!(
+        !o.status.success() && stderr(&o).contains("--match-density"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
 fn balanced_forces_show_in_the_quality_report() {
     // `ic-quality --forces` groups particles by radius and recomputes the accelerations: an
     // independent check of `planet --balance-forces`, which works shell by shell.
@@ -490,20 +548,10 @@ fn balanced_forces_show_in_the_quality_report() {
     let v = gi_json(&["ic-quality", p.to_str().unwrap(), "--json"]);
     assert!(v.get("radial_forces").is_none());
     // Lattice planets have no shells to balance.
-    let o = gi(&[
-        "planet",
-        "--layer",
-        "granite:1.0",
-        "--mass",
-        "0.1",
-        "--particles",
-        "2000",
-        "--method",
-        "lattice",
-        "--balance-forces",
-        "--out",
+    let o = small_granite_planet(
         p.to_str().unwrap(),
-    ]);
+        &["--method", "lattice", "--balance-forces"],
+    );
     assert!(
         !o.status.success() && stderr(&o).contains("--balance-forces"),
         "{}",

@@ -249,3 +249,52 @@ fn balanced_shell_forces_give_a_quieter_start() {
         peak(&v0)
     );
 }
+
+#[test]
+fn matched_density_is_quiet_inside_and_keeps_layers_and_surface() {
+    for layers in [vec![("granite", 1.0)], vec![("iron", 0.3), ("basalt", 0.7)]] {
+        let prof = profile(&layers);
+        let (plain, _) = generate(&prof, &opts(Method::Ballic, 10_000)).unwrap();
+        let mut matched = plain.clone();
+        let mut calls = 0;
+        let m = gi::ic::match_density(&prof, &mut matched, |_, _| calls += 1).unwrap();
+        println!("{layers:?}: {m:?}");
+        assert_eq!(calls, m.iterations + m.rejected);
+        assert!(m.std_after < 0.25 * m.std_before, "{m:?}");
+        assert!(m.max_after < 0.5 * m.max_before, "{m:?}");
+        // Masses, IDs and materials untouched.
+        assert_eq!(matched.masses_kg, plain.masses_kg);
+        assert_eq!(matched.ids, plain.ids);
+        assert_eq!(matched.material_ids, plain.material_ids);
+        let radius = |x: &[f64; 3]| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+        let r_max = plain.positions_m.iter().map(radius).fold(0.0, f64::max);
+        for i in 0..matched.len() {
+            let (r0, r1) = (
+                radius(&plain.positions_m[i]),
+                radius(&matched.positions_m[i]),
+            );
+            let id = matched.material_ids[i];
+            let rows = prof.layer_rows(id);
+            let (lo, hi) = (prof.r_m[rows.start], prof.r_m[rows.end - 1]);
+            assert!(
+                (lo..=hi).contains(&r1),
+                "particle {i} of material {id} left its layer: r = {r1} outside {lo}..{hi}"
+            );
+            // The outermost shell lies in the surface's kernels: it moves along the surface.
+            if r0 == r_max {
+                assert!(
+                    (r1 / r0 - 1.0).abs() < 1e-12,
+                    "outer particle {i}: {r0} → {r1}"
+                );
+            }
+            // The state follows the profile at the new radius.
+            let s = prof.state_in_layer(r1, id);
+            assert_eq!(matched.internal_energies_j_kg[i], s.u_j_kg);
+            assert_eq!(matched.densities_kg_m3[i], s.rho_kg_m3);
+        }
+        let moved = (0..matched.len())
+            .filter(|&i| matched.positions_m[i] != plain.positions_m[i])
+            .count();
+        assert!(moved > matched.len() / 2, "only {moved} particles moved");
+    }
+}

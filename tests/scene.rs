@@ -220,3 +220,22 @@ fn every_example_scene_reads() {
     }
     assert!(n >= 6, "found {n} example scenes");
 }
+
+#[test]
+fn match_density_is_a_planet_body_key() {
+    let matched = SMALL.replace("particles = 500", "particles = 500\nmatch_density = true");
+    assert!(load(&matched).unwrap().scene.bodies[0].match_density);
+    let random = SMALL.replace(
+        "particles = 500",
+        "particles = 500\nmethod = \"random_shells\"\nmatch_density = true",
+    );
+    assert!(load(&random).is_ok(), "any placement method may be matched");
+    let e = err(&SMALL.replace(
+        "particles = 500",
+        "particles = 500\nbalance_forces = true\nmatch_density = true",
+    ));
+    assert!(
+        e.contains("match_density") && e.contains("balance_forces"),
+        "{e}"
+    );
+}

@@ -1,7 +1,7 @@
 //! `gi planet`: a hydrostatic planet model and its particle realisation.
 
 use crate::eos::MaterialTable;
-use crate::ic::{balance_forces, generate, IcOptions, Method};
+use crate::ic::{balance_forces, generate, match_density, IcOptions, Method, MATCH_ITERATIONS};
 use crate::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
 use anyhow::{bail, Context};
 use gi_analysis::snapshot::{write_swift_ics, Snapshot, WriteOptions};
@@ -70,6 +70,12 @@ pub struct PlanetArgs {
     /// at 1e4 particles, 30 s at 1e5 here).
     #[arg(long)]
     balance_forces: bool,
+    /// Move every particle (those at the surface only along it, none out of its layer) until
+    /// the interior's SPH density (Wendland C2, 80 neighbours) matches the model: the
+    /// quietest density, at one density evaluation an iteration, up to 40 (about 1.5 s each at
+    /// 1e5 particles here). Any --method.
+    #[arg(long, conflicts_with_all = ["balance_forces", "tune_radii"])]
+    match_density: bool,
     /// Seed of the shell rotations and random placements.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -208,6 +214,17 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
     } else {
         None
     };
+    let matched = if args.match_density {
+        pb.set_message("matching the density");
+        Some(match_density(prof, &mut particles, |k, std| {
+            pb.set_message(format!(
+                "matching the density: iteration {k}/{MATCH_ITERATIONS}, interior scatter {:.3} %",
+                100.0 * std
+            ))
+        })?)
+    } else {
+        None
+    };
     pb.set_message(format!("writing {}", out.display()));
     let mut snap = Snapshot::new(0.0, particles, &table);
     snap.profile = Some(prof.clone());
@@ -248,6 +265,23 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
         println!(
             "  shell radii balanced on the net radial force in {} iterations: ⟨a_r⟩/g RMS {:.4} → {:.4}, largest {:.3} → {:.3}",
             b.iterations, b.rms_before, b.rms_after, b.max_before, b.max_after
+        );
+    }
+    if let Some(m) = &matched {
+        println!(
+            "  particles matched to the model density in {} iterations ({} steps undone): scatter of ρ_SPH/ρ_model over {} particles {:.3} % → {:.3} %, largest {:.2} % → {:.2} %{}",
+            m.iterations,
+            m.rejected,
+            m.matched_particles,
+            100.0 * m.std_before,
+            100.0 * m.std_after,
+            100.0 * m.max_before,
+            100.0 * m.max_after,
+            if m.clamped_moves > 0 {
+                format!(", {} moves cut back to the particle's layer", m.clamped_moves)
+            } else {
+                String::new()
+            }
         );
     }
     for (id, err) in &report.layer_mass_error_kg {

@@ -13,12 +13,13 @@
 //! shell's stiffness: the secant from its previous move where that is positive, otherwise the
 //! sound-crossing estimate 2c²/gap², and it is limited to [`MAX_STEP`] of the gap. The
 //! outermost shells are left to the free-surface correction. Masses, particle numbers and
-//! directions are untouched; u, ρ, P and T follow the profile at the new radius.
+//! directions are untouched; u, ρ, P, T and the starting smoothing length follow the
+//! profile at the new radius.
 //!
 //! It costs one force evaluation an iteration, [`ITERATIONS`] at most: about 3 s at 1e4 and
 //! 30 s at 1e5 on this 2-core machine.
 
-use super::{model_gravity, room, IcError, IcReport};
+use super::{adopt_profile_state, model_gravity, room, IcError, IcReport};
 use crate::eos::MaterialTable;
 use crate::integrate::{Physics, Simulation};
 use gi_analysis::profile::RadialProfile;
@@ -202,12 +203,6 @@ fn move_shells(
         }
         let s = to[k] / from[k];
         p.positions_m[i] = p.positions_m[i].map(|c| c * s);
-        let state = profile.state_in_layer(to[k], p.material_ids[i]);
-        p.internal_energies_j_kg[i] = state.u_j_kg;
-        p.densities_kg_m3[i] = state.rho_kg_m3;
-        p.pressures_pa[i] = state.p_pa;
-        if let Some(t) = p.temperatures_k.as_mut() {
-            t[i] = state.t_k;
-        }
+        adopt_profile_state(profile, p, i, to[k]);
     }
 }

@@ -12,10 +12,12 @@
 
 mod balance;
 mod core;
+mod density_match;
 pub mod quality;
 mod radii;
 
 pub use balance::{balance_forces, ForceBalance};
+pub use density_match::{match_density, DensityMatch, ITERATIONS as MATCH_ITERATIONS};
 pub use radii::{RadiiTuning, MAX_SHIFT as RADII_MAX_SHIFT};
 
 use gi_analysis::profile::{ProfileState, RadialProfile};
@@ -520,7 +522,7 @@ fn to_particles(
     first_id: u64,
 ) -> Particles {
     let n = x.len();
-    let h = |rho: f64| (3.0 * INITIAL_NEIGHBOURS * m_p / (4.0 * std::f64::consts::PI * rho)).cbrt();
+    let h = |rho: f64| initial_support(m_p, rho);
     Particles {
         positions_m: x.to_vec(),
         velocities_m_s: vec![[0.0; 3]; n],
@@ -534,5 +536,24 @@ fn to_particles(
         temperatures_k: Some(states.iter().map(|(s, _)| s.t_k).collect()),
         potentials_j_kg: None,
         isentrope_labels_j_kg: None,
+    }
+}
+
+/// The kernel support (m) holding [`INITIAL_NEIGHBOURS`] particles of mass `m_p` (kg) at
+/// density `rho` (kg/m³): the smoothing length a generated particle starts with.
+fn initial_support(m_p: f64, rho: f64) -> f64 {
+    (3.0 * INITIAL_NEIGHBOURS * m_p / (4.0 * std::f64::consts::PI * rho)).cbrt()
+}
+
+/// Gives particle `i`, moved to radius `r` (m), the profile's u, ρ, P, T and starting
+/// smoothing length there, in its own layer.
+pub(super) fn adopt_profile_state(profile: &RadialProfile, p: &mut Particles, i: usize, r: f64) {
+    let state = profile.state_in_layer(r, p.material_ids[i]);
+    p.internal_energies_j_kg[i] = state.u_j_kg;
+    p.densities_kg_m3[i] = state.rho_kg_m3;
+    p.pressures_pa[i] = state.p_pa;
+    p.smoothing_lengths_m[i] = initial_support(p.masses_kg[i], state.rho_kg_m3);
+    if let Some(t) = p.temperatures_k.as_mut() {
+        t[i] = state.t_k;
     }
 }

@@ -204,6 +204,10 @@ pub struct BodySpec {
     /// vanishes (`gi planet --balance-forces`; up to 30 force evaluations).
     #[serde(default)]
     pub balance_forces: bool,
+    /// Move every particle until its SPH density matches the model's (`gi planet
+    /// --match-density`; up to 40 density evaluations); not with `balance_forces`.
+    #[serde(default)]
+    pub match_density: bool,
     /// A body of uniform density and energy on a cubic lattice (test problems: slabs,
     /// uniform spheres), of the material `material`; replaces the planet keys.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -473,14 +477,15 @@ impl LoadedScene {
         let planet_keys = b.mass_earth.is_some()
             || !b.layers.is_empty()
             || b.particles.is_some()
-            || b.balance_forces;
+            || b.balance_forces
+            || b.match_density;
         if b.file.is_some() {
             if planet_keys || b.lattice.is_some() {
                 return Err(self.value_error(
                     "body",
                     k,
                     "file",
-                    "a body from a file takes no mass_earth, layers, particles, balance_forces or lattice".into(),
+                    "a body from a file takes no mass_earth, layers, particles, balance_forces, match_density or lattice".into(),
                 ));
             }
             return Ok(());
@@ -491,7 +496,7 @@ impl LoadedScene {
                     "body",
                     k,
                     "lattice",
-                    "a lattice body takes no mass_earth, layers, particles or balance_forces"
+                    "a lattice body takes no mass_earth, layers, particles, balance_forces or match_density"
                         .into(),
                 ));
             }
@@ -547,6 +552,14 @@ impl LoadedScene {
                     "balances BALLIC shells; body '{}' uses method {:?}",
                     b.name, b.method
                 ),
+            ));
+        }
+        if b.balance_forces && b.match_density {
+            return Err(self.value_error(
+                "body",
+                k,
+                "match_density",
+                "moves the particles the force balance placed; choose balance_forces or match_density".into(),
             ));
         }
         match b.particles {
