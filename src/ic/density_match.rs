@@ -78,14 +78,15 @@ struct Evaluation {
     rho_model_kg_m3: Vec<f64>,
     /// δ_i − target over the objective's particles, 0 elsewhere.
     residual: Vec<f64>,
-    /// Mean of δ over them, RMS of the residuals (the objective) and spread about the mean.
-    mean: f64,
-    rms: f64,
     /// Whether a particle's support crosses the surface.
     at_surface: Vec<bool>,
+    /// Over the objective's particles: their number, the mean of δ, the RMS of the residuals
+    /// (the objective), the standard deviation and the largest deviation of δ about its mean.
+    matched: usize,
+    mean: f64,
+    rms: f64,
     std: f64,
     max: f64,
-    matched: usize,
 }
 
 fn radius(x: &[f64; 3]) -> f64 {
