@@ -72,7 +72,7 @@ pub struct PlanetArgs {
     balance_forces: bool,
     /// Move every particle (those at the surface only along it, none out of its layer) until
     /// the interior's SPH density (Wendland C2, 80 neighbours) matches the model: the
-    /// quietest density, at one density evaluation an iteration, up to 40 (about 1.5 s each at
+    /// quietest density, at one density evaluation an iteration, up to 40 (about 1 s each at
     /// 1e5 particles here). Any --method.
     #[arg(long, conflicts_with_all = ["balance_forces", "tune_radii"])]
     match_density: bool,

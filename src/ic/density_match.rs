@@ -29,8 +29,9 @@
 //!   radius.
 //!
 //! It costs one density evaluation and one gradient pass an iteration, up to [`ITERATIONS`]:
-//! about 1.5 s an iteration at 1e5 particles on this 2-core machine, so it is an option, not
-//! the default (`examples/equilibrium/README.md` has the figures).
+//! about 1 s an iteration at 1e5 particles on this 2-core machine (38 s for a 0.997 M⊕ granite
+//! planet). It is an option, not the default, for that and because the matched planet is the
+//! loudest start of an equilibrium run (`examples/equilibrium/README.md` has the figures).
 
 use super::{adopt_profile_state, IcError, INITIAL_NEIGHBOURS};
 use crate::kernel::Kernel;
