@@ -36,7 +36,6 @@
 use super::{adopt_profile_state, IcError, INITIAL_NEIGHBOURS};
 use crate::kernel::Kernel;
 use crate::sph::gather_density;
-use crate::sph::surface::SurfaceEstimator;
 use crate::tree::Tree;
 use gi_analysis::profile::RadialProfile;
 use gi_analysis::snapshot::Particles;
@@ -121,7 +120,7 @@ fn evaluate(
         &p.masses_kg,
         Kernel::WendlandC2,
         INITIAL_NEIGHBOURS as usize,
-        SurfaceEstimator::Paper,
+        None,
     );
     let big_r = profile.radius_m();
     let r: Vec<f64> = x.iter().map(radius).collect();

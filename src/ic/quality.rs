@@ -226,7 +226,7 @@ pub fn measure(
             p.len()
         ));
     }
-    let estimate = |e| gather_density(&p.positions_m, &p.masses_kg, kernel, neighbours, e);
+    let estimate = |e| gather_density(&p.positions_m, &p.masses_kg, kernel, neighbours, Some(e));
     let (paper, linear) = (
         estimate(SurfaceEstimator::Paper),
         estimate(SurfaceEstimator::Linear),

@@ -365,14 +365,14 @@ pub fn smoothing_lengths_and_densities(
 }
 
 /// Gather densities with `neighbours` particles (the particle itself included) inside each
-/// support radius, corrected at free surfaces by `estimator`: the estimator `gi ic-quality`
-/// uses.
+/// support radius, corrected at free surfaces by `estimator` (with `None` no correction runs
+/// and the corrected density is the plain one): the estimator `gi ic-quality` uses.
 pub fn gather_density(
     positions_m: &[[f64; 3]],
     masses_kg: &[f64],
     kernel: Kernel,
     neighbours: usize,
-    estimator: SurfaceEstimator,
+    estimator: Option<SurfaceEstimator>,
 ) -> DensityEstimate {
     let mut tree = Tree::build(positions_m);
     let masses = permute(masses_kg, &tree.order);
@@ -397,7 +397,9 @@ pub fn gather_density(
         neighbours,
         &masses,
         kernel,
-        Some(&SurfaceCorrection::new(kernel, estimator)),
+        estimator
+            .map(|e| SurfaceCorrection::new(kernel, e))
+            .as_ref(),
         None,
     );
     // Back to the caller's order.
