@@ -14,8 +14,8 @@ use gi::integrate::Simulation;
 use gi::kernel::Kernel;
 use gi::physics::Physics;
 use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
-use gi::sph::forces::{hydro_forces, HydroInput, Viscosity};
-use gi::sph::smoothing_lengths_and_densities;
+use gi::sph::forces::{hydro_forces, HydroInput, PressureForm, Viscosity};
+use gi::sph::{smoothing_lengths_and_densities, DensityOptions};
 use gi::sph::surface::{SurfaceCorrection, SurfaceEstimator};
 use gi::tree::Tree;
 use std::hint::black_box;
@@ -78,8 +78,10 @@ fn bench_engine(c: &mut Criterion) {
                                 80,
                                 &p.masses_kg,
                                 Kernel::WendlandC2,
-                                Some(&surface),
-                                None,
+                                DensityOptions {
+                                    surface: Some(&surface),
+                                    ..DensityOptions::default()
+                                },
                             )
                         })
                     })
@@ -89,6 +91,7 @@ fn bench_engine(c: &mut Criterion) {
                 b.iter(|| {
                     pool.install(|| {
                         hydro_forces(&HydroInput {
+                            pressure: PressureForm::Symmetric,
                             tree: &tree,
                             velocities_m_s: &p.velocities_m_s,
                             masses_kg: &p.masses_kg,

@@ -9,9 +9,10 @@
 use crate::eos::{Eos, IsentropeTable, TillotsonEos};
 use crate::gravity::{direct, GravityTree};
 use crate::physics::{EnergyScheme, GravitySolver, Physics, PhysicsError, Softening};
-use crate::sph::forces::{hydro_forces, HydroInput};
-use crate::sph::smoothing_lengths_and_densities;
+use crate::sph::forces::{hydro_forces, HydroInput, PressureForm};
 use crate::sph::surface::SurfaceCorrection;
+use crate::sph::variational::SupportTerms;
+use crate::sph::{smoothing_lengths_and_densities, DensityOptions};
 use crate::tree::{permute, Tree};
 use gi_analysis::material::MaterialTable;
 use gi_analysis::snapshot::Particles;
@@ -75,6 +76,9 @@ pub struct Simulation {
     rungs: Vec<u32>,
     /// Particles on each rung (0 = the longest step) in the last step.
     pub rung_counts: Vec<u64>,
+    /// ISPH's variational pressure force: each particle's plain density, ∂ρ/∂H and support
+    /// pair from its last evaluation (`None` for classic SPH, and before the first one).
+    support: Option<SupportTerms>,
 }
 
 /// What a checkpoint needs besides the particles to continue a run bit for bit: the
@@ -87,6 +91,8 @@ pub struct IntegratorState {
     pub sound_speed_m_s: Vec<f64>,
     pub max_mu: Vec<f64>,
     pub floors: FloorCounts,
+    /// ISPH's support terms ([`SupportTerms`]); `None` for classic SPH.
+    pub support: Option<SupportTerms>,
 }
 
 /// The EOS of each material present, and each particle's index into them.
@@ -149,6 +155,7 @@ impl Simulation {
             sound_speed_m_s: vec![0.0; n],
             max_mu: vec![0.0; n],
             floors: FloorCounts::default(),
+            support: None,
         };
         let mut sim = Self::assemble(particles, table, physics, at_rest)?;
         sim.compute_forces()?;
@@ -164,6 +171,7 @@ impl Simulation {
             sound_speed_m_s: self.sound_speed_m_s.clone(),
             max_mu: self.max_mu.clone(),
             floors: self.floors,
+            support: self.support.clone(),
         }
     }
 
@@ -193,7 +201,19 @@ impl Simulation {
                 "an ISPH run's checkpoint lacks the isentrope labels".into(),
             ));
         }
-        Self::assemble(particles, table, physics, state)
+        if let Some(terms) = &state.support {
+            if !terms.fits(n) {
+                return Err(RunError::Checkpoint(format!(
+                    "the support terms do not fit {n} particles"
+                )));
+            }
+        }
+        let missing_support = physics.energy == EnergyScheme::Isph && state.support.is_none();
+        let mut sim = Self::assemble(particles, table, physics, state)?;
+        if missing_support {
+            sim.recompute_support();
+        }
+        Ok(sim)
     }
 
     /// A simulation of `particles` with the EOS of their materials and `state`.
@@ -222,6 +242,7 @@ impl Simulation {
             floors: state.floors,
             rungs: vec![0; n],
             rung_counts: Vec::new(),
+            support: state.support,
         })
     }
 
@@ -252,13 +273,14 @@ impl Simulation {
                 ]
             })
             .collect();
-        let u = match self.physics.energy {
-            // ISPH puts u on the isentrope at the new density itself.
-            EnergyScheme::Isph => p.internal_energies_j_kg.clone(),
-            EnergyScheme::Classic => (0..p.len())
-                .map(|i| (p.internal_energies_j_kg[i] + lead[i] * self.du_dt[i]).max(0.0))
-                .collect(),
-        };
+        // Classic SPH's du/dt is the pressure work and the heating; ISPH's is the heating
+        // alone (u is on the isentrope at the new density already): the pressure then
+        // includes the entropy gained by the evaluation's time, and the trapezoid of the
+        // forces' work over a drift uses the entropy the drift's isentrope has (without it
+        // ISPH's energy error on 20 km/s slabs is first order in Δt, +4.9e-3 at C = 0.3).
+        let u = (0..p.len())
+            .map(|i| (p.internal_energies_j_kg[i] + lead[i] * self.du_dt[i]).max(0.0))
+            .collect();
         (v, u)
     }
 
@@ -300,16 +322,25 @@ impl Simulation {
                 ph.neighbours,
                 &self.particles.masses_kg,
                 ph.kernel,
-                // Only hydro reads the corrected density; without it no estimator runs.
-                ph.surface_correction().map(|_| &self.surface),
-                mask_opt,
+                DensityOptions {
+                    // Only hydro reads the corrected density; without it no estimator runs.
+                    surface: ph.surface_correction().map(|_| &self.surface),
+                    active: mask_opt,
+                    support_terms: self.variational(),
+                },
             )
         });
         // The estimates are copied into the particles and released here, before the forces
         // and gravity allocate theirs (at 6.4e6 particles they are 200 MB).
-        if let Some(d) = d {
+        if let Some(mut d) = d {
             // Without the correction the corrected density is the plain one (and 0 fell back).
             self.floors.surface_fallback += d.surface_fallbacks as u64;
+            if let Some(fresh) = d.support.take() {
+                match &mut self.support {
+                    Some(terms) => terms.update_from(&fresh, |i| mask[i]),
+                    None => self.support = Some(fresh),
+                }
+            }
             let p = &mut self.particles;
             for i in (0..n).filter(|&i| mask[i]) {
                 p.smoothing_lengths_m[i] = d.h_m[i];
@@ -344,7 +375,14 @@ impl Simulation {
             }
             self.floors.pressure_floor += floors.pressure_floor;
             self.floors.min_sound_speed += floors.min_sound_speed;
+            let factors = self
+                .support
+                .as_ref()
+                .map(|t| t.pressure_factors(&p.pressures_pa, &p.densities_kg_m3));
             let out = hydro_forces(&HydroInput {
+                pressure: factors
+                    .as_deref()
+                    .map_or(PressureForm::Symmetric, PressureForm::Variational),
                 tree: &tree,
                 velocities_m_s: &v_pred,
                 masses_kg: &p.masses_kg,
@@ -356,8 +394,17 @@ impl Simulation {
                 viscosity: ph.viscosity(),
                 active: mask_opt,
             });
+            let support = match (&self.support, &factors) {
+                (Some(t), Some(g)) => Some(t.accelerations(&p.positions_m, &v_pred, &p.masses_kg, g)),
+                _ => None,
+            };
             for i in (0..n).filter(|&i| mask[i]) {
                 acc[i] = out.acc_m_s2[i];
+                if let Some((a, _)) = &support {
+                    for k in 0..3 {
+                        acc[i][k] += a[i][k];
+                    }
+                }
                 // ISPH moves u along isentropes itself; only viscous heating is integrated.
                 self.du_dt[i] = match ph.energy {
                     EnergyScheme::Classic => out.du_dt_pressure[i] + out.du_dt_viscous[i],
@@ -467,6 +514,37 @@ impl Simulation {
         self.sound_speed_m_s = permute(&self.sound_speed_m_s, order);
         self.max_mu = permute(&self.max_mu, order);
         self.rungs = permute(&self.rungs, order);
+        if let Some(terms) = &self.support {
+            self.support = Some(terms.permuted(order));
+        }
+    }
+
+    /// Whether the pressure force is the variational one ([`crate::sph::variational`]):
+    /// ISPH's, whose u follows the isentrope of the density the force is derived from.
+    fn variational(&self) -> bool {
+        self.physics.hydro && self.physics.energy == EnergyScheme::Isph
+    }
+
+    /// The support terms of every particle at the current positions and support radii, for
+    /// a checkpoint that has none: the run continues with them, not bit for bit.
+    fn recompute_support(&mut self) {
+        let mut tree = Tree::build(&self.particles.positions_m);
+        if !tree.is_identity_order() {
+            self.reorder(&tree.order);
+            tree.adopt_order();
+        }
+        let d = smoothing_lengths_and_densities(
+            &tree,
+            &self.particles.smoothing_lengths_m,
+            self.physics.neighbours,
+            &self.particles.masses_kg,
+            self.physics.kernel,
+            DensityOptions {
+                support_terms: true,
+                ..DensityOptions::default()
+            },
+        );
+        self.support = d.support;
     }
 
     /// A NaN or infinity anywhere, or a negative internal energy, stops the run.

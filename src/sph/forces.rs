@@ -6,8 +6,12 @@
 //!
 //! with W̄_ij = ½[W(r_ij, H_i) + W(r_ij, H_j)]. Both sums run over the same pairs with
 //! antisymmetric gradients, so momentum and total energy are conserved to round-off.
+//!
+//! With [`PressureForm::Variational`] the pressure terms are instead those of
+//! [`super::variational`] (each particle's own kernel, weighted by the given factors g), the
+//! form ISPH needs; the viscosity is the same in both.
 
-use super::{gather_within, per_group, Scratch};
+use super::{dot, gather_within, per_group, sub, Scratch};
 use crate::kernel::{Kernel, ScaledKernel};
 use crate::tree::Tree;
 use rayon::prelude::*;
@@ -33,6 +37,17 @@ impl Default for Viscosity {
     }
 }
 
+/// How the pressure terms are formed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PressureForm<'a> {
+    /// Eqs. 8–10: (P_i/ρ_i² + P_j/ρ_j²) ∇W̄_ij, with its own pressure work.
+    Symmetric,
+    /// −Σ_j m_j [g_i ∇W(r_ij, H_i) + g_j ∇W(r_ij, H_j)] with these factors g
+    /// (m⁵ kg⁻¹ s⁻²); the pressure work is g_i Σ_j m_j v_ij·∇W(r_ij, H_i), without the
+    /// support terms [`super::variational::SupportTerms::accelerations`] adds.
+    Variational(&'a [f64]),
+}
+
 /// Inputs of one force evaluation (tree order, SI units).
 pub struct HydroInput<'a> {
     pub tree: &'a Tree,
@@ -44,6 +59,7 @@ pub struct HydroInput<'a> {
     pub p_pa: &'a [f64],
     pub c_m_s: &'a [f64],
     pub kernel: Kernel,
+    pub pressure: PressureForm<'a>,
     /// `None` turns artificial viscosity off.
     pub viscosity: Option<Viscosity>,
     /// Only these particles' forces are wanted (block time steps); `None`: all.
@@ -61,14 +77,6 @@ pub struct HydroOutput {
     pub du_dt_viscous: Vec<f64>,
     /// The largest viscous signal max_j μ_ij (m/s), for the Courant condition.
     pub max_mu_m_s: Vec<f64>,
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// Balsara factors f_i = |∇·v| / (|∇·v| + |∇×v| + 1e-4 c_i/h_i), with the SPH divergence and
@@ -117,7 +125,7 @@ struct Partner {
     v: [f64; 3],
     /// Mass (kg).
     m: f64,
-    /// P/ρ² (m⁵ kg⁻¹ s⁻²).
+    /// P/ρ², or the variational factor g (m⁵ kg⁻¹ s⁻²).
     p_rho2: f64,
     /// Sound speed (m/s).
     c: f64,
@@ -136,7 +144,10 @@ fn partners(inp: &HydroInput) -> Vec<Partner> {
                 kernel: inp.kernel.at_support(inp.h_m[i]),
                 v: inp.velocities_m_s[i],
                 m: inp.masses_kg[i],
-                p_rho2: inp.p_pa[i] / (rho * rho),
+                p_rho2: match inp.pressure {
+                    PressureForm::Symmetric => inp.p_pa[i] / (rho * rho),
+                    PressureForm::Variational(g) => g[i],
+                },
                 c: inp.c_m_s[i],
                 rho,
                 h: inp.h_m[i],
@@ -154,6 +165,7 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
     };
     let x = &inp.tree.positions;
     let partners = partners(inp);
+    let variational = matches!(inp.pressure, PressureForm::Variational(_));
     let rows: Vec<([f64; 3], f64, f64, f64)> = per_group(
         inp.tree,
         |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
@@ -197,12 +209,22 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
                         max_mu = max_mu.max(-mu);
                     }
                 }
-                let s = mj * (pi_rho2 + pj_rho2 + pi_ij);
-                for k in 0..3 {
-                    a[k] -= s * grad[k];
-                }
                 let vg = dot(vij, grad);
-                du_p += mj * vg;
+                if variational {
+                    // Each particle's own kernel: ∇W(r, H_i) and ∇W(r, H_j).
+                    let (gi, gj) = (me.kernel.dw_dr(r) / r, other.kernel.dw_dr(r) / r);
+                    let sp = mj * (pi_rho2 * gi + pj_rho2 * gj);
+                    for k in 0..3 {
+                        a[k] -= sp * rij[k] + mj * pi_ij * grad[k];
+                    }
+                    du_p += mj * gi * vr;
+                } else {
+                    let s = mj * (pi_rho2 + pj_rho2 + pi_ij);
+                    for k in 0..3 {
+                        a[k] -= s * grad[k];
+                    }
+                    du_p += mj * vg;
+                }
                 du_v += 0.5 * mj * pi_ij * vg;
             }
             (a, pi_rho2 * du_p, du_v, max_mu)

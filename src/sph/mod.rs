@@ -4,11 +4,13 @@
 
 pub mod forces;
 pub mod surface;
+pub mod variational;
 
 use crate::kernel::Kernel;
 use crate::tree::{permute, Tree};
 use rayon::prelude::*;
 use surface::{SurfaceCorrection, SurfaceEstimator};
+use variational::SupportTerms;
 
 /// Per-particle density estimates (original particle order).
 #[derive(Debug, Clone)]
@@ -214,6 +216,14 @@ fn bounding_box(points: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
     )
 }
 
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
 /// Squared distance from `p` to the box [lo, hi] (0 inside).
 fn box_dist2(p: &[f64; 3], lo: &[f64; 3], hi: &[f64; 3]) -> f64 {
     (0..3)
@@ -269,6 +279,8 @@ pub struct Densities {
     /// Particles whose linear surface estimate fell back to the uniform one
     /// ([`surface::LinearSurface::fell_back`]).
     pub surface_fallbacks: usize,
+    /// ∂ρ/∂H and the particles at the support radius, when asked for.
+    pub support: Option<SupportTerms>,
 }
 
 /// Solves each particle's support radius H_i (exactly `neighbours` particles inside, the
@@ -281,15 +293,19 @@ pub fn smoothing_lengths_and_densities(
     neighbours: usize,
     masses_kg: &[f64],
     kernel: Kernel,
-    surface: Option<&SurfaceCorrection>,
-    active: Option<&[bool]>,
+    options: DensityOptions,
 ) -> Densities {
+    let DensityOptions {
+        surface,
+        active,
+        support_terms,
+    } = options;
     let x = &tree.positions;
     assert!(
         x.len() > neighbours,
         "more particles than neighbours are needed"
     );
-    let rows: Vec<[f64; 5]> = per_group(
+    let rows: Vec<DensityRow> = per_group(
         tree,
         |range| 1.1 * guess_m[range].iter().copied().fold(0.0, f64::max),
         None,
@@ -312,11 +328,13 @@ pub fn smoothing_lengths_and_densities(
                 // Too few candidates: search this particle alone, wider.
                 None => {
                     let h = support_radius(tree, &x[i], neighbours, 1.5 * reach);
+                    // Within 2H, so the (n+1)-th nearest (at 2H − r_n at most) is kept for
+                    // the support terms; the sums below take only those inside H.
                     let mut far = Vec::new();
-                    tree.for_each_within(&x[i], h, |j, _| far.push(j));
+                    tree.for_each_within(&x[i], 2.0 * h, |j, _| far.push(j));
                     let mut wide = Candidates::default();
                     wide.fill(&far, x, None);
-                    gather_within(&x[i], h, &wide, near, d2);
+                    gather_within(&x[i], 2.0 * h, &wide, near, d2);
                     h
                 }
             };
@@ -331,6 +349,9 @@ pub fn smoothing_lengths_and_densities(
                     }
                 }
             }
+            let support = support_terms.then(|| {
+                variational::support_row(near, d2, neighbours, masses_kg, &k, h, rho)
+            });
             let f_len = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
             let f_imb = f_len / (h * rho);
             let (corrected, fell_back) = match surface {
@@ -352,16 +373,46 @@ pub fn smoothing_lengths_and_densities(
                 }
                 _ => (rho, false),
             };
-            [h, rho, corrected, f_imb, f64::from(u8::from(fell_back))]
+            DensityRow {
+                h,
+                rho,
+                corrected,
+                f_imb,
+                fell_back,
+                support: support.unwrap_or_default(),
+            }
         },
     );
     Densities {
-        h_m: rows.iter().map(|r| r[0]).collect(),
-        rho_kg_m3: rows.iter().map(|r| r[1]).collect(),
-        rho_corrected_kg_m3: rows.iter().map(|r| r[2]).collect(),
-        f_imb: rows.iter().map(|r| r[3]).collect(),
-        surface_fallbacks: rows.iter().filter(|r| r[4] > 0.0).count(),
+        h_m: rows.iter().map(|r| r.h).collect(),
+        rho_kg_m3: rows.iter().map(|r| r.rho).collect(),
+        rho_corrected_kg_m3: rows.iter().map(|r| r.corrected).collect(),
+        f_imb: rows.iter().map(|r| r.f_imb).collect(),
+        surface_fallbacks: rows.iter().filter(|r| r.fell_back).count(),
+        support: support_terms.then(|| SupportTerms::from_rows(rows.iter().map(|r| (r.rho, r.support)))),
     }
+}
+
+/// What the density pass computes besides the support radii and densities.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DensityOptions<'a> {
+    /// The free-surface correction; `None`: the corrected density is the plain one.
+    pub surface: Option<&'a SurfaceCorrection>,
+    /// Only these particles (block time steps); `None`: all.
+    pub active: Option<&'a [bool]>,
+    /// The support terms of the variational pressure force ([`variational`]).
+    pub support_terms: bool,
+}
+
+/// One particle's results of the density pass.
+#[derive(Debug, Clone, Copy, Default)]
+struct DensityRow {
+    h: f64,
+    rho: f64,
+    corrected: f64,
+    f_imb: f64,
+    fell_back: bool,
+    support: variational::SupportRow,
 }
 
 /// Gather densities with `neighbours` particles (the particle itself included) inside each
@@ -397,10 +448,12 @@ pub fn gather_density(
         neighbours,
         &masses,
         kernel,
-        estimator
-            .map(|e| SurfaceCorrection::new(kernel, e))
-            .as_ref(),
-        None,
+        DensityOptions {
+            surface: estimator
+                .map(|e| SurfaceCorrection::new(kernel, e))
+                .as_ref(),
+            ..DensityOptions::default()
+        },
     );
     // Back to the caller's order.
     let back = |v: Vec<f64>| {
