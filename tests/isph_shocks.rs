@@ -41,7 +41,7 @@ fn slab(name: &str, x: f64, v: f64, n: usize) -> String {
 #[ignore]
 fn experiment_slabs() {
     let steps = "global";
-    for courant in [0.3, 0.1] {
+    for courant in [0.3] {
         for corr in [true, false] {
             for energy in ["classic", "isph"] {
                 let text = format!(

@@ -11,7 +11,7 @@ use crate::gravity::{direct, GravityTree};
 use crate::physics::{EnergyScheme, GravitySolver, Physics, PhysicsError, Softening};
 use crate::sph::forces::{hydro_forces, HydroInput, PressureForm};
 use crate::sph::surface::SurfaceCorrection;
-use crate::sph::variational::SupportTerms;
+use crate::sph::variational::{support_accelerations, SupportTerms};
 use crate::sph::{smoothing_lengths_and_densities, DensityOptions};
 use crate::tree::{permute, Tree};
 use gi_analysis::material::MaterialTable;
@@ -378,11 +378,14 @@ impl Simulation {
             let factors = self
                 .support
                 .as_ref()
-                .map(|t| t.pressure_factors(&p.pressures_pa, &p.densities_kg_m3));
+                .map(|t| t.force_factors(&p.pressures_pa, &p.densities_kg_m3, &p.masses_kg));
             let out = hydro_forces(&HydroInput {
                 pressure: factors
-                    .as_deref()
-                    .map_or(PressureForm::Symmetric, PressureForm::Variational),
+                    .as_ref()
+                    .map_or(PressureForm::Symmetric, |f| PressureForm::Variational {
+                        own: &f.own,
+                        imbalance: &f.imbalance,
+                    }),
                 tree: &tree,
                 velocities_m_s: &v_pred,
                 masses_kg: &p.masses_kg,
@@ -395,7 +398,13 @@ impl Simulation {
                 active: mask_opt,
             });
             let support = match (&self.support, &factors) {
-                (Some(t), Some(g)) => Some(t.accelerations(&p.positions_m, &v_pred, &p.masses_kg, g)),
+                (Some(t), Some(f)) => Some(support_accelerations(
+                    t,
+                    f,
+                    &p.positions_m,
+                    &v_pred,
+                    &p.masses_kg,
+                )),
                 _ => None,
             };
             for i in (0..n).filter(|&i| mask[i]) {

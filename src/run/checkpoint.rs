@@ -81,16 +81,23 @@ pub fn write(
     Ok(())
 }
 
-/// ISPH's support terms: datasets `PlainDensities`, `DensityHDerivatives` and `SupportPairs`.
+/// ISPH's support terms: datasets `DensityFactors`, `DensityHDerivatives`,
+/// `ImbalanceGradients` (n×3) and `SupportPairs` (n×2).
 fn write_support(g: &Group, terms: &SupportTerms) -> hdf5::Result<()> {
     for (name, v) in [
-        ("PlainDensities", &terms.plain_density_kg_m3),
+        ("DensityFactors", &terms.density_factor),
         ("DensityHDerivatives", &terms.drho_dh_kg_m4),
     ] {
         g.new_dataset_builder()
             .with_data(&Array1::from(v.clone()))
             .create(name)?;
     }
+    let n = terms.pairs.len();
+    let b = Array2::from_shape_vec((n, 3), terms.imbalance_gradient_m.as_flattened().to_vec())
+        .map_err(|e| hdf5::Error::from(e.to_string()))?;
+    g.new_dataset_builder()
+        .with_data(&b)
+        .create("ImbalanceGradients")?;
     let pairs: Vec<u64> = terms.pairs.iter().flatten().map(|&k| k as u64).collect();
     let pairs = Array2::from_shape_vec((terms.pairs.len(), 2), pairs)
         .map_err(|e| hdf5::Error::from(e.to_string()))?;
@@ -127,9 +134,11 @@ fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> 
             if let Some(bad) = pairs.iter().find(|&&k| k >= n as u64) {
                 return Err(format!("/Checkpoint/SupportPairs names particle {bad} of {n}").into());
             }
+            let b = values("ImbalanceGradients", 3)?;
             Some(SupportTerms {
-                plain_density_kg_m3: values("PlainDensities", 1)?,
+                density_factor: values("DensityFactors", 1)?,
                 drho_dh_kg_m4: values("DensityHDerivatives", 1)?,
+                imbalance_gradient_m: b.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
                 pairs: pairs.chunks_exact(2).map(|c| [c[0] as usize, c[1] as usize]).collect(),
             })
         }

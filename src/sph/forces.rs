@@ -42,10 +42,14 @@ impl Default for Viscosity {
 pub enum PressureForm<'a> {
     /// Eqs. 8–10: (P_i/ρ_i² + P_j/ρ_j²) ∇W̄_ij, with its own pressure work.
     Symmetric,
-    /// −Σ_j m_j [g_i ∇W(r_ij, H_i) + g_j ∇W(r_ij, H_j)] with these factors g
-    /// (m⁵ kg⁻¹ s⁻²); the pressure work is g_i Σ_j m_j v_ij·∇W(r_ij, H_i), without the
-    /// support terms [`super::variational::SupportTerms::accelerations`] adds.
-    Variational(&'a [f64]),
+    /// The own-kernel and imbalance terms of [`super::variational`] with its factors g
+    /// (m⁵ kg⁻¹ s⁻²) and B (m⁴ kg⁻¹ s⁻²); the pressure work returned is
+    /// g_i Σ_j m_j v_ij·∇W(r_ij, H_i), without the imbalance and support terms (ISPH, the
+    /// one user, integrates none).
+    Variational {
+        own: &'a [f64],
+        imbalance: &'a [[f64; 3]],
+    },
 }
 
 /// Inputs of one force evaluation (tree order, SI units).
@@ -146,7 +150,7 @@ fn partners(inp: &HydroInput) -> Vec<Partner> {
                 m: inp.masses_kg[i],
                 p_rho2: match inp.pressure {
                     PressureForm::Symmetric => inp.p_pa[i] / (rho * rho),
-                    PressureForm::Variational(g) => g[i],
+                    PressureForm::Variational { own, .. } => own[i],
                 },
                 c: inp.c_m_s[i],
                 rho,
@@ -165,7 +169,10 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
     };
     let x = &inp.tree.positions;
     let partners = partners(inp);
-    let variational = matches!(inp.pressure, PressureForm::Variational(_));
+    let imbalance = match inp.pressure {
+        PressureForm::Variational { imbalance, .. } => Some(imbalance),
+        PressureForm::Symmetric => None,
+    };
     let rows: Vec<([f64; 3], f64, f64, f64)> = per_group(
         inp.tree,
         |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
@@ -210,14 +217,22 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
                     }
                 }
                 let vg = dot(vij, grad);
-                if variational {
+                if let Some(b) = imbalance {
                     // Each particle's own kernel: ∇W(r, H_i) and ∇W(r, H_j).
-                    let (gi, gj) = (me.kernel.dw_dr(r) / r, other.kernel.dw_dr(r) / r);
-                    let sp = mj * (pi_rho2 * gi + pj_rho2 * gj);
+                    let (dwi, dwj) = (me.kernel.dw_dr(r), other.kernel.dw_dr(r));
+                    let sp = mj * (pi_rho2 * dwi + pj_rho2 * dwj) / r;
                     for k in 0..3 {
                         a[k] -= sp * rij[k] + mj * pi_ij * grad[k];
                     }
-                    du_p += mj * gi * vr;
+                    let (bi, bj) = (b[i], b[j]);
+                    if bi != [0.0; 3] || bj != [0.0; 3] {
+                        let (wi, wj) = (me.kernel.w(r), other.kernel.w(r));
+                        let radial = (dot(bi, rij) * dwi - dot(bj, rij) * dwj) / r;
+                        for k in 0..3 {
+                            a[k] += mj * (wi * bi[k] - wj * bj[k] + radial * rij[k]);
+                        }
+                    }
+                    du_p += mj * dwi / r * vr;
                 } else {
                     let s = mj * (pi_rho2 + pj_rho2 + pi_ij);
                     for k in 0..3 {

@@ -349,9 +349,7 @@ pub fn smoothing_lengths_and_densities(
                     }
                 }
             }
-            let support = support_terms.then(|| {
-                variational::support_row(near, d2, neighbours, masses_kg, &k, h, rho)
-            });
+
             let f_len = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
             let f_imb = f_len / (h * rho);
             let (corrected, fell_back) = match surface {
@@ -373,6 +371,22 @@ pub fn smoothing_lengths_and_densities(
                 }
                 _ => (rho, false),
             };
+            let support = support_terms.then(|| {
+                let nb = variational::Neighbourhood {
+                    near,
+                    d2,
+                    positions_m: x,
+                    masses_kg,
+                    kernel: &k,
+                    h,
+                    i,
+                    rho,
+                    corrected,
+                    f,
+                    f_imb,
+                };
+                variational::support_row(&nb, neighbours, surface)
+            });
             DensityRow {
                 h,
                 rho,
@@ -389,7 +403,7 @@ pub fn smoothing_lengths_and_densities(
         rho_corrected_kg_m3: rows.iter().map(|r| r.corrected).collect(),
         f_imb: rows.iter().map(|r| r.f_imb).collect(),
         surface_fallbacks: rows.iter().filter(|r| r.fell_back).count(),
-        support: support_terms.then(|| SupportTerms::from_rows(rows.iter().map(|r| (r.rho, r.support)))),
+        support: support_terms.then(|| SupportTerms::from_rows(rows.iter().map(|r| r.support))),
     }
 }
 

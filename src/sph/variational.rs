@@ -15,90 +15,169 @@
 //!    dH_i/dt = ½(ê_ia·v_ia + ê_ib·v_ib) for the particles a, b at the support radius. At a
 //!    shock front or a surface ∂ρ/∂H is large (measured on 20 km/s slabs: P/ρ²-weighted
 //!    rates differing by 5–20 % between the symmetric force and the true density change).
-//! 3. **The density correction**: the EOS reads ρ_c = ρ/v_fac(f_imb); u moves along the
-//!    isentrope with dρ_c = dρ/v_fac at fixed v_fac, so the force's factor is
-//!    ∂u/∂ρ = P/ρ_c² · 1/v_fac = P/(ρ_c ρ). The change of v_fac itself as f_imb changes is
-//!    not in the force; `tests/isph_shocks.rs` bounds what it costs.
+//! 3. **The density correction**: the EOS reads ρ_c = ρ/v_fac(f_imb), and f_imb = |f|/(Hρ)
+//!    with f = Σ_j (r_i − r_j) m_j W(r_ij, H_i) moves as the particles do, so ρ_c changes
+//!    through ρ, through H and through f. Holding v_fac fixed in the force instead costs
+//!    −2.2e-3 of the energy on 20 km/s slabs at any step size (classic SPH: −6.5e-4).
 //! 4. **The time of evaluation**: viscous heating is a label change at the density of the
 //!    kick that applies it (ρ(t) in the opening half kick, ρ(t+Δt) in the closing one), and
 //!    u moves along the new isentrope during the drift: heating and compression are split
 //!    as the KDK step splits kicks and drift, with the pressure at each force evaluation
 //!    on the isentrope at that evaluation's density.
 //!
-//! This module makes the pressure force exact for 1–3 up to the frozen v_fac: with
-//! g_i = P_i/(ρ_c,i ρ_i) (P_i/ρ_i² without the correction),
+//! This module derives the pressure force from u_i(ρ_c,i) with all three dependences. With
+//! A_i = P_i/ρ_c,i², v = v_fac, v' = dv_fac/df_imb (the paper's line: its slope inside the
+//! fitted range, 0 outside), f̂ = f/|f|,
 //!
-//! a_i = −Σ_j m_j [g_i ∇_i W(r_ij, H_i) + g_j ∇_i W(r_ij, H_j)] + (support terms)/m_i,
+//! ∂ρ_c/∂x = α ∂ρ/∂x|_H − β f̂·∂f/∂x|_H + (∂ρ_c/∂H) ∂H/∂x,
+//! α = 1/v + f_imb v'/v², β = v'/(v² H),
+//! ∂ρ_c/∂H = α ∂ρ/∂H − β f̂·∂f/∂H + ρ v' f_imb/(v² H),
 //!
-//! the support terms being, for each particle i and each of its two particles k ∈ {a, b}
-//! at the support radius, the central pair force F_i = −½ c_i ê_ik = −F_k with
-//! c_i = m_i g_i ∂ρ_i/∂H_i and ∂ρ_i/∂H_i = −(3ρ_i + Σ_j m_j r_ij W'(r_ij, H_i))/H_i (from
-//! W = w(r/H)/H³). The pairs are central and antisymmetric, so momentum and angular momentum
-//! stay conserved; in continuous time the kinetic energy the pressure forces take equals
-//! Σ_i m_i (P_i/ρ_c,i²) dρ_c,i/dt at fixed v_fac exactly.
+//! and F_k = −Σ_i m_i A_i ∂ρ_c,i/∂x_k gives three kinds of pair terms:
+//! - **own kernels**: a_i −= Σ_j m_j [g_i ∇_i W(r_ij, H_i) + g_j ∇_i W(r_ij, H_j)], g = Aα
+//!   (P/ρ² without the correction);
+//! - **imbalance**: with B_i = A_i β_i f̂_i, a_i += Σ_j m_j [W(r_ij, H_i) B_i
+//!   + (B_i·r_ij) W'(r_ij, H_i)/r_ij r_ij − (the same with j's B, W(H_j))];
+//! - **support radius**: for each particle i and each k ∈ {a, b} at its support radius, the
+//!   central pair force F_i = −½ c_i ê_ik = −F_k, c_i = m_i A_i ∂ρ_c,i/∂H_i, where
+//!   ∂ρ/∂H = −(3ρ + Σ_j m_j r_ij W')/H and ∂f/∂H = −(3f + Σ_j m_j (r_i − r_j) r_ij W')/H
+//!   (from W = w(r/H)/H³).
+//!
+//! Each term is antisymmetric in the pair, so momentum is conserved; the Lagrangian is
+//! invariant under rotations, so angular momentum is too; and in continuous time the kinetic
+//! energy the pressure forces take is Σ_i m_i (P_i/ρ_c,i²) dρ_c,i/dt, the internal energy the
+//! isentropes give. gi's linear surface estimator (a maximum over neighbours) is held fixed
+//! in the force: v = ρ/ρ_c, v' = 0.
 
+use super::surface::{SurfaceCorrection, SurfaceEstimator};
 use super::{dot, sub};
 use crate::kernel::ScaledKernel;
 
 /// One particle's support terms from the density pass.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct SupportRow {
-    /// ∂ρ/∂H at fixed positions (kg/m⁴).
+    /// α = ∂ρ_c/∂ρ at fixed H and f (1 without the correction).
+    pub density_factor: f64,
+    /// ∂ρ_c/∂H at fixed positions (kg/m⁴).
     pub drho_dh_kg_m4: f64,
+    /// β f̂ (1/m): ∂ρ_c/∂f = −ρ β f̂ (0 where no correction applies).
+    pub imbalance_gradient_m: [f64; 3],
     /// The n-th and (n+1)-th nearest particles (tree indices), midway between which the
     /// support radius lies.
     pub pair: [usize; 2],
 }
 
-/// Every particle's support terms and plain (uncorrected) density, in tree order.
+/// Every particle's support terms (tree order).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SupportTerms {
-    /// The plain SPH density ρ_i = Σ_j m_j W(r_ij, H_i) (kg/m³).
-    pub plain_density_kg_m3: Vec<f64>,
-    /// ∂ρ_i/∂H_i at fixed positions (kg/m⁴).
+    /// α_i (dimensionless).
+    pub density_factor: Vec<f64>,
+    /// ∂ρ_c,i/∂H_i at fixed positions (kg/m⁴).
     pub drho_dh_kg_m4: Vec<f64>,
+    /// β_i f̂_i (1/m).
+    pub imbalance_gradient_m: Vec<[f64; 3]>,
     /// The two particles at each support radius (indices into the same order).
     pub pairs: Vec<[usize; 2]>,
 }
 
-/// ∂ρ/∂H and the support pair of the particle whose neighbour candidates are `near` (tree
-/// indices) at squared distances `d2`, of support radius `h` and density `rho`; `kernel` is
-/// scaled to `h`. `near` must hold the (n+1)-th nearest particle.
+/// The factors one force evaluation uses (tree order).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForceFactors {
+    /// g_i = A_i α_i (m⁵ kg⁻¹ s⁻²), the own-kernel terms' weight.
+    pub own: Vec<f64>,
+    /// B_i = A_i β_i f̂_i (m⁴ kg⁻¹ s⁻²).
+    pub imbalance: Vec<[f64; 3]>,
+    /// c_i = m_i A_i ∂ρ_c,i/∂H_i (N), the support pairs' strength.
+    pub support: Vec<f64>,
+}
+
+/// What the density pass knows of one particle, for [`support_row`].
+pub(crate) struct Neighbourhood<'a> {
+    /// Candidate neighbours (tree indices) and their squared distances (m²); they must hold
+    /// the (n+1)-th nearest.
+    pub near: &'a [usize],
+    pub d2: &'a [f64],
+    pub positions_m: &'a [[f64; 3]],
+    pub masses_kg: &'a [f64],
+    /// The kernel scaled to the support radius `h` (m).
+    pub kernel: &'a ScaledKernel,
+    pub h: f64,
+    /// The particle (tree index), its plain and corrected densities (kg/m³), imbalance
+    /// vector f (kg/m²) and f_imb.
+    pub i: usize,
+    pub rho: f64,
+    pub corrected: f64,
+    pub f: [f64; 3],
+    pub f_imb: f64,
+}
+
+/// ∂ρ_c/∂H, α, βf̂ and the support pair of one particle.
 pub(crate) fn support_row(
-    near: &[usize],
-    d2: &[f64],
+    nb: &Neighbourhood,
     neighbours: usize,
-    masses_kg: &[f64],
-    kernel: &ScaledKernel,
-    h: f64,
-    rho: f64,
+    surface: Option<&SurfaceCorrection>,
 ) -> SupportRow {
-    let mut r_dw = 0.0;
-    for (&j, &q2) in near.iter().zip(d2) {
+    let (h, rho, xi) = (nb.h, nb.rho, nb.positions_m[nb.i]);
+    // Σ m r W' and Σ m (r_i − r_j) r W'.
+    let (mut r_dw, mut f_dw) = (0.0, [0.0; 3]);
+    for (&j, &q2) in nb.near.iter().zip(nb.d2) {
         if q2 < h * h && q2 > 0.0 {
             let r = q2.sqrt();
-            r_dw += masses_kg[j] * r * kernel.dw_dr(r);
+            let t = nb.masses_kg[j] * r * nb.kernel.dw_dr(r);
+            r_dw += t;
+            let rij = sub(xi, nb.positions_m[j]);
+            for c in 0..3 {
+                f_dw[c] += rij[c] * t;
+            }
         }
     }
-    let mut order: Vec<(f64, usize)> = d2.iter().copied().zip(near.iter().copied()).collect();
-    let (_, &mut nth, rest) = order.select_nth_unstable_by(neighbours - 1, |a, b| a.0.total_cmp(&b.0));
+    let drho_dh = -(3.0 * rho + r_dw) / h;
+    let df_dh: [f64; 3] = std::array::from_fn(|c| -(3.0 * nb.f[c] + f_dw[c]) / h);
+    let (density_factor, drho_c_dh, imbalance) = match surface {
+        Some(s) if s.estimator == SurfaceEstimator::Paper && s.applies(nb.f_imb) => {
+            let v = s.fit.v_fac(nb.f_imb);
+            // Above f_max v_fac is held at its value there.
+            let slope = match nb.f_imb < s.fit.f_max {
+                true => s.fit.a,
+                false => 0.0,
+            };
+            let f_len = dot(nb.f, nb.f).sqrt();
+            let f_hat = nb.f.map(|c| c / f_len);
+            let alpha = 1.0 / v + nb.f_imb * slope / (v * v);
+            let beta = slope / (v * v * h);
+            let drho_c_dh =
+                alpha * drho_dh - beta * dot(f_hat, df_dh) + rho * slope * nb.f_imb / (v * v * h);
+            (alpha, drho_c_dh, f_hat.map(|c| beta * c))
+        }
+        // No correction, or one held fixed in the force: ρ_c = ρ/v with v constant.
+        _ => {
+            let alpha = nb.corrected / rho;
+            (alpha, alpha * drho_dh, [0.0; 3])
+        }
+    };
+    let mut order: Vec<(f64, usize)> = nb.d2.iter().copied().zip(nb.near.iter().copied()).collect();
+    let (_, &mut nth, rest) =
+        order.select_nth_unstable_by(neighbours - 1, |a, b| a.0.total_cmp(&b.0));
     let next = rest
         .iter()
         .copied()
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .expect("the density pass keeps the (n+1)-th nearest");
     SupportRow {
-        drho_dh_kg_m4: -(3.0 * rho + r_dw) / h,
+        density_factor,
+        drho_dh_kg_m4: drho_c_dh,
+        imbalance_gradient_m: imbalance,
         pair: [nth.1, next.1],
     }
 }
 
 impl SupportTerms {
-    pub(crate) fn from_rows(rows: impl Iterator<Item = (f64, SupportRow)>) -> Self {
+    pub(crate) fn from_rows(rows: impl Iterator<Item = SupportRow>) -> Self {
         let mut terms = SupportTerms::default();
-        for (rho, row) in rows {
-            terms.plain_density_kg_m3.push(rho);
+        for row in rows {
+            terms.density_factor.push(row.density_factor);
             terms.drho_dh_kg_m4.push(row.drho_dh_kg_m4);
+            terms.imbalance_gradient_m.push(row.imbalance_gradient_m);
             terms.pairs.push(row.pair);
         }
         terms
@@ -108,8 +187,9 @@ impl SupportTerms {
     /// evaluation recomputed).
     pub fn update_from(&mut self, fresh: &SupportTerms, take: impl Fn(usize) -> bool) {
         for i in (0..self.pairs.len()).filter(|&i| take(i)) {
-            self.plain_density_kg_m3[i] = fresh.plain_density_kg_m3[i];
+            self.density_factor[i] = fresh.density_factor[i];
             self.drho_dh_kg_m4[i] = fresh.drho_dh_kg_m4[i];
+            self.imbalance_gradient_m[i] = fresh.imbalance_gradient_m[i];
             self.pairs[i] = fresh.pairs[i];
         }
     }
@@ -122,8 +202,9 @@ impl SupportTerms {
             new_index[old] = s;
         }
         SupportTerms {
-            plain_density_kg_m3: order.iter().map(|&o| self.plain_density_kg_m3[o]).collect(),
+            density_factor: order.iter().map(|&o| self.density_factor[o]).collect(),
             drho_dh_kg_m4: order.iter().map(|&o| self.drho_dh_kg_m4[o]).collect(),
+            imbalance_gradient_m: order.iter().map(|&o| self.imbalance_gradient_m[o]).collect(),
             pairs: order
                 .iter()
                 .map(|&o| self.pairs[o].map(|k| new_index[k]))
@@ -131,56 +212,69 @@ impl SupportTerms {
         }
     }
 
-    /// Whether every pair names a particle of `n` and the arrays have `n` entries (a
+    /// Whether the arrays have `n` entries and every pair names one of the `n` particles (a
     /// checkpoint's terms are checked before use).
     pub fn fits(&self, n: usize) -> bool {
-        self.plain_density_kg_m3.len() == n
+        self.density_factor.len() == n
             && self.drho_dh_kg_m4.len() == n
+            && self.imbalance_gradient_m.len() == n
             && self.pairs.len() == n
             && self.pairs.iter().flatten().all(|&k| k < n)
     }
 
-    /// The force factors g_i = ∂u_i/∂ρ_i = P_i/(ρ_c,i ρ_i) (m⁵ kg⁻¹ s⁻²), ρ_c being the
-    /// density the EOS read.
-    pub fn pressure_factors(&self, p_pa: &[f64], rho_eos_kg_m3: &[f64]) -> Vec<f64> {
-        (0..p_pa.len())
-            .map(|i| p_pa[i] / (rho_eos_kg_m3[i] * self.plain_density_kg_m3[i]))
-            .collect()
-    }
-
-    /// The support terms' accelerations (m/s²) and their pressure work g_i ∂ρ_i/∂H_i dH_i/dt
-    /// (J/kg/s), for every particle: each particle pushes (or pulls) the two at its support
-    /// radius, and an inactive particle's last terms still act on its active pair.
-    pub fn accelerations(
+    /// The factors of one evaluation from the pressures and the densities the EOS read.
+    pub fn force_factors(
         &self,
-        positions_m: &[[f64; 3]],
-        velocities_m_s: &[[f64; 3]],
+        p_pa: &[f64],
+        rho_eos_kg_m3: &[f64],
         masses_kg: &[f64],
-        factors: &[f64],
-    ) -> (Vec<[f64; 3]>, Vec<f64>) {
-        let n = positions_m.len();
-        let mut force = vec![[0.0; 3]; n];
-        let mut du_dt = vec![0.0; n];
-        for i in 0..n {
-            let c = masses_kg[i] * factors[i] * self.drho_dh_kg_m4[i];
-            for k in self.pairs[i] {
-                let rik = sub(positions_m[i], positions_m[k]);
-                let r = dot(rik, rik).sqrt();
-                if r == 0.0 {
-                    continue;
-                }
-                let e = rik.map(|c| c / r);
-                for d in 0..3 {
-                    force[i][d] -= 0.5 * c * e[d];
-                    force[k][d] += 0.5 * c * e[d];
-                }
-                let vik = sub(velocities_m_s[i], velocities_m_s[k]);
-                du_dt[i] += 0.5 * factors[i] * self.drho_dh_kg_m4[i] * dot(e, vik);
-            }
+    ) -> ForceFactors {
+        let a = |i: usize| p_pa[i] / (rho_eos_kg_m3[i] * rho_eos_kg_m3[i]);
+        let n = p_pa.len();
+        ForceFactors {
+            own: (0..n).map(|i| a(i) * self.density_factor[i]).collect(),
+            imbalance: (0..n)
+                .map(|i| self.imbalance_gradient_m[i].map(|b| a(i) * b))
+                .collect(),
+            support: (0..n)
+                .map(|i| masses_kg[i] * a(i) * self.drho_dh_kg_m4[i])
+                .collect(),
         }
-        let acc = (0..n)
-            .map(|i| force[i].map(|f| f / masses_kg[i]))
-            .collect();
-        (acc, du_dt)
     }
+}
+
+/// The support pairs' accelerations (m/s²) and pressure work c_i/m_i dH_i/dt (J/kg/s), for
+/// every particle: each particle pushes (or pulls) the two at its support radius, and an
+/// inactive particle's last terms still act on its active pair.
+pub fn support_accelerations(
+    terms: &SupportTerms,
+    factors: &ForceFactors,
+    positions_m: &[[f64; 3]],
+    velocities_m_s: &[[f64; 3]],
+    masses_kg: &[f64],
+) -> (Vec<[f64; 3]>, Vec<f64>) {
+    let n = positions_m.len();
+    let mut force = vec![[0.0; 3]; n];
+    let mut du_dt = vec![0.0; n];
+    for i in 0..n {
+        let c = factors.support[i];
+        for k in terms.pairs[i] {
+            let rik = sub(positions_m[i], positions_m[k]);
+            let r = dot(rik, rik).sqrt();
+            if r == 0.0 {
+                continue;
+            }
+            let e = rik.map(|x| x / r);
+            for d in 0..3 {
+                force[i][d] -= 0.5 * c * e[d];
+                force[k][d] += 0.5 * c * e[d];
+            }
+            // dH_i/dt = ½ Σ_k ê_ik·v_ik.
+            du_dt[i] += 0.5 * c / masses_kg[i] * dot(e, sub(velocities_m_s[i], velocities_m_s[k]));
+        }
+    }
+    let acc = (0..n)
+        .map(|i| force[i].map(|f| f / masses_kg[i]))
+        .collect();
+    (acc, du_dt)
 }
