@@ -15,8 +15,8 @@ use gi::kernel::Kernel;
 use gi::physics::Physics;
 use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use gi::sph::forces::{hydro_forces, HydroInput, PressureForm, Viscosity};
-use gi::sph::{smoothing_lengths_and_densities, DensityOptions};
 use gi::sph::surface::{SurfaceCorrection, SurfaceEstimator};
+use gi::sph::{smoothing_lengths_and_densities, DensityOptions};
 use gi::tree::Tree;
 use std::hint::black_box;
 

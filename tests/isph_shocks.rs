@@ -1,26 +1,34 @@
-//! Experiment: ISPH vs classic energy in strong shocks.
+//! ISPH's energy in strong shocks (`sph::variational`): the pressure force is the gradient
+//! of the internal energy the isentropes assign, so the work it does is what the isentropes
+//! take, and ISPH conserves energy through shocks as classic SPH does. Energy is normalised
+//! by |E_kin| + |E_int| + |E_pot| at the start.
 
+use gi::eos::{Eos, MaterialTable, TillotsonEos};
 use gi::integrate::Simulation;
-use gi::scene::{bodies, LoadedScene};
+use gi::kernel::Kernel;
+use gi::scene::{bodies, LoadedScene, TimeSteps};
+use gi::sph::forces::{hydro_forces, HydroInput, PressureForm};
+use gi::sph::surface::{SurfaceCorrection, SurfaceEstimator};
+use gi::sph::variational::support_accelerations;
+use gi::sph::{gather_density, smoothing_lengths_and_densities, DensityOptions};
+use gi::tree::Tree;
 
-fn run(text: &str, t_end_s: f64) -> f64 {
+/// The relative energy change of scene `text` run to `t_end_s` with its own time steps.
+fn energy_change(text: &str, t_end_s: f64) -> f64 {
     let loaded = LoadedScene::from_str(text, "shock.toml", ".".into()).unwrap();
     let init = bodies::build(&loaded).unwrap();
     let mut sim = Simulation::new(init.particles, &init.table, loaded.scene.physics).unwrap();
     let (k, i, p) = sim.energies();
-    let scale = k.abs() + i.abs() + p.abs();
-    let e0 = k + i + p;
-    let block = loaded.scene.run.time_steps == gi::scene::TimeSteps::Block;
+    let (e0, scale) = (k + i + p, k.abs() + i.abs() + p.abs());
     while sim.time_s < t_end_s {
-        if block {
-            sim.step_block_within(loaded.scene.run.max_rungs, t_end_s - sim.time_s)
-                .unwrap();
-        } else {
-            let dt = sim.time_step().min(t_end_s - sim.time_s);
-            sim.step(dt).unwrap();
-            if std::env::var("GI_TRACE").is_ok() {
-                let (k, i, p) = sim.energies();
-                println!("    t {:.4} dt {:.2e} dE {:.3e}", sim.time_s, dt, (k + i + p - e0) / scale);
+        match loaded.scene.run.time_steps {
+            TimeSteps::Block => {
+                sim.step_block_within(loaded.scene.run.max_rungs, t_end_s - sim.time_s)
+                    .unwrap();
+            }
+            TimeSteps::Global => {
+                let dt = sim.time_step().min(t_end_s - sim.time_s);
+                sim.step(dt).unwrap();
             }
         }
     }
@@ -28,106 +36,187 @@ fn run(text: &str, t_end_s: f64) -> f64 {
     (k + i + p - e0) / scale
 }
 
-fn slab(name: &str, x: f64, v: f64, n: usize) -> String {
-    let s = 1e3;
-    let w = n as f64 * s;
+/// ISPH's and classic SPH's energy change on the scene `bodies` with `physics` added.
+fn isph_and_classic(physics: &str, bodies: &str, t_end_s: f64) -> (f64, f64) {
+    let scene = |energy: &str| {
+        format!(
+            "[run]\ntime_steps = \"global\"\n[physics]\nenergy = \"{energy}\"\n{physics}\n{bodies}"
+        )
+    };
+    (
+        energy_change(&scene("isph"), t_end_s),
+        energy_change(&scene("classic"), t_end_s),
+    )
+}
+
+fn slab(name: &str, x_m: f64, v_m_s: f64) -> String {
     format!(
-        "[[body]]\nname = \"{name}\"\nmaterial = \"granite\"\nlattice = {{ shape = \"box\", size_m = [{}, {}, {}], spacing_m = {s}, density_kg_m3 = 2700.0, energy_j_kg = 1e5 }}\nposition_m = [{x}, 0.0, 0.0]\nvelocity_m_s = [{v}, 0.0, 0.0]\n",
-        0.5 * w, w, w
+        "[[body]]\nname = \"{name}\"\nmaterial = \"granite\"\nlattice = {{ shape = \"box\", size_m = [8e3, 1.6e4, 1.6e4], spacing_m = 1e3, density_kg_m3 = 2700.0, energy_j_kg = 1e5 }}\nposition_m = [{x_m}, 0.0, 0.0]\nvelocity_m_s = [{v_m_s}, 0.0, 0.0]\n"
     )
 }
 
 #[test]
-#[ignore]
-fn experiment_slabs() {
-    let steps = "global";
-    for courant in [0.3] {
-        for corr in [true, false] {
-            for energy in ["classic", "isph"] {
-                let text = format!(
-                    "[run]\ntime_steps = \"{steps}\"\n[physics]\ngravity = \"none\"\nenergy = \"{energy}\"\nsurface_correction = {corr}\ncourant = {courant}\n{}{}",
-                    slab("left", -4e3, 1e4, 16),
-                    slab("right", 4e3, -1e4, 16)
-                );
-                let de = run(&text, 0.5);
-                println!("slabs C={courant} corr={corr} {energy}: dE/E {de:.3e}");
-            }
-        }
+fn isph_conserves_energy_through_20_km_s_slabs_as_classic_sph_does() {
+    let bodies = slab("left", -4e3, 1e4) + &slab("right", 4e3, -1e4);
+    for correction in [true, false] {
+        let physics = format!("gravity = \"none\"\nsurface_correction = {correction}");
+        let (isph, classic) = isph_and_classic(&physics, &bodies, 0.5);
+        println!(
+            "20 km/s slabs, correction {correction}: ΔE ISPH {isph:.2e}, classic {classic:.2e}"
+        );
+        // Measured: ISPH +1.1e-4 with the correction, −1.5e-4 without (classic −6.5e-4,
+        // −7.6e-4); the symmetric force of eqs. 8–10 gave ISPH −8.2e-3 and −3.7e-3.
+        assert!(
+            isph.abs() <= 1.5 * classic.abs() && isph.abs() < 5e-4,
+            "ISPH ΔE {isph:e} against classic {classic:e}"
+        );
     }
 }
 
 #[test]
-#[ignore]
-fn experiment_density_rate() {
-    use gi::kernel::Kernel;
-    use gi::sph::gather_density;
-    let text = format!(
-        "[run]\ntime_steps = \"global\"\n[physics]\ngravity = \"none\"\nenergy = \"isph\"\nsurface_correction = false\n{}{}",
-        slab("left", -4e3, 1e4, 16),
-        slab("right", 4e3, -1e4, 16)
+fn isph_conserves_energy_in_a_head_on_collision_of_two_planets() {
+    // Two 0.01 M⊕ granite planets (v_esc ≈ 2.1 km/s) meeting head-on at 15 km/s: the
+    // contact is driven past u_s' into region IV.
+    let body = |name: &str| {
+        format!("[[body]]\nname = \"{name}\"\nmass_earth = 0.01\nparticles = 1000\nlayers = [{{ material = \"granite\", mass_fraction = 1.0 }}]\n")
+    };
+    let bodies = body("a") + &body("b")
+        + "[impact]\ntarget = \"a\"\nimpactor = \"b\"\nimpact_parameter = 0.0\ncontact_speed_m_s = 15000.0\ntime_before_contact_s = 30.0\n";
+    let (isph, classic) = isph_and_classic("", &bodies, 300.0);
+    println!("head-on planets: ΔE ISPH {isph:.2e}, classic {classic:.2e}");
+    // Measured: ISPH 3.8e-4, classic 5.1e-5 (the symmetric force gave ISPH −1.0e-2). ISPH's
+    // remaining error is first order in Δt (8.4e-5 at C = 0.15 without the correction).
+    assert!(
+        isph.abs() < 1.5e-3,
+        "ISPH ΔE {isph:e} (classic {classic:e})"
     );
-    let loaded = LoadedScene::from_str(&text, "shock.toml", ".".into()).unwrap();
-    let init = bodies::build(&loaded).unwrap();
-    let mut sim = Simulation::new(init.particles, &init.table, loaded.scene.physics).unwrap();
-    for t_stop in [0.05, 0.15, 0.3] {
-    while sim.time_s < t_stop {
-        let dt = sim.time_step().min(t_stop - sim.time_s);
-        sim.step(dt).unwrap();
-    }
-    let p = &sim.particles;
-    let n = p.len();
-    let k = Kernel::WendlandC2;
-    let d0 = gather_density(&p.positions_m, &p.masses_kg, k, 80, None);
-    let eps = 1e-5;
-    let moved: Vec<[f64; 3]> = (0..n)
-        .map(|i| [0, 1, 2].map(|c| p.positions_m[i][c] + eps * p.velocities_m_s[i][c]))
-        .collect();
-    let d1 = gather_density(&moved, &p.masses_kg, k, 80, None);
-    let est = Some(gi::sph::surface::SurfaceEstimator::Paper);
-    let c0 = gather_density(&p.positions_m, &p.masses_kg, k, 80, est);
-    let c1 = gather_density(&moved, &p.masses_kg, k, 80, est);
-    let (mut ec_true, mut ec_frozen) = (0.0, 0.0);
-    let (mut e_true, mut e_bar, mut e_own, mut e_omega, mut e_fixh) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    let mut worst = (0.0f64, 0usize);
-    for i in 0..n {
-        let (hi, x, v) = (d0.h_m[i], p.positions_m[i], p.velocities_m_s[i]);
-        let (mut bar, mut own, mut rw) = (0.0, 0.0, 0.0);
-        for j in 0..n {
-            let r = (0..3).map(|c| (x[c] - p.positions_m[j][c]).powi(2)).sum::<f64>().sqrt();
-            if j == i || r >= hi.max(d0.h_m[j]) {
-                continue;
+}
+
+/// A warm granite ball on a jittered lattice (so that its surface has every imbalance),
+/// with a velocity field that compresses, shears and expands it; tree order.
+fn jittered_ball() -> (Tree, Vec<[f64; 3]>, Vec<f64>) {
+    let s = 1e3;
+    let mut x = Vec::new();
+    for i in -7i32..=7 {
+        for j in -7i32..=7 {
+            for k in -7i32..=7 {
+                let jitter = |a: i32| {
+                    0.15 * s * ((a * 7919 + i * 104729 + j * 1299709 + k * 15485863) as f64).sin()
+                };
+                let p = [
+                    i as f64 * s + jitter(1),
+                    j as f64 * s + jitter(2),
+                    k as f64 * s + jitter(3),
+                ];
+                if p.iter().map(|c| c * c).sum::<f64>().sqrt() < 6.5 * s {
+                    x.push(p);
+                }
             }
-            let vr: f64 = (0..3).map(|c| (v[c] - p.velocities_m_s[j][c]) * (x[c] - p.positions_m[j][c])).sum();
-            let wi = k.dw_dr(r, hi);
-            let wj = k.dw_dr(r, d0.h_m[j]);
-            bar += p.masses_kg[j] * 0.5 * (wi + wj) * vr / r;
-            own += p.masses_kg[j] * wi * vr / r;
-            rw -= p.masses_kg[j] * r * wi;
         }
-        let rho = d0.rho_kg_m3[i];
-        let omega = rw / (3.0 * rho);
-        let mut dist: Vec<(f64, usize)> = (0..n).map(|j| ((0..3).map(|c| (x[c] - p.positions_m[j][c]).powi(2)).sum::<f64>().sqrt(), j)).collect();
-        dist.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let rate = |(r, j): (f64, usize)| -> f64 { (0..3).map(|c| (x[c] - p.positions_m[j][c]) * (v[c] - p.velocities_m_s[j][c])).sum::<f64>() / r };
-        let dhdt = 0.5 * (rate(dist[79]) + rate(dist[80]));
-        let drho_dh = -(3.0 * rho - rw) / hi;
-        let exact = own + drho_dh * dhdt;
-        let truth = (d1.rho_kg_m3[i] - rho) / eps;
-        // The density change at fixed H: the true rate less the H term.
-        let w = p.masses_kg[i] * p.pressures_pa[i] / (rho * rho);
-        e_true += w * truth;
-        e_bar += w * bar;
-        e_own += w * own;
-        e_omega += w * own / omega;
-        e_fixh += w * exact;
-        let rc = c0.rho_corrected_kg_m3[i];
-        let wc = p.masses_kg[i] * p.pressures_pa[i] / (rc * rc);
-        ec_true += wc * (c1.rho_corrected_kg_m3[i] - rc) / eps;
-        ec_frozen += wc * rc / rho * exact;
-        if (truth - own / omega).abs() / rho > worst.0 { worst = ((truth - own / omega).abs() / rho, i); }
     }
-    let i = worst.1;
-    println!("corrected: true {ec_true:.4e} frozen-v {ec_frozen:.4e}");
-    println!("t={t_stop}: Σ m P/ρ² dρ/dt: true {e_true:.4e}, W̄ {e_bar:.4e}, own {e_own:.4e}, own/Ω {e_omega:.4e}, exactH {e_fixh:.4e}; worst rel {:.3e} at x {:?} h {:.3e}", worst.0, p.positions_m[i], d0.h_m[i]);
+    let mut tree = Tree::build(&x);
+    tree.adopt_order();
+    let v = tree
+        .positions
+        .iter()
+        .map(|p| {
+            [
+                -0.05 * p[0] + 0.02 * p[1],
+                0.03 * p[1] - 0.01 * p[2],
+                0.04 * p[2] + 0.02 * p[0],
+            ]
+        })
+        .collect();
+    let m = vec![2700.0 * s * s * s; tree.positions.len()];
+    (tree, v, m)
+}
+
+/// The kinetic energy rate Σ m v·a of the pressure forces (no viscosity) and the internal
+/// energy rate Σ m (P/ρ_c²) dρ_c/dt the isentropes take, by central differences (W).
+fn work_and_isentropic_rate(estimator: Option<SurfaceEstimator>, variational: bool) -> (f64, f64) {
+    let (tree, v, m) = jittered_ball();
+    let table = MaterialTable::builtin();
+    let eos = TillotsonEos::new(table.by_name("granite").unwrap().clone());
+    let kernel = Kernel::WendlandC2;
+    let surface = estimator.map(|e| SurfaceCorrection::new(kernel, e));
+    let d = smoothing_lengths_and_densities(
+        &tree,
+        &vec![3e3; m.len()],
+        80,
+        &m,
+        kernel,
+        DensityOptions {
+            surface: surface.as_ref(),
+            active: None,
+            support_terms: true,
+        },
+    );
+    let rho = &d.rho_corrected_kg_m3;
+    let states: Vec<_> = rho.iter().map(|&r| eos.state(r, 2e6)).collect();
+    let p: Vec<f64> = states.iter().map(|s| s.pressure_pa).collect();
+    let c: Vec<f64> = states.iter().map(|s| s.sound_speed_m_s).collect();
+    let terms = d.support.as_ref().unwrap();
+    let factors = terms.force_factors(&p, rho, &m);
+    let out = hydro_forces(&HydroInput {
+        tree: &tree,
+        velocities_m_s: &v,
+        masses_kg: &m,
+        h_m: &d.h_m,
+        rho_kg_m3: rho,
+        p_pa: &p,
+        c_m_s: &c,
+        kernel,
+        pressure: match variational {
+            true => PressureForm::Variational {
+                own: &factors.own,
+                imbalance: &factors.imbalance,
+            },
+            false => PressureForm::Symmetric,
+        },
+        viscosity: None,
+        active: None,
+    });
+    let mut acc = out.acc_m_s2.clone();
+    if variational {
+        let (a, _) = support_accelerations(terms, &factors, &tree.positions, &v, &m);
+        for (ai, si) in acc.iter_mut().zip(a) {
+            for k in 0..3 {
+                ai[k] += si[k];
+            }
+        }
+    }
+    let work: f64 = (0..m.len())
+        .map(|i| m[i] * (0..3).map(|k| v[i][k] * acc[i][k]).sum::<f64>())
+        .sum();
+    // Small enough that no support pair changes and no imbalance crosses a kink of v_fac
+    // between the two evaluations (at 1e-3 s some do: mismatch ~1e-4).
+    let eps = 1e-4;
+    let moved = |sign: f64| -> Vec<f64> {
+        let x: Vec<[f64; 3]> = (0..m.len())
+            .map(|i| std::array::from_fn(|k| tree.positions[i][k] + sign * eps * v[i][k]))
+            .collect();
+        gather_density(&x, &m, kernel, 80, estimator).rho_corrected_kg_m3
+    };
+    let (ahead, behind) = (moved(1.0), moved(-1.0));
+    let isentropic: f64 = (0..m.len())
+        .map(|i| m[i] * p[i] / (rho[i] * rho[i]) * (ahead[i] - behind[i]) / (2.0 * eps))
+        .sum();
+    (work, isentropic)
+}
+
+#[test]
+fn the_variational_force_does_the_work_the_isentropes_take() {
+    for estimator in [Some(SurfaceEstimator::Paper), None] {
+        let (work, isentropic) = work_and_isentropic_rate(estimator, true);
+        let (sym_work, _) = work_and_isentropic_rate(estimator, false);
+        let mismatch = (work + isentropic).abs() / isentropic.abs();
+        let symmetric = (sym_work + isentropic).abs() / isentropic.abs();
+        println!("{estimator:?}: pressure work {work:.4e} W, isentropic rate {isentropic:.4e} W: mismatch {mismatch:.1e}, symmetric force's {symmetric:.1e}");
+        // Measured: 3e-11 and 2e-11, round-off and the differences' truncation.
+        assert!(mismatch < 1e-9, "{estimator:?}: mismatch {mismatch:e}");
+        assert!(
+            symmetric > 1e-2,
+            "{estimator:?}: the symmetric force's mismatch {symmetric:e}"
+        );
     }
 }

@@ -380,12 +380,12 @@ impl Simulation {
                 .as_ref()
                 .map(|t| t.force_factors(&p.pressures_pa, &p.densities_kg_m3, &p.masses_kg));
             let out = hydro_forces(&HydroInput {
-                pressure: factors
-                    .as_ref()
-                    .map_or(PressureForm::Symmetric, |f| PressureForm::Variational {
+                pressure: factors.as_ref().map_or(PressureForm::Symmetric, |f| {
+                    PressureForm::Variational {
                         own: &f.own,
                         imbalance: &f.imbalance,
-                    }),
+                    }
+                }),
                 tree: &tree,
                 velocities_m_s: &v_pred,
                 masses_kg: &p.masses_kg,

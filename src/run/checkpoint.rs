@@ -128,7 +128,11 @@ fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> 
         true => {
             let ds = g.dataset("SupportPairs")?;
             if ds.size() != 2 * n {
-                return Err(format!("/Checkpoint/SupportPairs has {} values for {n} particles", ds.size()).into());
+                return Err(format!(
+                    "/Checkpoint/SupportPairs has {} values for {n} particles",
+                    ds.size()
+                )
+                .into());
             }
             let pairs = ds.read_raw::<u64>()?;
             if let Some(bad) = pairs.iter().find(|&&k| k >= n as u64) {
@@ -139,7 +143,10 @@ fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> 
                 density_factor: values("DensityFactors", 1)?,
                 drho_dh_kg_m4: values("DensityHDerivatives", 1)?,
                 imbalance_gradient_m: b.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
-                pairs: pairs.chunks_exact(2).map(|c| [c[0] as usize, c[1] as usize]).collect(),
+                pairs: pairs
+                    .chunks_exact(2)
+                    .map(|c| [c[0] as usize, c[1] as usize])
+                    .collect(),
             })
         }
     };

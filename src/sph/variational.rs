@@ -204,7 +204,10 @@ impl SupportTerms {
         SupportTerms {
             density_factor: order.iter().map(|&o| self.density_factor[o]).collect(),
             drho_dh_kg_m4: order.iter().map(|&o| self.drho_dh_kg_m4[o]).collect(),
-            imbalance_gradient_m: order.iter().map(|&o| self.imbalance_gradient_m[o]).collect(),
+            imbalance_gradient_m: order
+                .iter()
+                .map(|&o| self.imbalance_gradient_m[o])
+                .collect(),
             pairs: order
                 .iter()
                 .map(|&o| self.pairs[o].map(|k| new_index[k]))
@@ -273,8 +276,6 @@ pub fn support_accelerations(
             du_dt[i] += 0.5 * c / masses_kg[i] * dot(e, sub(velocities_m_s[i], velocities_m_s[k]));
         }
     }
-    let acc = (0..n)
-        .map(|i| force[i].map(|f| f / masses_kg[i]))
-        .collect();
+    let acc = (0..n).map(|i| force[i].map(|f| f / masses_kg[i])).collect();
     (acc, du_dt)
 }
