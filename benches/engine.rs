@@ -92,6 +92,7 @@ fn bench_engine(c: &mut Criterion) {
                     pool.install(|| {
                         hydro_forces(&HydroInput {
                             pressure: PressureForm::Symmetric,
+                            limiter: None,
                             tree: &tree,
                             velocities_m_s: &p.velocities_m_s,
                             masses_kg: &p.masses_kg,

@@ -175,6 +175,7 @@ fn work_and_isentropic_rate(estimator: Option<SurfaceEstimator>, variational: bo
         },
         viscosity: None,
         active: None,
+        limiter: None,
     });
     let mut acc = out.acc_m_s2.clone();
     if variational {

@@ -9,7 +9,7 @@
 use crate::eos::{Eos, IsentropeTable, TillotsonEos};
 use crate::gravity::{direct, GravityTree};
 use crate::physics::{EnergyScheme, GravitySolver, Physics, PhysicsError, Softening};
-use crate::sph::forces::{hydro_forces, HydroInput, PressureForm};
+use crate::sph::forces::{hydro_forces, HydroInput, Limiter, PressureForm};
 use crate::sph::surface::SurfaceCorrection;
 use crate::sph::variational::{support_accelerations, SupportTerms};
 use crate::sph::{smoothing_lengths_and_densities, DensityOptions};
@@ -17,12 +17,53 @@ use crate::tree::{permute, Tree};
 use gi_analysis::material::MaterialTable;
 use gi_analysis::snapshot::Particles;
 use rayon::prelude::*;
+use std::sync::atomic::AtomicU32;
 
 /// ISPH tabulates isentropes with labels (u at ρ0) up to this multiple of u_s'. Labels of
 /// hot expanded states are large: vapour at u = 20 u_s' (a 20 km/s impact's ½v²) expanded
 /// to 1e-12 ρ0 lies on the isentrope with v ≈ 2e7 u_s' (u ∝ ρ^a along the expanded-state
 /// adiabat); a particle heated past the largest label stops the run with a clear error.
 pub const ISPH_LABEL_MAX_FACTOR: f64 = 1e9;
+
+/// The rungs of one block: rung k steps `substeps >> k` substeps of `substep_s` seconds.
+struct Ladder {
+    substeps: u64,
+    substep_s: f64,
+    k_max: u32,
+}
+
+impl Ladder {
+    /// Substeps in one step of rung k.
+    fn stride(&self, k: u32) -> u64 {
+        self.substeps >> k
+    }
+
+    fn seconds(&self, substeps: u64) -> f64 {
+        substeps as f64 * self.substep_s
+    }
+
+    /// The longest rung whose step is within `dt_s` (s).
+    fn rung_for(&self, dt_s: f64) -> u32 {
+        let block = self.seconds(self.substeps);
+        (block / dt_s).log2().ceil().clamp(0.0, self.k_max as f64) as u32
+    }
+
+    /// The longest rung at least as short as rung `k` that substep `s` is a boundary of.
+    fn aligned_rung(&self, k: u32, s: u64) -> u32 {
+        (k..=self.k_max)
+            .find(|&r| s % self.stride(r) == 0)
+            .unwrap_or(self.k_max)
+    }
+}
+
+/// Which particles a force evaluation is for.
+#[derive(Debug, Clone, Copy)]
+enum Evaluation {
+    /// Every particle, with v and u predicted `lead_s` (s) ahead.
+    All { lead_s: f64 },
+    /// Block steps: the particles whose step ends at this substep (of `substep_s` s each).
+    StepsEndingAt { substep: u64, substep_s: f64 },
+}
 
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]
@@ -74,6 +115,13 @@ pub struct Simulation {
     pub floors: FloorCounts,
     /// Each particle's block time-step rung (0 with global steps).
     rungs: Vec<u32>,
+    /// The substeps of the block at which each particle's current step began and ends
+    /// (0 with global steps).
+    step_start: Vec<u64>,
+    step_end: Vec<u64>,
+    /// The shortest rung an active neighbour asked each particle to wake to in the last
+    /// block-step evaluation (the time-step limiter; 0: none).
+    wake: Vec<u32>,
     /// Particles on each rung (0 = the longest step) in the last step.
     pub rung_counts: Vec<u64>,
     /// ISPH's variational pressure force: each particle's plain density, ∂ρ/∂H and support
@@ -241,6 +289,9 @@ impl Simulation {
             max_mu: state.max_mu,
             floors: state.floors,
             rungs: vec![0; n],
+            step_start: vec![0; n],
+            step_end: vec![0; n],
+            wake: vec![0; n],
             rung_counts: Vec::new(),
             support: state.support,
         })
@@ -249,7 +300,7 @@ impl Simulation {
     /// Smoothing lengths, densities, EOS, hydrodynamic forces and gravity at the current
     /// positions.
     pub fn compute_forces(&mut self) -> Result<(), RunError> {
-        self.compute_forces_for(|_| true, &[])
+        self.compute_forces_for(Evaluation::All { lead_s: 0.0 })
     }
 
     /// Velocities (m/s) and, for classic SPH, specific energies (J/kg) predicted `lead[i]`
@@ -257,10 +308,10 @@ impl Simulation {
     /// drift, v and u are half a step behind the positions; the pressure work, the viscosity
     /// and the EOS want them at the positions' time, or the energy equation is only first
     /// order in Δt (measured: the energy error of an expanding vapour ball halved with Δt).
-    /// With no `lead` the state is used as it is.
+    /// With no lead the state is used as it is.
     fn predicted(&self, lead: &[f64]) -> (Vec<[f64; 3]>, Vec<f64>) {
         let p = &self.particles;
-        if lead.is_empty() {
+        if lead.iter().all(|&l| l == 0.0) {
             return (p.velocities_m_s.clone(), p.internal_energies_j_kg.clone());
         }
         let v = (0..p.len())
@@ -284,14 +335,10 @@ impl Simulation {
         (v, u)
     }
 
-    /// As [`Simulation::compute_forces`], for the particles whose rung satisfies `active`
-    /// only; the others keep their smoothing lengths, densities, pressures, accelerations
-    /// and heating rates. The tree is rebuilt (and the particles reordered) every time.
-    fn compute_forces_for(
-        &mut self,
-        active: impl Fn(u32) -> bool,
-        lead: &[f64],
-    ) -> Result<(), RunError> {
+    /// As [`Simulation::compute_forces`], for the particles `evaluation` names only; the
+    /// others keep their smoothing lengths, densities, pressures, accelerations and heating
+    /// rates. The tree is rebuilt (and the particles reordered) every time.
+    fn compute_forces_for(&mut self, evaluation: Evaluation) -> Result<(), RunError> {
         // A NaN or infinity that a kick or drift produced must stop the run here, naming
         // the particle, before it reaches the tree and the neighbour searches.
         self.check_state()?;
@@ -305,7 +352,21 @@ impl Simulation {
             self.reorder(&tree.order);
             tree.adopt_order();
         }
-        let mask: Vec<bool> = self.rungs.iter().map(|&r| active(r)).collect();
+        // Masks and leads are taken after the reorder, in the order the passes use.
+        let (mask, lead): (Vec<bool>, Vec<f64>) = match evaluation {
+            Evaluation::All { lead_s } => (vec![true; n], vec![lead_s; n]),
+            Evaluation::StepsEndingAt { substep, substep_s } => (0..n)
+                .map(|i| match self.step_end[i] == substep {
+                    // v and u are those of the step's midpoint: predict them half a step.
+                    true => (
+                        true,
+                        0.5 * (substep - self.step_start[i]) as f64 * substep_s,
+                    ),
+                    false => (false, 0.0),
+                })
+                .unzip(),
+        };
+        let lead = &lead[..];
         let all = mask.iter().all(|&a| a);
         let mask_opt = (!all).then_some(mask.as_slice());
         // Smoothing lengths are needed by hydro, and by gravity softened with them; a run
@@ -379,7 +440,15 @@ impl Simulation {
                 .support
                 .as_ref()
                 .map(|t| t.force_factors(&p.pressures_pa, &p.densities_kg_m3, &p.masses_kg));
+            let wake: Vec<AtomicU32> = match evaluation {
+                Evaluation::StepsEndingAt { .. } => (0..n).map(|_| AtomicU32::new(0)).collect(),
+                Evaluation::All { .. } => Vec::new(),
+            };
             let out = hydro_forces(&HydroInput {
+                limiter: (!wake.is_empty()).then_some(Limiter {
+                    rungs: &self.rungs,
+                    wake: &wake,
+                }),
                 pressure: factors.as_ref().map_or(PressureForm::Symmetric, |f| {
                     PressureForm::Variational {
                         own: &f.own,
@@ -397,6 +466,10 @@ impl Simulation {
                 viscosity: ph.viscosity(),
                 active: mask_opt,
             });
+            self.wake = match wake.is_empty() {
+                true => vec![0; n],
+                false => wake.into_iter().map(AtomicU32::into_inner).collect(),
+            };
             let support = match (&self.support, &factors) {
                 (Some(t), Some(f)) => Some(support_accelerations(
                     t,
@@ -523,6 +596,8 @@ impl Simulation {
         self.sound_speed_m_s = permute(&self.sound_speed_m_s, order);
         self.max_mu = permute(&self.max_mu, order);
         self.rungs = permute(&self.rungs, order);
+        self.step_start = permute(&self.step_start, order);
+        self.step_end = permute(&self.step_end, order);
         if let Some(terms) = &self.support {
             self.support = Some(terms.permuted(order));
         }
@@ -660,22 +735,26 @@ impl Simulation {
     pub fn step(&mut self, dt: f64) -> Result<(), RunError> {
         self.kick(|_| 0.5 * dt)?;
         self.drift(dt);
-        self.compute_forces_for(|_| true, &vec![0.5 * dt; self.particles.len()])?;
+        self.compute_forces_for(Evaluation::All { lead_s: 0.5 * dt })?;
         self.kick(|_| 0.5 * dt)?;
         self.time_s += dt;
         self.rung_counts = vec![self.particles.len() as u64];
         self.check_state()
     }
 
-    /// One step of hierarchical block time steps (powers of two): the step Δ = δ 2^K, with δ
+    /// One step of hierarchical block time steps (powers of two): the block Δ = δ 2^K, with δ
     /// the smallest particle time step and K ≤ `max_rungs` (and K as small as the spread of
-    /// time steps allows), is cut into 2^K substeps of δ. Particle i is put on rung k_i, the
-    /// smallest with Δ/2^(k_i) within its own time step; all particles drift together each
-    /// substep, and each kicks only at the start and end of its own steps (KDK per rung), with
-    /// the acceleration of that moment. Rungs are reassigned at the next block step.
-    /// Returns Δ (s). At each substep only the particles whose step ends are evaluated
-    /// (their neighbours enter with their last state), which is what makes block steps
-    /// cheaper than global ones.
+    /// time steps allows), is cut into 2^K substeps of δ. A particle on rung k steps Δ/2^k;
+    /// all particles drift together each substep, and each kicks only at the start and end
+    /// of its own steps (KDK per particle), with the acceleration of that moment. At the end
+    /// of each of its steps a particle takes the rung its new time step asks for (a longer
+    /// one only where the substep is a boundary of it). The time-step limiter (Saitoh &
+    /// Makino 2009) keeps every particle's step within 2^[`crate::sph::forces::LIMITER_RUNGS`] of its active
+    /// neighbours': a particle on a long step that a shock reaches mid-step is woken, its
+    /// step cut to end at the next boundary of the rung asked for (the part of its opening
+    /// kick beyond the shortened step is taken back). Returns Δ (s). At each substep only
+    /// the particles whose step ends are evaluated (their neighbours enter with their last
+    /// state), which is what makes block steps cheaper than global ones.
     pub fn step_block(&mut self, max_rungs: u32) -> Result<f64, RunError> {
         self.step_block_within(max_rungs, f64::INFINITY)
     }
@@ -699,50 +778,73 @@ impl Simulation {
             .filter(|d| d.is_finite())
             .fold(0.0, f64::max);
         let k_max = ((dt_max / dt_min).log2().floor().max(0.0) as u32).min(max_rungs);
-        let substeps = 1u64 << k_max;
-        let delta = dt_min * substeps as f64;
-        self.rungs = dts
-            .iter()
-            .map(|&dt| (delta / dt).log2().ceil().clamp(0.0, k_max as f64) as u32)
-            .collect();
+        let ladder = Ladder {
+            substeps: 1u64 << k_max,
+            substep_s: dt_min,
+            k_max,
+        };
+        self.rungs = dts.iter().map(|&dt| ladder.rung_for(dt)).collect();
         self.rung_counts = vec![0; k_max as usize + 1];
         for &k in &self.rungs {
             self.rung_counts[k as usize] += 1;
         }
-        let step_of = |rung: u32| delta / (1u64 << rung) as f64;
-        let half: Vec<f64> = self.rungs.iter().map(|&k| 0.5 * step_of(k)).collect();
+        self.step_start = vec![0; n];
+        self.step_end = self.rungs.iter().map(|&k| ladder.stride(k)).collect();
+        let half: Vec<f64> = self
+            .step_end
+            .iter()
+            .map(|&e| 0.5 * ladder.seconds(e))
+            .collect();
         self.kick(|i| half[i])?;
-        for s in 1..=substeps {
+        for s in 1..=ladder.substeps {
             self.drift(dt_min);
-            let ends_now = |k: u32| s % (substeps >> k) == 0;
-            // A particle whose step ends now has v and u of its step's midpoint: predict
-            // them Δ_k/2 ahead. Its neighbours in mid-step keep their midpoint values: a
-            // long-step particle's acceleration may be far from constant over its step
-            // (ejecta falling back), and extrapolating it over hundreds of seconds fed the
-            // viscosity approach speeds no particle had.
-            let lead: Vec<f64> = self
-                .rungs
-                .iter()
-                .map(|&k| if ends_now(k) { 0.5 * step_of(k) } else { 0.0 })
-                .collect();
-            self.compute_forces_for(ends_now, &lead)?;
-            // Particles whose step ends now: closing half kick, and (before the block's end)
-            // the opening half kick of their next step, with the same acceleration.
-            let kicks: Vec<f64> = self
-                .rungs
-                .iter()
-                .map(|&k| match (ends_now(k), s == substeps) {
-                    (false, _) => 0.0,
-                    (true, true) => 0.5 * step_of(k),
-                    (true, false) => step_of(k),
-                })
-                .collect();
+            self.compute_forces_for(Evaluation::StepsEndingAt {
+                substep: s,
+                substep_s: dt_min,
+            })?;
+            let kicks = self.close_and_open_steps(&ladder, s, max_delta_s);
             self.kick(|i| kicks[i])?;
         }
         self.rungs = vec![0; n];
-        self.time_s += delta;
+        self.step_start = vec![0; n];
+        self.step_end = vec![0; n];
+        self.time_s += ladder.seconds(ladder.substeps);
         self.check_state()?;
-        Ok(delta)
+        Ok(ladder.seconds(ladder.substeps))
+    }
+
+    /// After the evaluation at substep `s`: the kick (s) of each particle. A particle whose
+    /// step ends gets its closing half kick and, before the block's end, takes its next
+    /// rung and that step's opening half kick; a particle the limiter wakes has its step
+    /// cut short and the surplus of its opening kick taken back.
+    fn close_and_open_steps(&mut self, ladder: &Ladder, s: u64, max_delta_s: f64) -> Vec<f64> {
+        let n = self.particles.len();
+        let mut kicks = vec![0.0; n];
+        for i in 0..n {
+            let (start, end) = (self.step_start[i], self.step_end[i]);
+            if end == s {
+                kicks[i] = 0.5 * ladder.seconds(end - start);
+                if s < ladder.substeps {
+                    let wanted = ladder.rung_for(self.particle_time_step(i).min(max_delta_s));
+                    let k = ladder.aligned_rung(wanted.max(self.wake[i]), s);
+                    self.rungs[i] = k;
+                    self.step_start[i] = s;
+                    self.step_end[i] = s + ladder.stride(k);
+                    kicks[i] += 0.5 * ladder.seconds(ladder.stride(k));
+                }
+            } else if self.wake[i] > self.rungs[i] {
+                let k = self.wake[i];
+                // The next boundary of rung k after s (start is one, being a boundary of a
+                // longer rung).
+                let new_end = (s / ladder.stride(k) + 1) * ladder.stride(k);
+                if new_end < end {
+                    kicks[i] = -0.5 * ladder.seconds(end - new_end);
+                    self.rungs[i] = k;
+                    self.step_end[i] = new_end;
+                }
+            }
+        }
+        kicks
     }
 
     /// Each particle's temperature (K) from its material's EOS.

@@ -15,6 +15,7 @@ use super::{dot, gather_within, per_group, sub, Scratch};
 use crate::kernel::{Kernel, ScaledKernel};
 use crate::tree::Tree;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Artificial viscosity parameters.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -52,6 +53,19 @@ pub enum PressureForm<'a> {
     },
 }
 
+/// A neighbour may step at most 2^LIMITER_RUNGS = 4 times longer than an active particle
+/// (Saitoh & Makino 2009): a particle on a long step that a shock reaches mid-step is woken.
+pub const LIMITER_RUNGS: u32 = 2;
+
+/// The block time-step limiter's inputs and output.
+#[derive(Debug, Clone, Copy)]
+pub struct Limiter<'a> {
+    /// Each particle's rung (larger: shorter steps).
+    pub rungs: &'a [u32],
+    /// Raised to the rung each particle must wake to (left alone where none must).
+    pub wake: &'a [AtomicU32],
+}
+
 /// Inputs of one force evaluation (tree order, SI units).
 pub struct HydroInput<'a> {
     pub tree: &'a Tree,
@@ -68,6 +82,8 @@ pub struct HydroInput<'a> {
     pub viscosity: Option<Viscosity>,
     /// Only these particles' forces are wanted (block time steps); `None`: all.
     pub active: Option<&'a [bool]>,
+    /// Block time steps: wake the neighbours whose steps are too long for an active one's.
+    pub limiter: Option<Limiter<'a>>,
 }
 
 /// Outputs of one force evaluation.
@@ -190,6 +206,12 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
                     continue;
                 }
                 let other = &partners[j];
+                if let Some(l) = &inp.limiter {
+                    let need = l.rungs[i].saturating_sub(LIMITER_RUNGS);
+                    if l.rungs[j] < need {
+                        l.wake[j].fetch_max(need, Ordering::Relaxed);
+                    }
+                }
                 let rij = sub(x[i], x[j]);
                 let hj = other.h;
                 let r = q2.sqrt();
