@@ -36,11 +36,12 @@ fn energy_change(text: &str, t_end_s: f64) -> f64 {
     (k + i + p - e0) / scale
 }
 
-/// ISPH's and classic SPH's energy change on the scene `bodies` with `physics` added.
-fn isph_and_classic(physics: &str, bodies: &str, t_end_s: f64) -> (f64, f64) {
+/// ISPH's and classic SPH's energy change on the scene `bodies` with `physics` added and
+/// `steps` ("global" or "block") time steps.
+fn isph_and_classic(steps: &str, physics: &str, bodies: &str, t_end_s: f64) -> (f64, f64) {
     let scene = |energy: &str| {
         format!(
-            "[run]\ntime_steps = \"global\"\n[physics]\nenergy = \"{energy}\"\n{physics}\n{bodies}"
+            "[run]\ntime_steps = \"{steps}\"\n[physics]\nenergy = \"{energy}\"\n{physics}\n{bodies}"
         )
     };
     (
@@ -58,18 +59,22 @@ fn slab(name: &str, x_m: f64, v_m_s: f64) -> String {
 #[test]
 fn isph_conserves_energy_through_20_km_s_slabs_as_classic_sph_does() {
     let bodies = slab("left", -4e3, 1e4) + &slab("right", 4e3, -1e4);
-    for correction in [true, false] {
-        let physics = format!("gravity = \"none\"\nsurface_correction = {correction}");
-        let (isph, classic) = isph_and_classic(&physics, &bodies, 0.5);
-        println!(
-            "20 km/s slabs, correction {correction}: ΔE ISPH {isph:.2e}, classic {classic:.2e}"
-        );
-        // Measured: ISPH +1.1e-4 with the correction, −1.5e-4 without (classic −6.5e-4,
-        // −7.6e-4); the symmetric force of eqs. 8–10 gave ISPH −8.2e-3 and −3.7e-3.
-        assert!(
-            isph.abs() <= 1.5 * classic.abs() && isph.abs() < 5e-4,
-            "ISPH ΔE {isph:e} against classic {classic:e}"
-        );
+    // Measured ΔE, ISPH (classic), with the correction and without it:
+    // global steps +1.1e-4 (−6.5e-4), −1.5e-4 (−7.6e-4);
+    // block steps −1.5e-3 (−2.3e-3), −2.3e-3 (−2.9e-3).
+    // The symmetric force of eqs. 8–10 gave ISPH −8.2e-3 and −3.7e-3 with global steps.
+    for (steps, bound) in [("global", 5e-4), ("block", 5e-3)] {
+        for correction in [true, false] {
+            let physics = format!("gravity = \"none\"\nsurface_correction = {correction}");
+            let (isph, classic) = isph_and_classic(steps, &physics, &bodies, 0.5);
+            println!(
+                "20 km/s slabs, {steps} steps, correction {correction}: ΔE ISPH {isph:.2e}, classic {classic:.2e}"
+            );
+            assert!(
+                isph.abs() <= 1.5 * classic.abs() && isph.abs() < bound,
+                "{steps} steps, correction {correction}: ISPH ΔE {isph:e} against classic {classic:e}"
+            );
+        }
     }
 }
 
@@ -82,13 +87,21 @@ fn isph_conserves_energy_in_a_head_on_collision_of_two_planets() {
     };
     let bodies = body("a") + &body("b")
         + "[impact]\ntarget = \"a\"\nimpactor = \"b\"\nimpact_parameter = 0.0\ncontact_speed_m_s = 15000.0\ntime_before_contact_s = 30.0\n";
-    let (isph, classic) = isph_and_classic("", &bodies, 300.0);
-    println!("head-on planets: ΔE ISPH {isph:.2e}, classic {classic:.2e}");
-    // Measured: ISPH 3.8e-4, classic 5.1e-5 (the symmetric force gave ISPH −1.0e-2). ISPH's
-    // remaining error is first order in Δt (8.4e-5 at C = 0.15 without the correction).
+    let (isph, classic) = isph_and_classic("block", "", &bodies, 300.0);
+    println!("head-on planets, block steps: ΔE ISPH {isph:.2e}, classic {classic:.2e}");
+    // Measured: ISPH −1.5e-3, classic −1.5e-3.
+    assert!(
+        isph.abs() <= 1.5 * classic.abs() && isph.abs() < 5e-3,
+        "block steps: ISPH ΔE {isph:e} against classic {classic:e}"
+    );
+    let (isph, classic) = isph_and_classic("global", "", &bodies, 300.0);
+    println!("head-on planets, global steps: ΔE ISPH {isph:.2e}, classic {classic:.2e}");
+    // Measured: ISPH 3.8e-4, classic 5.1e-5 (the symmetric force gave ISPH −1.0e-2). With
+    // global steps ISPH's remaining error is above classic SPH's; it falls with the step
+    // (8.4e-5 at C = 0.15 without the correction, classic 6.9e-6).
     assert!(
         isph.abs() < 1.5e-3,
-        "ISPH ΔE {isph:e} (classic {classic:e})"
+        "global steps: ISPH ΔE {isph:e} (classic {classic:e})"
     );
 }
 

@@ -125,7 +125,8 @@ fn simulation_2_at_ci_size_collides_on_time_and_conserves() {
         .collect();
     let drift = (e_tot[e_tot.len() - 1] - e_tot[0]) / e_tot[0].abs();
     println!("energy drift {drift:.2e}");
-    assert!(drift.abs() < 1e-2, "energy drift {drift}");
+    // Measured: −8.8e-4 (ISPH with the variational force and the time-step limiter).
+    assert!(drift.abs() < 3e-3, "energy drift {drift}");
     assert!(p
         .internal_energies_j_kg
         .iter()
