@@ -818,19 +818,18 @@ impl Simulation {
     /// rung and that step's opening half kick; a particle the limiter wakes has its step
     /// cut short and the surplus of its opening kick taken back.
     fn close_and_open_steps(&mut self, ladder: &Ladder, s: u64, max_delta_s: f64) -> Vec<f64> {
-        let n = self.particles.len();
-        let mut kicks = vec![0.0; n];
-        for i in 0..n {
+        let mut kicks = vec![0.0; self.particles.len()];
+        for (i, kick) in kicks.iter_mut().enumerate() {
             let (start, end) = (self.step_start[i], self.step_end[i]);
             if end == s {
-                kicks[i] = 0.5 * ladder.seconds(end - start);
+                *kick = 0.5 * ladder.seconds(end - start);
                 if s < ladder.substeps {
                     let wanted = ladder.rung_for(self.particle_time_step(i).min(max_delta_s));
                     let k = ladder.aligned_rung(wanted.max(self.wake[i]), s);
                     self.rungs[i] = k;
                     self.step_start[i] = s;
                     self.step_end[i] = s + ladder.stride(k);
-                    kicks[i] += 0.5 * ladder.seconds(ladder.stride(k));
+                    *kick += 0.5 * ladder.seconds(ladder.stride(k));
                 }
             } else if self.wake[i] > self.rungs[i] {
                 let k = self.wake[i];
@@ -838,7 +837,7 @@ impl Simulation {
                 // longer rung).
                 let new_end = (s / ladder.stride(k) + 1) * ladder.stride(k);
                 if new_end < end {
-                    kicks[i] = -0.5 * ladder.seconds(end - new_end);
+                    *kick = -0.5 * ladder.seconds(end - new_end);
                     self.rungs[i] = k;
                     self.step_end[i] = new_end;
                 }
