@@ -11,7 +11,7 @@
 //! [`super::variational`] (each particle's own kernel, weighted by the given factors g), the
 //! form ISPH needs; the viscosity is the same in both.
 
-use super::{dot, gather_within, per_group, sub, Scratch};
+use super::{dot, gather_within, per_group, sub, Candidates, Scratch};
 use crate::kernel::{Kernel, ScaledKernel};
 use crate::tree::Tree;
 use rayon::prelude::*;
@@ -176,6 +176,118 @@ fn partners(inp: &HydroInput) -> Vec<Partner> {
         .collect()
 }
 
+/// One particle's acceleration (m/s²), pressure work, viscous heating (J/kg/s) and largest
+/// viscous signal (m/s).
+type Row = ([f64; 3], f64, f64, f64);
+
+/// What every pair of one evaluation reads.
+struct PairContext<'a> {
+    inp: &'a HydroInput<'a>,
+    partners: Vec<Partner>,
+    balsara: Option<Vec<f64>>,
+    imbalance: Option<&'a [[f64; 3]]>,
+}
+
+/// The pair sums of particle `i` over its neighbour candidates, with the variational
+/// pressure terms or the symmetric ones, and with or without the time-step limiter.
+fn pair_sums<const VARIATIONAL: bool, const LIMITER: bool>(
+    ctx: &PairContext,
+    i: usize,
+    cands: &Candidates,
+    scratch: &mut Scratch,
+) -> Row {
+    let (inp, partners, x) = (ctx.inp, &ctx.partners, &ctx.inp.tree.positions);
+    // Constant `None` in the monomorphised loops without these terms, so they vanish there.
+    let limiter = if LIMITER { inp.limiter.as_ref() } else { None };
+    let imbalance = if VARIATIONAL { ctx.imbalance } else { None };
+    let me = &partners[i];
+    let (hi, pi_rho2) = (me.h, me.p_rho2);
+    let (mut a, mut du_p, mut du_v, mut max_mu) = ([0.0; 3], 0.0, 0.0, 0.0f64);
+    // The pairs within the larger support radius of the two.
+    let Scratch { a: d2, near, .. } = scratch;
+    gather_within(&x[i], hi, cands, near, d2);
+    for (&j, &q2) in near.iter().zip(d2.iter()) {
+        if q2 == 0.0 {
+            continue;
+        }
+        let other = &partners[j];
+        if let Some(l) = limiter {
+            let need = l.rungs[i].saturating_sub(LIMITER_RUNGS);
+            if l.rungs[j] < need {
+                l.wake[j].fetch_max(need, Ordering::Relaxed);
+            }
+        }
+        let rij = sub(x[i], x[j]);
+        let hj = other.h;
+        let r = q2.sqrt();
+        // ∇_i W̄_ij = ½ [W'(r, H_i) + W'(r, H_j)] r̂_ij.
+        let dw = 0.5 * (me.kernel.dw_dr(r) + other.kernel.dw_dr(r));
+        let vij = sub(me.v, other.v);
+        let g = dw / r;
+        let grad = [g * rij[0], g * rij[1], g * rij[2]];
+        let mj = other.m;
+        let pj_rho2 = other.p_rho2;
+        let vr = dot(vij, rij);
+        let mut pi_ij = 0.0;
+        if let Some(v) = inp.viscosity {
+            if vr < 0.0 {
+                // Monaghan (1992); h̄ is the mean of h = H/2.
+                let h_bar = 0.25 * (hi + hj);
+                let mu = h_bar * vr / (q2 + 0.01 * h_bar * h_bar);
+                let c_bar = 0.5 * (me.c + other.c);
+                let rho_bar = 0.5 * (me.rho + other.rho);
+                pi_ij = (-v.alpha * c_bar * mu + v.beta * mu * mu) / rho_bar;
+                if let Some(f) = &ctx.balsara {
+                    pi_ij *= 0.5 * (f[i] + f[j]);
+                }
+                max_mu = max_mu.max(-mu);
+            }
+        }
+        let vg = dot(vij, grad);
+        if let Some(b) = imbalance {
+            // Each particle's own kernel: ∇W(r, H_i) and ∇W(r, H_j).
+            let (dwi, dwj) = (me.kernel.dw_dr(r), other.kernel.dw_dr(r));
+            let sp = mj * (pi_rho2 * dwi + pj_rho2 * dwj) / r;
+            for k in 0..3 {
+                a[k] -= sp * rij[k] + mj * pi_ij * grad[k];
+            }
+            let (bi, bj) = (b[i], b[j]);
+            if bi != [0.0; 3] || bj != [0.0; 3] {
+                let (wi, wj) = (me.kernel.w(r), other.kernel.w(r));
+                let radial = (dot(bi, rij) * dwi - dot(bj, rij) * dwj) / r;
+                for k in 0..3 {
+                    a[k] += mj * (wi * bi[k] - wj * bj[k] + radial * rij[k]);
+                }
+            }
+            du_p += mj * dwi / r * vr;
+        } else {
+            let s = mj * (pi_rho2 + pj_rho2 + pi_ij);
+            for k in 0..3 {
+                a[k] -= s * grad[k];
+            }
+            du_p += mj * vg;
+        }
+        du_v += 0.5 * mj * pi_ij * vg;
+    }
+    (a, pi_rho2 * du_p, du_v, max_mu)
+}
+
+/// Every active particle's row by `sums`, a monomorphised [`pair_sums`].
+fn evaluate(
+    ctx: &PairContext,
+    node_h: &[f64],
+    sums: impl Fn(&PairContext, usize, &Candidates, &mut Scratch) -> Row + Sync,
+) -> Vec<Row> {
+    let inp = ctx.inp;
+    per_group(
+        inp.tree,
+        |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
+        Some((node_h, inp.h_m)),
+        inp.active,
+        |i, c, s| sums(ctx, i, c, s),
+    )
+}
+
 /// Evaluates the hydrodynamic accelerations and heating rates.
 pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
     let node_h = inp.tree.node_max(inp.h_m);
@@ -183,93 +295,26 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
         Some(v) if v.balsara => Some(balsara_factors(inp)),
         _ => None,
     };
-    let x = &inp.tree.positions;
-    let partners = partners(inp);
-    let imbalance = match inp.pressure {
-        PressureForm::Variational { imbalance, .. } => Some(imbalance),
-        PressureForm::Symmetric => None,
-    };
-    let rows: Vec<([f64; 3], f64, f64, f64)> = per_group(
-        inp.tree,
-        |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
-        Some((&node_h, inp.h_m)),
-        inp.active,
-        |i, cands, scratch| {
-            let me = &partners[i];
-            let (hi, pi_rho2) = (me.h, me.p_rho2);
-            let (mut a, mut du_p, mut du_v, mut max_mu) = ([0.0; 3], 0.0, 0.0, 0.0f64);
-            // The pairs within the larger support radius of the two.
-            let Scratch { a: d2, near, .. } = scratch;
-            gather_within(&x[i], hi, cands, near, d2);
-            for (&j, &q2) in near.iter().zip(d2.iter()) {
-                if q2 == 0.0 {
-                    continue;
-                }
-                let other = &partners[j];
-                if let Some(l) = &inp.limiter {
-                    let need = l.rungs[i].saturating_sub(LIMITER_RUNGS);
-                    if l.rungs[j] < need {
-                        l.wake[j].fetch_max(need, Ordering::Relaxed);
-                    }
-                }
-                let rij = sub(x[i], x[j]);
-                let hj = other.h;
-                let r = q2.sqrt();
-                // ∇_i W̄_ij = ½ [W'(r, H_i) + W'(r, H_j)] r̂_ij.
-                let dw = 0.5 * (me.kernel.dw_dr(r) + other.kernel.dw_dr(r));
-                let vij = sub(me.v, other.v);
-                let g = dw / r;
-                let grad = [g * rij[0], g * rij[1], g * rij[2]];
-                let mj = other.m;
-                let pj_rho2 = other.p_rho2;
-                let vr = dot(vij, rij);
-                let mut pi_ij = 0.0;
-                if let Some(v) = inp.viscosity {
-                    if vr < 0.0 {
-                        // Monaghan (1992); h̄ is the mean of h = H/2.
-                        let h_bar = 0.25 * (hi + hj);
-                        let mu = h_bar * vr / (q2 + 0.01 * h_bar * h_bar);
-                        let c_bar = 0.5 * (me.c + other.c);
-                        let rho_bar = 0.5 * (me.rho + other.rho);
-                        pi_ij = (-v.alpha * c_bar * mu + v.beta * mu * mu) / rho_bar;
-                        if let Some(f) = &balsara {
-                            pi_ij *= 0.5 * (f[i] + f[j]);
-                        }
-                        max_mu = max_mu.max(-mu);
-                    }
-                }
-                let vg = dot(vij, grad);
-                if let Some(b) = imbalance {
-                    // Each particle's own kernel: ∇W(r, H_i) and ∇W(r, H_j).
-                    let (dwi, dwj) = (me.kernel.dw_dr(r), other.kernel.dw_dr(r));
-                    let sp = mj * (pi_rho2 * dwi + pj_rho2 * dwj) / r;
-                    for k in 0..3 {
-                        a[k] -= sp * rij[k] + mj * pi_ij * grad[k];
-                    }
-                    let (bi, bj) = (b[i], b[j]);
-                    if bi != [0.0; 3] || bj != [0.0; 3] {
-                        let (wi, wj) = (me.kernel.w(r), other.kernel.w(r));
-                        let radial = (dot(bi, rij) * dwi - dot(bj, rij) * dwj) / r;
-                        for k in 0..3 {
-                            a[k] += mj * (wi * bi[k] - wj * bj[k] + radial * rij[k]);
-                        }
-                    }
-                    du_p += mj * dwi / r * vr;
-                } else {
-                    let s = mj * (pi_rho2 + pj_rho2 + pi_ij);
-                    for k in 0..3 {
-                        a[k] -= s * grad[k];
-                    }
-                    du_p += mj * vg;
-                }
-                du_v += 0.5 * mj * pi_ij * vg;
-            }
-            (a, pi_rho2 * du_p, du_v, max_mu)
+    let ctx = PairContext {
+        inp,
+        partners: partners(inp),
+        balsara,
+        imbalance: match inp.pressure {
+            PressureForm::Variational { imbalance, .. } => Some(imbalance),
+            PressureForm::Symmetric => None,
         },
-    );
+    };
+    // One pair loop for each combination of terms (fn items, statically dispatched), so
+    // that the classic loop carries no test for terms it does not have.
+    let rows = match (ctx.imbalance.is_some(), inp.limiter.is_some()) {
+        (false, false) => evaluate(&ctx, &node_h, pair_sums::<false, false>),
+        (false, true) => evaluate(&ctx, &node_h, pair_sums::<false, true>),
+        (true, false) => evaluate(&ctx, &node_h, pair_sums::<true, false>),
+        (true, true) => evaluate(&ctx, &node_h, pair_sums::<true, true>),
+    };
     // Released before the rows are split into the output's arrays: the peak is the larger
     // of the two pairs, not all three.
-    drop(partners);
+    drop(ctx);
     HydroOutput {
         acc_m_s2: rows.iter().map(|r| r.0).collect(),
         du_dt_pressure: rows.iter().map(|r| r.1).collect(),

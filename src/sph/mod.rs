@@ -10,7 +10,7 @@ use crate::kernel::Kernel;
 use crate::tree::{permute, Tree};
 use rayon::prelude::*;
 use surface::{SurfaceCorrection, SurfaceEstimator};
-use variational::SupportTerms;
+use variational::{SupportRow, SupportTerms};
 
 /// Per-particle density estimates (original particle order).
 #[derive(Debug, Clone)]
@@ -265,6 +265,120 @@ fn midway(d2: &mut [f64], neighbours: usize, radius: f64) -> Option<f64> {
     (next < radius * radius).then(|| 0.5 * (nth.sqrt() + next.sqrt()))
 }
 
+/// What the density pass reads for every particle.
+struct DensityContext<'a> {
+    tree: &'a Tree,
+    guess_m: &'a [f64],
+    neighbours: usize,
+    masses_kg: &'a [f64],
+    kernel: Kernel,
+    surface: Option<&'a SurfaceCorrection>,
+}
+
+/// Particle `i`'s support radius, densities and imbalance, and with `SUPPORT` its support
+/// terms (a default row otherwise, which the caller drops).
+fn density_row<const SUPPORT: bool>(
+    ctx: &DensityContext,
+    i: usize,
+    cands: &Candidates,
+    scratch: &mut Scratch,
+) -> (DensityRow, SupportRow) {
+    let DensityContext {
+        tree,
+        guess_m,
+        neighbours,
+        masses_kg,
+        kernel,
+        surface,
+    } = *ctx;
+    let x = &tree.positions;
+    let reach = 1.1 * guess_m[i];
+    let Scratch {
+        a: d2,
+        b: work,
+        near,
+    } = scratch;
+    // Only candidates within the reach can be among the neighbours (and the midway
+    // rule needs the next one inside it too): keep those, so that the selection and
+    // the sums see ~1.3 n particles instead of the group's whole candidate list.
+    gather_within(&x[i], reach, cands, near, d2);
+    work.clear();
+    work.extend_from_slice(d2);
+    let h = match midway(work, neighbours, reach) {
+        Some(h) => h,
+        // Too few candidates: search this particle alone, wider.
+        None => {
+            let h = support_radius(tree, &x[i], neighbours, 1.5 * reach);
+            // The support terms need the (n+1)-th nearest too (at 2H − r_n at most);
+            // the sums below take only those inside H.
+            let within = if SUPPORT { 2.0 * h } else { h };
+            let mut far = Vec::new();
+            tree.for_each_within(&x[i], within, |j, _| far.push(j));
+            let mut wide = Candidates::default();
+            wide.fill(&far, x, None);
+            gather_within(&x[i], within, &wide, near, d2);
+            h
+        }
+    };
+    let k = kernel.at_support(h);
+    let (mut rho, mut f) = (0.0, [0.0; 3]);
+    for (&j, &q2) in near.iter().zip(d2.iter()) {
+        if q2 < h * h {
+            let w = masses_kg[j] * k.w(q2.sqrt());
+            rho += w;
+            for c in 0..3 {
+                f[c] += (x[i][c] - x[j][c]) * w;
+            }
+        }
+    }
+
+    let f_len = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+    let f_imb = f_len / (h * rho);
+    let (corrected, fell_back) = match surface {
+        Some(s) if s.applies(f_imb) && s.estimator == SurfaceEstimator::Paper => {
+            (s.paper(rho, f_imb), false)
+        }
+        Some(s) if s.applies(f_imb) => {
+            // f points from the kernel's centre of mass towards the vacuum.
+            let n = f.map(|c| c / f_len);
+            let top = near
+                .iter()
+                .zip(d2.iter())
+                .filter(|&(_, &q2)| q2 < h * h)
+                .map(|(&j, _)| (0..3).map(|c| n[c] * (x[j][c] - x[i][c])).sum::<f64>())
+                .fold(0.0, f64::max)
+                / h;
+            let l = s.linear(rho, f_imb, top, masses_kg[i], h);
+            (l.rho_kg_m3, l.fell_back)
+        }
+        _ => (rho, false),
+    };
+    let row = DensityRow {
+        h,
+        rho,
+        corrected,
+        f_imb,
+        fell_back,
+    };
+    if !SUPPORT {
+        return (row, SupportRow::default());
+    }
+    let nb = variational::Neighbourhood {
+        near,
+        d2,
+        positions_m: x,
+        masses_kg,
+        kernel: &k,
+        h,
+        i,
+        rho,
+        corrected,
+        f,
+        f_imb,
+    };
+    (row, variational::support_row(&nb, neighbours, surface))
+}
+
 /// Support radii, densities and imbalances of every particle (tree order), from one walk.
 #[derive(Debug, Clone)]
 pub struct Densities {
@@ -305,105 +419,40 @@ pub fn smoothing_lengths_and_densities(
         x.len() > neighbours,
         "more particles than neighbours are needed"
     );
-    let rows: Vec<DensityRow> = per_group(
+    let ctx = DensityContext {
         tree,
-        |range| 1.1 * guess_m[range].iter().copied().fold(0.0, f64::max),
-        None,
-        active,
-        |i, cands, scratch| {
-            let reach = 1.1 * guess_m[i];
-            let Scratch {
-                a: d2,
-                b: work,
-                near,
-            } = scratch;
-            // Only candidates within the reach can be among the neighbours (and the midway
-            // rule needs the next one inside it too): keep those, so that the selection and
-            // the sums see ~1.3 n particles instead of the group's whole candidate list.
-            gather_within(&x[i], reach, cands, near, d2);
-            work.clear();
-            work.extend_from_slice(d2);
-            let h = match midway(work, neighbours, reach) {
-                Some(h) => h,
-                // Too few candidates: search this particle alone, wider.
-                None => {
-                    let h = support_radius(tree, &x[i], neighbours, 1.5 * reach);
-                    // Within 2H, so the (n+1)-th nearest (at 2H − r_n at most) is kept for
-                    // the support terms; the sums below take only those inside H.
-                    let mut far = Vec::new();
-                    tree.for_each_within(&x[i], 2.0 * h, |j, _| far.push(j));
-                    let mut wide = Candidates::default();
-                    wide.fill(&far, x, None);
-                    gather_within(&x[i], 2.0 * h, &wide, near, d2);
-                    h
-                }
-            };
-            let k = kernel.at_support(h);
-            let (mut rho, mut f) = (0.0, [0.0; 3]);
-            for (&j, &q2) in near.iter().zip(d2.iter()) {
-                if q2 < h * h {
-                    let w = masses_kg[j] * k.w(q2.sqrt());
-                    rho += w;
-                    for c in 0..3 {
-                        f[c] += (x[i][c] - x[j][c]) * w;
-                    }
-                }
-            }
-
-            let f_len = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
-            let f_imb = f_len / (h * rho);
-            let (corrected, fell_back) = match surface {
-                Some(s) if s.applies(f_imb) && s.estimator == SurfaceEstimator::Paper => {
-                    (s.paper(rho, f_imb), false)
-                }
-                Some(s) if s.applies(f_imb) => {
-                    // f points from the kernel's centre of mass towards the vacuum.
-                    let n = f.map(|c| c / f_len);
-                    let top = near
-                        .iter()
-                        .zip(d2.iter())
-                        .filter(|&(_, &q2)| q2 < h * h)
-                        .map(|(&j, _)| (0..3).map(|c| n[c] * (x[j][c] - x[i][c])).sum::<f64>())
-                        .fold(0.0, f64::max)
-                        / h;
-                    let l = s.linear(rho, f_imb, top, masses_kg[i], h);
-                    (l.rho_kg_m3, l.fell_back)
-                }
-                _ => (rho, false),
-            };
-            let support = support_terms.then(|| {
-                let nb = variational::Neighbourhood {
-                    near,
-                    d2,
-                    positions_m: x,
-                    masses_kg,
-                    kernel: &k,
-                    h,
-                    i,
-                    rho,
-                    corrected,
-                    f,
-                    f_imb,
-                };
-                variational::support_row(&nb, neighbours, surface)
-            });
-            DensityRow {
-                h,
-                rho,
-                corrected,
-                f_imb,
-                fell_back,
-                support: support.unwrap_or_default(),
-            }
-        },
-    );
+        guess_m,
+        neighbours,
+        masses_kg,
+        kernel,
+        surface,
+    };
+    let reach =
+        |range: std::ops::Range<usize>| 1.1 * guess_m[range].iter().copied().fold(0.0, f64::max);
+    // Two monomorphised passes: classic SPH's rows carry no support terms.
+    let (rows, support): (Vec<DensityRow>, Option<Vec<SupportRow>>) = match support_terms {
+        false => (
+            per_group(tree, reach, None, active, |i, c, s| {
+                density_row::<false>(&ctx, i, c, s).0
+            }),
+            None,
+        ),
+        true => {
+            let both: Vec<(DensityRow, SupportRow)> =
+                per_group(tree, reach, None, active, |i, c, s| {
+                    density_row::<true>(&ctx, i, c, s)
+                });
+            let (rows, support) = both.into_iter().unzip();
+            (rows, Some(support))
+        }
+    };
     Densities {
         h_m: rows.iter().map(|r| r.h).collect(),
         rho_kg_m3: rows.iter().map(|r| r.rho).collect(),
         rho_corrected_kg_m3: rows.iter().map(|r| r.corrected).collect(),
         f_imb: rows.iter().map(|r| r.f_imb).collect(),
         surface_fallbacks: rows.iter().filter(|r| r.fell_back).count(),
-        support: support_terms.then(|| SupportTerms::from_rows(rows.iter().map(|r| r.support))),
+        support: support.map(|rows| SupportTerms::from_rows(rows.into_iter())),
     }
 }
 
@@ -426,7 +475,6 @@ struct DensityRow {
     corrected: f64,
     f_imb: f64,
     fell_back: bool,
-    support: variational::SupportRow,
 }
 
 /// Gather densities with `neighbours` particles (the particle itself included) inside each
