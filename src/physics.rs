@@ -47,6 +47,17 @@ pub enum EnergyScheme {
     Isph,
 }
 
+/// How the pressure force is formed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PressureForce {
+    /// The symmetric equations of the paper (eqs. 8–10), with W̄_ij.
+    Symmetric,
+    /// ISPH only: the exact gradient of the energy the isentropes assign
+    /// ([`crate::sph::variational`]), so that ISPH conserves energy through shocks.
+    Variational,
+}
+
 /// The gravitational softening length (support radius, m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Softening {
@@ -94,6 +105,8 @@ pub struct Physics {
     pub surface_estimator: SurfaceEstimator,
     /// "classic" (du/dt) or "isph" (u along isentropes, §4).
     pub energy: EnergyScheme,
+    /// "symmetric" (eqs. 8–10) or, with ISPH, "variational".
+    pub pressure_force: PressureForce,
     /// "wendland_c2", "wendland_c4", "wendland_c6" or "cubic_spline".
     pub kernel: Kernel,
     /// Neighbours inside each support radius, the particle included.
@@ -124,6 +137,7 @@ impl Default for Physics {
             surface_correction: true,
             surface_estimator: SurfaceEstimator::Paper,
             energy: EnergyScheme::Classic,
+            pressure_force: PressureForce::Symmetric,
             kernel: Kernel::WendlandC2,
             neighbours: 80,
             courant: 0.3,
@@ -216,6 +230,12 @@ impl Physics {
         }
         if self.energy == EnergyScheme::Isph && !self.hydro {
             return err("energy", "ISPH needs hydro = true".into());
+        }
+        if self.pressure_force == PressureForce::Variational && self.energy != EnergyScheme::Isph {
+            return err(
+                "pressure_force",
+                "the variational force is ISPH's (its work is what the isentropes take): set energy = \"isph\"".into(),
+            );
         }
         Ok(())
     }

@@ -1,7 +1,7 @@
-//! ISPH's energy in strong shocks (`sph::variational`): the pressure force is the gradient
-//! of the internal energy the isentropes assign, so the work it does is what the isentropes
-//! take, and ISPH conserves energy through shocks as classic SPH does. Energy is normalised
-//! by |E_kin| + |E_int| + |E_pot| at the start.
+//! ISPH's energy in strong shocks with `pressure_force = "variational"` (`sph::variational`):
+//! the pressure force is the gradient of the internal energy the isentropes assign, so the
+//! work it does is what the isentropes take, and ISPH conserves energy through shocks as
+//! classic SPH does. Energy is normalised by |E_kin| + |E_int| + |E_pot| at the start.
 
 use gi::eos::{Eos, MaterialTable, TillotsonEos};
 use gi::integrate::Simulation;
@@ -40,13 +40,14 @@ fn energy_change(text: &str, t_end_s: f64) -> f64 {
 /// `steps` ("global" or "block") time steps.
 fn isph_and_classic(steps: &str, physics: &str, bodies: &str, t_end_s: f64) -> (f64, f64) {
     let scene = |energy: &str| {
-        format!(
-            "[run]\ntime_steps = \"{steps}\"\n[physics]\nenergy = \"{energy}\"\n{physics}\n{bodies}"
-        )
+        format!("[run]\ntime_steps = \"{steps}\"\n[physics]\n{energy}\n{physics}\n{bodies}")
     };
     (
-        energy_change(&scene("isph"), t_end_s),
-        energy_change(&scene("classic"), t_end_s),
+        energy_change(
+            &scene("energy = \"isph\"\npressure_force = \"variational\""),
+            t_end_s,
+        ),
+        energy_change(&scene("energy = \"classic\""), t_end_s),
     )
 }
 

@@ -11,7 +11,8 @@ use gi_analysis::snapshot::{Particles, Snapshot};
 /// Impactor particle IDs start here (the second body's offset).
 const IMPACTOR_IDS: u64 = 1_000_000_000_000;
 
-fn scene_at_ci_size() -> LoadedScene {
+/// The example scene at CI size, with `physics` (TOML lines) added to its `[physics]`.
+fn scene_at_ci_size(physics: &str) -> LoadedScene {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/sim2/scene.toml");
     let mut text = std::fs::read_to_string(&path).unwrap();
     for (from, to) in [
@@ -30,6 +31,7 @@ fn scene_at_ci_size() -> LoadedScene {
         );
         text = text.replace(from, to);
     }
+    let text = text.replacen("[physics]\n", &format!("[physics]\n{physics}"), 1);
     LoadedScene::from_str(&text, "sim2-ci.toml", path.parent().unwrap().into()).unwrap()
 }
 
@@ -61,15 +63,37 @@ fn separation(p: &Particles) -> f64 {
     (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
 }
 
-#[test]
-fn simulation_2_at_ci_size_collides_on_time_and_conserves() {
+/// Runs the CI-sized scene with `physics` added; returns its run directory and the relative
+/// energy change over the run from the log.
+fn run_at_ci_size(physics: &str) -> (tempfile::TempDir, f64) {
     let tmp = tempfile::tempdir().unwrap();
     let opts = RunOptions {
         out_dir: tmp.path().to_path_buf(),
         ..RunOptions::default()
     };
-    let summary = start(&scene_at_ci_size(), &opts).unwrap();
+    let summary = start(&scene_at_ci_size(physics), &opts).unwrap();
     assert!(!summary.interrupted);
+    let log = std::fs::read_to_string(tmp.path().join("log.csv")).unwrap();
+    let e_tot: Vec<f64> = log
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(6).unwrap().parse().unwrap())
+        .collect();
+    let drift = (e_tot[e_tot.len() - 1] - e_tot[0]) / e_tot[0].abs();
+    (tmp, drift)
+}
+
+#[test]
+fn simulation_2_at_ci_size_with_the_variational_force_conserves_energy() {
+    let (_, drift) = run_at_ci_size("pressure_force = \"variational\"\n");
+    println!("energy drift, variational force: {drift:.2e}");
+    // Measured: −8.8e-4 (the symmetric force: +4.1e-3).
+    assert!(drift.abs() < 3e-3, "energy drift {drift}");
+}
+
+#[test]
+fn simulation_2_at_ci_size_collides_on_time_and_conserves() {
+    let (tmp, drift) = run_at_ci_size("");
     let snap = |k: u32| Snapshot::read(&RunDir::new(tmp.path()).snapshot(k)).unwrap();
     let (s0, s1, s2) = (snap(0), snap(1), snap(2));
     // Model radii: the outermost particles sit about half a spacing inside the surface, a
@@ -116,17 +140,9 @@ fn simulation_2_at_ci_size_collides_on_time_and_conserves() {
         mom < 1e-3 * scale,
         "net momentum {mom} against Σ m|v| {scale}"
     );
-    // Energy over the run, from the log.
-    let log = std::fs::read_to_string(tmp.path().join("log.csv")).unwrap();
-    let e_tot: Vec<f64> = log
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').nth(6).unwrap().parse().unwrap())
-        .collect();
-    let drift = (e_tot[e_tot.len() - 1] - e_tot[0]) / e_tot[0].abs();
     println!("energy drift {drift:.2e}");
-    // Measured: −8.8e-4 (ISPH with the variational force and the time-step limiter).
-    assert!(drift.abs() < 3e-3, "energy drift {drift}");
+    // Measured: +4.1e-3 (ISPH with the paper's symmetric force).
+    assert!(drift.abs() < 1e-2, "energy drift {drift}");
     assert!(p
         .internal_energies_j_kg
         .iter()

@@ -8,7 +8,9 @@
 
 use crate::eos::{Eos, IsentropeTable, TillotsonEos};
 use crate::gravity::{direct, GravityTree};
-use crate::physics::{EnergyScheme, GravitySolver, Physics, PhysicsError, Softening};
+use crate::physics::{
+    EnergyScheme, GravitySolver, Physics, PhysicsError, PressureForce, Softening,
+};
 use crate::sph::forces::{hydro_forces, HydroInput, Limiter, PressureForm};
 use crate::sph::surface::SurfaceCorrection;
 use crate::sph::variational::{support_accelerations, SupportTerms};
@@ -256,7 +258,9 @@ impl Simulation {
                 )));
             }
         }
-        let missing_support = physics.energy == EnergyScheme::Isph && state.support.is_none();
+        let missing_support = physics.hydro
+            && physics.pressure_force == PressureForce::Variational
+            && state.support.is_none();
         let mut sim = Self::assemble(particles, table, physics, state)?;
         if missing_support {
             sim.recompute_support();
@@ -325,13 +329,19 @@ impl Simulation {
             })
             .collect();
         // Classic SPH's du/dt is the pressure work and the heating; ISPH's is the heating
-        // alone (u is on the isentrope at the new density already): the pressure then
-        // includes the entropy gained by the evaluation's time, and the trapezoid of the
-        // forces' work over a drift uses the entropy the drift's isentrope has (without it
-        // ISPH's energy error on 20 km/s slabs is first order in Δt, +4.9e-3 at C = 0.3).
-        let u = (0..p.len())
-            .map(|i| (p.internal_energies_j_kg[i] + lead[i] * self.du_dt[i]).max(0.0))
-            .collect();
+        // alone (u is on the isentrope at the new density already). With the variational
+        // force the pressure then includes the entropy gained by the evaluation's time, so
+        // the trapezoid of the force's work over a drift uses the entropy of the drift's
+        // isentrope (without it ISPH's energy error on 20 km/s slabs is first order in Δt,
+        // +4.9e-3 at C = 0.3). With the symmetric force, whose work is not what the
+        // isentropes take, the same prediction makes the loss larger (−1.2e-2 against
+        // −8.2e-3 there), so ISPH keeps u as it is.
+        let u = match (self.physics.energy, self.variational()) {
+            (EnergyScheme::Isph, false) => p.internal_energies_j_kg.clone(),
+            _ => (0..p.len())
+                .map(|i| (p.internal_energies_j_kg[i] + lead[i] * self.du_dt[i]).max(0.0))
+                .collect(),
+        };
         (v, u)
     }
 
@@ -603,10 +613,10 @@ impl Simulation {
         }
     }
 
-    /// Whether the pressure force is the variational one ([`crate::sph::variational`]):
-    /// ISPH's, whose u follows the isentrope of the density the force is derived from.
+    /// Whether the pressure force is the variational one ([`crate::sph::variational`]),
+    /// whose work is what ISPH's isentropes take.
     fn variational(&self) -> bool {
-        self.physics.hydro && self.physics.energy == EnergyScheme::Isph
+        self.physics.hydro && self.physics.pressure_force == PressureForce::Variational
     }
 
     /// The support terms of every particle at the current positions and support radii, for
