@@ -103,6 +103,63 @@ fn snapshots_on_cadence_and_a_restart_is_bit_for_bit() {
 }
 
 #[test]
+fn a_restart_with_the_variational_force_is_bit_for_bit() {
+    // Two small planets meeting head-on, so that the block steps span several rungs: the
+    // support terms (pairs, ∂ρ_c/∂H, α, βf̂) that inactive particles' forces read on the
+    // next block step are recomputed at the restart from the stored positions.
+    let body = |name: &str| {
+        format!("[[body]]\nname = \"{name}\"\nmass_earth = 0.01\nparticles = 500\nlayers = [{{ material = \"granite\", mass_fraction = 1.0 }}]\n")
+    };
+    let text = format!(
+        "name = \"variational-restart\"\n[run]\nend_time_s = 90.0\nsnapshot_interval_s = 45.0\ntime_steps = \"block\"\n[physics]\nenergy = \"isph\"\npressure_force = \"variational\"\n{}{}[impact]\ntarget = \"a\"\nimpactor = \"b\"\nimpact_parameter = 0.0\ncontact_speed_m_s = 15000.0\ntime_before_contact_s = 10.0\n",
+        body("a"),
+        body("b")
+    );
+    let scene = LoadedScene::from_str(&text, "variational-restart.toml", ".".into()).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    start(&scene, &opts(&a)).unwrap();
+    // Stopped mid-collision, where the rungs are spread.
+    start(
+        &scene,
+        &RunOptions {
+            until_s: Some(45.0),
+            ..opts(&b)
+        },
+    )
+    .unwrap();
+    restart(&b, &opts(&b)).unwrap();
+    let log = std::fs::read_to_string(a.join("log.csv")).unwrap();
+    let (x, y) = (
+        Snapshot::read(&RunDir::new(&a).snapshot(2)).unwrap(),
+        Snapshot::read(&RunDir::new(&b).snapshot(2)).unwrap(),
+    );
+    assert!(
+        x.particles == y.particles,
+        "restarted run differs from the uninterrupted one"
+    );
+    assert_eq!(
+        log,
+        std::fs::read_to_string(b.join("log.csv")).unwrap(),
+        "the logs differ"
+    );
+    // The check means something only if the block steps used several rungs.
+    let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
+    let rungs: Vec<usize> = (0..header.len())
+        .filter(|&k| header[k].starts_with("rung_"))
+        .collect();
+    let several = log.lines().skip(1).any(|row| {
+        let v: Vec<&str> = row.split(',').collect();
+        rungs
+            .iter()
+            .filter(|&&k| v[k].parse::<f64>().is_ok_and(|n| n > 0.0))
+            .count()
+            > 1
+    });
+    assert!(several, "a single rung throughout:\n{log}");
+}
+
+#[test]
 fn a_bad_particle_state_stops_the_run_naming_the_particle() {
     let tmp = tempfile::tempdir().unwrap();
     // A body file with one particle whose internal energy is negative.

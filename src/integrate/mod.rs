@@ -141,8 +141,6 @@ pub struct IntegratorState {
     pub sound_speed_m_s: Vec<f64>,
     pub max_mu: Vec<f64>,
     pub floors: FloorCounts,
-    /// ISPH's support terms ([`SupportTerms`]); `None` for classic SPH.
-    pub support: Option<SupportTerms>,
 }
 
 /// The EOS of each material present, and each particle's index into them.
@@ -205,7 +203,6 @@ impl Simulation {
             sound_speed_m_s: vec![0.0; n],
             max_mu: vec![0.0; n],
             floors: FloorCounts::default(),
-            support: None,
         };
         let mut sim = Self::assemble(particles, table, physics, at_rest)?;
         sim.compute_forces()?;
@@ -221,7 +218,6 @@ impl Simulation {
             sound_speed_m_s: self.sound_speed_m_s.clone(),
             max_mu: self.max_mu.clone(),
             floors: self.floors,
-            support: self.support.clone(),
         }
     }
 
@@ -251,18 +247,8 @@ impl Simulation {
                 "an ISPH run's checkpoint lacks the isentrope labels".into(),
             ));
         }
-        if let Some(terms) = &state.support {
-            if !terms.fits(n) {
-                return Err(RunError::Checkpoint(format!(
-                    "the support terms do not fit {n} particles"
-                )));
-            }
-        }
-        let missing_support = physics.hydro
-            && physics.pressure_force == PressureForce::Variational
-            && state.support.is_none();
         let mut sim = Self::assemble(particles, table, physics, state)?;
-        if missing_support {
+        if sim.variational() {
             sim.recompute_support();
         }
         Ok(sim)
@@ -297,7 +283,7 @@ impl Simulation {
             step_end: vec![0; n],
             wake: vec![0; n],
             rung_counts: Vec::new(),
-            support: state.support,
+            support: None,
         })
     }
 
@@ -619,8 +605,10 @@ impl Simulation {
         self.physics.hydro && self.physics.pressure_force == PressureForce::Variational
     }
 
-    /// The support terms of every particle at the current positions and support radii, for
-    /// a checkpoint that has none: the run continues with them, not bit for bit.
+    /// The support terms of every particle at the current positions and support radii. A
+    /// checkpoint is written between steps, where every particle was just evaluated at the
+    /// positions it stores, so these are the terms the interrupted run held, bit for bit
+    /// (`tests/sim.rs`).
     fn recompute_support(&mut self) {
         let mut tree = Tree::build(&self.particles.positions_m);
         if !tree.is_identity_order() {
@@ -634,8 +622,9 @@ impl Simulation {
             &self.particles.masses_kg,
             self.physics.kernel,
             DensityOptions {
+                surface: self.physics.surface_correction().map(|_| &self.surface),
+                active: None,
                 support_terms: true,
-                ..DensityOptions::default()
             },
         );
         self.support = d.support;

@@ -3,7 +3,6 @@
 //! continues bit for bit.
 
 use crate::integrate::{FloorCounts, IntegratorState, Simulation};
-use crate::sph::variational::SupportTerms;
 use anyhow::Context;
 use gi_analysis::material::MaterialTable;
 use gi_analysis::profile::RadialProfile;
@@ -63,9 +62,6 @@ pub fn write(
                 .with_data(&Array1::from(v.clone()))
                 .create(name)?;
         }
-        if let Some(terms) = &state.support {
-            write_support(&g, terms)?;
-        }
         let scalar = |name: &str, v: u64| -> hdf5::Result<()> {
             g.new_attr::<u64>().create(name)?.write_scalar(&v)
         };
@@ -78,32 +74,6 @@ pub fn write(
             .create("Time")?
             .write_scalar(&state.time_s)
     })?;
-    Ok(())
-}
-
-/// ISPH's support terms: datasets `DensityFactors`, `DensityHDerivatives`,
-/// `ImbalanceGradients` (n×3) and `SupportPairs` (n×2).
-fn write_support(g: &Group, terms: &SupportTerms) -> hdf5::Result<()> {
-    for (name, v) in [
-        ("DensityFactors", &terms.density_factor),
-        ("DensityHDerivatives", &terms.drho_dh_kg_m4),
-    ] {
-        g.new_dataset_builder()
-            .with_data(&Array1::from(v.clone()))
-            .create(name)?;
-    }
-    let n = terms.pairs.len();
-    let b = Array2::from_shape_vec((n, 3), terms.imbalance_gradient_m.as_flattened().to_vec())
-        .map_err(|e| hdf5::Error::from(e.to_string()))?;
-    g.new_dataset_builder()
-        .with_data(&b)
-        .create("ImbalanceGradients")?;
-    let pairs: Vec<u64> = terms.pairs.iter().flatten().map(|&k| k as u64).collect();
-    let pairs = Array2::from_shape_vec((terms.pairs.len(), 2), pairs)
-        .map_err(|e| hdf5::Error::from(e.to_string()))?;
-    g.new_dataset_builder()
-        .with_data(&pairs)
-        .create("SupportPairs")?;
     Ok(())
 }
 
@@ -122,34 +92,6 @@ fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> 
         ds.read_raw::<f64>()
     };
     let acc = values("Accelerations", 3)?;
-    // Written by ISPH runs only.
-    let support = match g.link_exists("SupportPairs") {
-        false => None,
-        true => {
-            let ds = g.dataset("SupportPairs")?;
-            if ds.size() != 2 * n {
-                return Err(format!(
-                    "/Checkpoint/SupportPairs has {} values for {n} particles",
-                    ds.size()
-                )
-                .into());
-            }
-            let pairs = ds.read_raw::<u64>()?;
-            if let Some(bad) = pairs.iter().find(|&&k| k >= n as u64) {
-                return Err(format!("/Checkpoint/SupportPairs names particle {bad} of {n}").into());
-            }
-            let b = values("ImbalanceGradients", 3)?;
-            Some(SupportTerms {
-                density_factor: values("DensityFactors", 1)?,
-                drho_dh_kg_m4: values("DensityHDerivatives", 1)?,
-                imbalance_gradient_m: b.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
-                pairs: pairs
-                    .chunks_exact(2)
-                    .map(|c| [c[0] as usize, c[1] as usize])
-                    .collect(),
-            })
-        }
-    };
     let vec = |name: &str| values(name, 1);
     let scalar = |name: &str| g.attr(name)?.read_scalar::<u64>();
     Ok((
@@ -159,7 +101,6 @@ fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> 
             du_dt: vec("DuDt")?,
             sound_speed_m_s: vec("SoundSpeeds")?,
             max_mu: vec("MaxMu")?,
-            support,
             floors: FloorCounts {
                 pressure_floor: scalar("PressureFloorEvents")?,
                 min_sound_speed: scalar("MinSoundSpeedEvents")?,

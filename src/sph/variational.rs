@@ -215,16 +215,6 @@ impl SupportTerms {
         }
     }
 
-    /// Whether the arrays have `n` entries and every pair names one of the `n` particles (a
-    /// checkpoint's terms are checked before use).
-    pub fn fits(&self, n: usize) -> bool {
-        self.density_factor.len() == n
-            && self.drho_dh_kg_m4.len() == n
-            && self.imbalance_gradient_m.len() == n
-            && self.pairs.len() == n
-            && self.pairs.iter().flatten().all(|&k| k < n)
-    }
-
     /// The factors of one evaluation from the pressures and the densities the EOS read.
     pub fn force_factors(
         &self,
