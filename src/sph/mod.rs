@@ -283,14 +283,8 @@ fn density_row<const SUPPORT: bool>(
     cands: &Candidates,
     scratch: &mut Scratch,
 ) -> (DensityRow, SupportRow) {
-    let DensityContext {
-        tree,
-        guess_m,
-        neighbours,
-        masses_kg,
-        kernel,
-        surface,
-    } = *ctx;
+    let (tree, guess_m, neighbours) = (ctx.tree, ctx.guess_m, ctx.neighbours);
+    let (masses_kg, kernel, surface) = (ctx.masses_kg, ctx.kernel, ctx.surface);
     let x = &tree.positions;
     let reach = 1.1 * guess_m[i];
     let Scratch {
