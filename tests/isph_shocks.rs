@@ -193,7 +193,7 @@ fn work_and_isentropic_rate(estimator: Option<SurfaceEstimator>, variational: bo
     });
     let mut acc = out.acc_m_s2.clone();
     if variational {
-        let (a, _) = support_accelerations(terms, &factors, &tree.positions, &v, &m);
+        let a = support_accelerations(terms, &factors, &tree.positions, &m);
         for (ai, si) in acc.iter_mut().zip(a) {
             for k in 0..3 {
                 ai[k] += si[k];

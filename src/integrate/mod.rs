@@ -121,9 +121,6 @@ pub struct Simulation {
     /// (0 with global steps).
     step_start: Vec<u64>,
     step_end: Vec<u64>,
-    /// The shortest rung an active neighbour asked each particle to wake to in the last
-    /// block-step evaluation (the time-step limiter; 0: none).
-    wake: Vec<u32>,
     /// Particles on each rung (0 = the longest step) in the last step.
     pub rung_counts: Vec<u64>,
     /// ISPH's variational pressure force: each particle's plain density, ∂ρ/∂H and support
@@ -281,7 +278,6 @@ impl Simulation {
             rungs: vec![0; n],
             step_start: vec![0; n],
             step_end: vec![0; n],
-            wake: vec![0; n],
             rung_counts: Vec::new(),
             support: None,
         })
@@ -291,6 +287,7 @@ impl Simulation {
     /// positions.
     pub fn compute_forces(&mut self) -> Result<(), RunError> {
         self.compute_forces_for(Evaluation::All { lead_s: 0.0 })
+            .map(drop)
     }
 
     /// Velocities (m/s) and, for classic SPH, specific energies (J/kg) predicted `lead[i]`
@@ -333,8 +330,10 @@ impl Simulation {
 
     /// As [`Simulation::compute_forces`], for the particles `evaluation` names only; the
     /// others keep their smoothing lengths, densities, pressures, accelerations and heating
-    /// rates. The tree is rebuilt (and the particles reordered) every time.
-    fn compute_forces_for(&mut self, evaluation: Evaluation) -> Result<(), RunError> {
+    /// rates. The tree is rebuilt (and the particles reordered) every time. Returns, for block
+    /// steps, the rung the time-step limiter asks each particle (in the new order) to wake
+    /// to (0: none); empty where no limiter ran.
+    fn compute_forces_for(&mut self, evaluation: Evaluation) -> Result<Vec<u32>, RunError> {
         // A NaN or infinity that a kick or drift produced must stop the run here, naming
         // the particle, before it reaches the tree and the neighbour searches.
         self.check_state()?;
@@ -407,6 +406,7 @@ impl Simulation {
             }
         }
         let mut acc = vec![[0.0; 3]; n];
+        let mut woken = Vec::new();
         if ph.hydro {
             if ph.energy == EnergyScheme::Isph {
                 self.follow_isentropes(&mask)?;
@@ -462,23 +462,16 @@ impl Simulation {
                 viscosity: ph.viscosity(),
                 active: mask_opt,
             });
-            self.wake = match wake.is_empty() {
-                true => vec![0; n],
-                false => wake.into_iter().map(AtomicU32::into_inner).collect(),
-            };
+            woken = wake.into_iter().map(AtomicU32::into_inner).collect();
             let support = match (&self.support, &factors) {
-                (Some(t), Some(f)) => Some(support_accelerations(
-                    t,
-                    f,
-                    &p.positions_m,
-                    &v_pred,
-                    &p.masses_kg,
-                )),
+                (Some(t), Some(f)) => {
+                    Some(support_accelerations(t, f, &p.positions_m, &p.masses_kg))
+                }
                 _ => None,
             };
             for i in (0..n).filter(|&i| mask[i]) {
                 acc[i] = out.acc_m_s2[i];
-                if let Some((a, _)) = &support {
+                if let Some(a) = &support {
                     for k in 0..3 {
                         acc[i][k] += a[i][k];
                     }
@@ -515,7 +508,8 @@ impl Simulation {
         for i in (0..n).filter(|&i| mask[i]) {
             self.acc_m_s2[i] = acc[i];
         }
-        self.check_state()
+        self.check_state()?;
+        Ok(woken)
     }
 
     /// ISPH: with labels known, puts u on each particle's isentrope at its new density;
@@ -797,11 +791,11 @@ impl Simulation {
         self.kick(|i| half[i])?;
         for s in 1..=ladder.substeps {
             self.drift(dt_min);
-            self.compute_forces_for(Evaluation::StepsEndingAt {
+            let woken = self.compute_forces_for(Evaluation::StepsEndingAt {
                 substep: s,
                 substep_s: dt_min,
             })?;
-            let kicks = self.close_and_open_steps(&ladder, s, max_delta_s);
+            let kicks = self.close_and_open_steps(&ladder, s, max_delta_s, &woken);
             self.kick(|i| kicks[i])?;
         }
         self.rungs = vec![0; n];
@@ -816,22 +810,29 @@ impl Simulation {
     /// step ends gets its closing half kick and, before the block's end, takes its next
     /// rung and that step's opening half kick; a particle the limiter wakes has its step
     /// cut short and the surplus of its opening kick taken back.
-    fn close_and_open_steps(&mut self, ladder: &Ladder, s: u64, max_delta_s: f64) -> Vec<f64> {
+    fn close_and_open_steps(
+        &mut self,
+        ladder: &Ladder,
+        s: u64,
+        max_delta_s: f64,
+        woken: &[u32],
+    ) -> Vec<f64> {
         let mut kicks = vec![0.0; self.particles.len()];
         for (i, kick) in kicks.iter_mut().enumerate() {
             let (start, end) = (self.step_start[i], self.step_end[i]);
+            let wake = woken.get(i).copied().unwrap_or(0);
             if end == s {
                 *kick = 0.5 * ladder.seconds(end - start);
                 if s < ladder.substeps {
                     let wanted = ladder.rung_for(self.particle_time_step(i).min(max_delta_s));
-                    let k = ladder.aligned_rung(wanted.max(self.wake[i]), s);
+                    let k = ladder.aligned_rung(wanted.max(wake), s);
                     self.rungs[i] = k;
                     self.step_start[i] = s;
                     self.step_end[i] = s + ladder.stride(k);
                     *kick += 0.5 * ladder.seconds(ladder.stride(k));
                 }
-            } else if self.wake[i] > self.rungs[i] {
-                let k = self.wake[i];
+            } else if wake > self.rungs[i] {
+                let k = wake;
                 // The next boundary of rung k after s (start is one, being a boundary of a
                 // longer rung).
                 let new_end = (s / ladder.stride(k) + 1) * ladder.stride(k);

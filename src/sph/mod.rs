@@ -237,6 +237,8 @@ pub(crate) struct Scratch {
     pub a: Vec<f64>,
     pub b: Vec<f64>,
     pub near: Vec<usize>,
+    /// (squared distance, index) pairs, for the support pair's selection.
+    pub pairs: Vec<(f64, usize)>,
 }
 
 /// The support radius of particle at `x` holding exactly `neighbours` particles (itself
@@ -291,6 +293,7 @@ fn density_row<const SUPPORT: bool>(
         a: d2,
         b: work,
         near,
+        pairs,
     } = scratch;
     // Only candidates within the reach can be among the neighbours (and the midway
     // rule needs the next one inside it too): keep those, so that the selection and
@@ -370,7 +373,10 @@ fn density_row<const SUPPORT: bool>(
         f,
         f_imb,
     };
-    (row, variational::support_row(&nb, neighbours, surface))
+    (
+        row,
+        variational::support_row(&nb, neighbours, surface, pairs),
+    )
 }
 
 /// Support radii, densities and imbalances of every particle (tree order), from one walk.

@@ -111,11 +111,12 @@ pub(crate) struct Neighbourhood<'a> {
     pub f_imb: f64,
 }
 
-/// ∂ρ_c/∂H, α, βf̂ and the support pair of one particle.
+/// ∂ρ_c/∂H, α, βf̂ and the support pair of one particle; `order` is scratch space.
 pub(crate) fn support_row(
     nb: &Neighbourhood,
     neighbours: usize,
     surface: Option<&SurfaceCorrection>,
+    order: &mut Vec<(f64, usize)>,
 ) -> SupportRow {
     let (h, rho, xi) = (nb.h, nb.rho, nb.positions_m[nb.i]);
     // Σ m r W' and Σ m (r_i − r_j) r W'.
@@ -155,7 +156,8 @@ pub(crate) fn support_row(
             (alpha, alpha * drho_dh, [0.0; 3])
         }
     };
-    let mut order: Vec<(f64, usize)> = nb.d2.iter().copied().zip(nb.near.iter().copied()).collect();
+    order.clear();
+    order.extend(nb.d2.iter().copied().zip(nb.near.iter().copied()));
     let (_, &mut nth, rest) =
         order.select_nth_unstable_by(neighbours - 1, |a, b| a.0.total_cmp(&b.0));
     let next = rest
@@ -236,19 +238,17 @@ impl SupportTerms {
     }
 }
 
-/// The support pairs' accelerations (m/s²) and pressure work c_i/m_i dH_i/dt (J/kg/s), for
-/// every particle: each particle pushes (or pulls) the two at its support radius, and an
-/// inactive particle's last terms still act on its active pair.
+/// The support pairs' accelerations (m/s²), for every particle: each particle pushes (or
+/// pulls) the two at its support radius, and an inactive particle's last terms still act on
+/// its active pair.
 pub fn support_accelerations(
     terms: &SupportTerms,
     factors: &ForceFactors,
     positions_m: &[[f64; 3]],
-    velocities_m_s: &[[f64; 3]],
     masses_kg: &[f64],
-) -> (Vec<[f64; 3]>, Vec<f64>) {
+) -> Vec<[f64; 3]> {
     let n = positions_m.len();
     let mut force = vec![[0.0; 3]; n];
-    let mut du_dt = vec![0.0; n];
     for i in 0..n {
         let c = factors.support[i];
         for k in terms.pairs[i] {
@@ -257,15 +257,12 @@ pub fn support_accelerations(
             if r == 0.0 {
                 continue;
             }
-            let e = rik.map(|x| x / r);
             for d in 0..3 {
-                force[i][d] -= 0.5 * c * e[d];
-                force[k][d] += 0.5 * c * e[d];
+                let f = 0.5 * c * rik[d] / r;
+                force[i][d] -= f;
+                force[k][d] += f;
             }
-            // dH_i/dt = ½ Σ_k ê_ik·v_ik.
-            du_dt[i] += 0.5 * c / masses_kg[i] * dot(e, sub(velocities_m_s[i], velocities_m_s[k]));
         }
     }
-    let acc = (0..n).map(|i| force[i].map(|f| f / masses_kg[i])).collect();
-    (acc, du_dt)
+    (0..n).map(|i| force[i].map(|f| f / masses_kg[i])).collect()
 }
