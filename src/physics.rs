@@ -58,6 +58,18 @@ pub enum PressureForce {
     Variational,
 }
 
+/// Which Courant condition limits each particle's step (with the courant factor C).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CourantCondition {
+    /// Monaghan (1992), the paper's: Δt = C h / (c + 1.2(α c + β max_j μ_ij)), h = H/2.
+    Viscous,
+    /// Monaghan (1997): Δt = C H / max_j v_sig,ij with the signal velocity
+    /// v_sig,ij = c_i + c_j − 3 min(0, v_ij·r̂_ij) (SWIFT's form; its CFL number 0.2 is
+    /// C = 0.4 here).
+    SignalVelocity,
+}
+
 /// The gravitational softening length (support radius, m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Softening {
@@ -113,6 +125,8 @@ pub struct Physics {
     pub neighbours: usize,
     /// Courant factor C.
     pub courant: f64,
+    /// "viscous" (Monaghan 1992) or "signal_velocity" (Monaghan 1997).
+    pub courant_condition: CourantCondition,
     /// Acceleration time-step factor η.
     pub accel_eta: f64,
     /// Velocity damping timescale τ (s) for relaxation runs: v ← v e^(−Δt/τ) at each kick;
@@ -141,6 +155,7 @@ impl Default for Physics {
             kernel: Kernel::WendlandC2,
             neighbours: 80,
             courant: 0.3,
+            courant_condition: CourantCondition::Viscous,
             accel_eta: 0.3,
             damping_timescale_s: None,
         }

@@ -157,3 +157,38 @@ fn hot_expanded_states_have_labels() {
         }
     }
 }
+
+/// Relabelling after viscous heating starts from the particle's old label: it must find the
+/// label Brent finds over the whole table, for small and large heating, near the cold curve,
+/// across the tension-floor kink and for hot expanded states, and refuse what `label` refuses.
+#[test]
+fn relabel_from_a_nearby_label_agrees_with_the_full_search() {
+    let eos = granite();
+    let m = eos.params().clone();
+    let table = IsentropeTable::new(&eos, gi::integrate::ISPH_LABEL_MAX_FACTOR * m.us2_j_kg);
+    let mut worst: f64 = 0.0;
+    for rho_over_rho0 in [1e-8, 1e-3, 0.3, 0.8, 0.99, 1.0, 1.5, 5.0] {
+        let rho = rho_over_rho0 * m.rho0_kg_m3;
+        for v in [1e2, 1e5, 3e6, 4e7, 1e10] {
+            let u = table.energy(rho, v).unwrap();
+            for heating in [1e-9, 1e-4, 0.1, 3.0] {
+                let hotter = u * (1.0 + heating);
+                let (full, near) = (table.label(rho, hotter), table.relabel(rho, hotter, v));
+                let (full, near) = (full.unwrap(), near.unwrap());
+                worst = worst.max((near - full).abs() / full);
+                assert!(
+                    (near - full).abs() <= 2e-11 * full,
+                    "ρ/ρ0 = {rho_over_rho0}, v = {v}, heating {heating}: {near} vs {full}"
+                );
+            }
+        }
+        let cold = table.energy(rho, 0.0).unwrap();
+        if cold > 1.0 {
+            assert!(
+                table.relabel(rho, 0.5 * cold, 1e3).is_none(),
+                "below the cold curve"
+            );
+        }
+    }
+    println!("largest relative difference of relabel against label: {worst:.2e}");
+}

@@ -97,4 +97,7 @@ fn report(s: &RunSummary, out_dir: &std::path::Path) {
         s.energy_drift,
         gi_analysis::run_dir::RunDir::new(out_dir).log().display()
     );
+    if s.steps > 0 {
+        println!("where the steps' wall time went:\n{}", s.phases);
+    }
 }

@@ -85,6 +85,24 @@ fn spline_eval(y: &[f64], m: &[f64], h: f64, t: f64) -> f64 {
     a * y[k] + b * y[k + 1] + ((a * a * a - a) * m[k] + (b * b * b - b) * m[k + 1]) * h * h / 6.0
 }
 
+/// The spline of [`spline_eval`] and its slope dy/dt at `t`.
+fn spline_eval_with_slope(y: &[f64], m: &[f64], h: f64, t: f64) -> (f64, f64) {
+    let k = ((t / h).floor() as usize).min(y.len() - 2);
+    let a = (k as f64 + 1.0) - t / h;
+    let b = 1.0 - a;
+    let value = a * y[k]
+        + b * y[k + 1]
+        + ((a * a * a - a) * m[k] + (b * b * b - b) * m[k + 1]) * h * h / 6.0;
+    let slope = (y[k + 1] - y[k]) / h
+        + ((1.0 - 3.0 * a * a) * m[k] + (3.0 * b * b - 1.0) * m[k + 1]) * h / 6.0;
+    (value, slope)
+}
+
+/// Newton iterations [`IsentropeTable::relabel`] takes before it falls back to Brent.
+const RELABEL_NEWTON_ITERATIONS: usize = 8;
+/// The label coordinate's convergence (the precision Brent is asked for in `label`).
+const LABEL_COORDINATE_TOLERANCE: f64 = 1e-14;
+
 impl IsentropeTable {
     /// Tabulates isentropes of `eos` with labels from 0 to `v_max` (J/kg).
     pub fn new(eos: &TillotsonEos, v_max: f64) -> Self {
@@ -180,12 +198,7 @@ impl IsentropeTable {
 
     /// u (J/kg) at density ρ and label coordinate s ∈ [0, 1]; `None` outside the densities.
     fn energy_at(&self, rho: f64, s: f64) -> Option<f64> {
-        let t = (rho.ln() - self.x_lo) / self.dx;
-        if !(0.0..=(DENSITY_NODES - 1) as f64).contains(&t) {
-            return None;
-        }
-        let i = (t.floor() as usize).min(DENSITY_NODES - 2);
-        let w = t - i as f64;
+        let (i, w) = self.density_cell(rho)?;
         let at = |i: usize| {
             let row = i * LABEL_NODES..(i + 1) * LABEL_NODES;
             (
@@ -193,14 +206,44 @@ impl IsentropeTable {
                 spline_eval(&self.du[row.clone()], &self.du_ss[row], self.ds, s),
             )
         };
-        let ((u0, d0), (u1, d1)) = (at(i), at(i + 1));
+        Some(self.hermite(w, at(i), at(i + 1)))
+    }
+
+    /// u (J/kg) and ∂u/∂s at density ρ and label coordinate s; `None` outside the densities.
+    fn energy_and_slope_at(&self, rho: f64, s: f64) -> Option<(f64, f64)> {
+        let (i, w) = self.density_cell(rho)?;
+        let at = |i: usize| {
+            let row = i * LABEL_NODES..(i + 1) * LABEL_NODES;
+            (
+                spline_eval_with_slope(&self.u[row.clone()], &self.u_ss[row.clone()], self.ds, s),
+                spline_eval_with_slope(&self.du[row.clone()], &self.du_ss[row], self.ds, s),
+            )
+        };
+        let (((u0, us0), (d0, ds0)), ((u1, us1), (d1, ds1))) = (at(i), at(i + 1));
+        // The Hermite blend in ln ρ is linear in the node values, so ∂/∂s blends the slopes.
+        Some((
+            self.hermite(w, (u0, d0), (u1, d1)),
+            self.hermite(w, (us0, ds0), (us1, ds1)),
+        ))
+    }
+
+    /// The density cell of ρ (its lower node) and the fraction w ∈ [0, 1] across it.
+    fn density_cell(&self, rho: f64) -> Option<(usize, f64)> {
+        let t = (rho.ln() - self.x_lo) / self.dx;
+        if !(0.0..=(DENSITY_NODES - 1) as f64).contains(&t) {
+            return None;
+        }
+        let i = (t.floor() as usize).min(DENSITY_NODES - 2);
+        Some((i, t - i as f64))
+    }
+
+    /// The cubic Hermite in ln ρ between two nodes' (u, du/d ln ρ), at fraction w.
+    fn hermite(&self, w: f64, (u0, d0): (f64, f64), (u1, d1): (f64, f64)) -> f64 {
         let (w2, w3) = (w * w, w * w * w);
-        Some(
-            (2.0 * w3 - 3.0 * w2 + 1.0) * u0
-                + (w3 - 2.0 * w2 + w) * self.dx * d0
-                + (-2.0 * w3 + 3.0 * w2) * u1
-                + (w3 - w2) * self.dx * d1,
-        )
+        (2.0 * w3 - 3.0 * w2 + 1.0) * u0
+            + (w3 - 2.0 * w2 + w) * self.dx * d0
+            + (-2.0 * w3 + 3.0 * w2) * u1
+            + (w3 - w2) * self.dx * d1
     }
 
     /// The label v of the isentrope through (ρ, u): Brent's root of u(ρ, s) = u on s ∈
@@ -215,6 +258,26 @@ impl IsentropeTable {
         if f0 == 0.0 {
             return Some(0.0);
         }
-        crate::roots::brent(f, 0.0, 1.0, 1e-14).map(|s| self.label_at(s))
+        crate::roots::brent(f, 0.0, 1.0, LABEL_COORDINATE_TOLERANCE).map(|s| self.label_at(s))
+    }
+
+    /// As [`IsentropeTable::label`], starting from `near` (J/kg), the label of a state close
+    /// to (ρ, u) (the particle's label before viscous heating moved it): Newton's method in
+    /// the label coordinate, where u(ρ, s) is a C² spline increasing in s, converges in two
+    /// or three steps; Brent over the whole table is the fallback when it does not.
+    pub fn relabel(&self, rho: f64, u: f64, near: f64) -> Option<f64> {
+        let mut s = self.coordinate(near.clamp(0.0, self.v_max));
+        for _ in 0..RELABEL_NEWTON_ITERATIONS {
+            let (e, slope) = self.energy_and_slope_at(rho, s)?;
+            let next = s - (e - u) / slope;
+            if !(slope > 0.0 && (0.0..=1.0).contains(&next)) {
+                break;
+            }
+            if (next - s).abs() <= LABEL_COORDINATE_TOLERANCE * next.max(s) || e == u {
+                return Some(self.label_at(next));
+            }
+            s = next;
+        }
+        self.label(rho, u)
     }
 }

@@ -2,14 +2,15 @@
 //! steps, every physical effect of [`Physics`] a runtime choice that costs nothing when off.
 //!
 //! One step of length Δt: v += ½aΔt, u += ½(du/dt)Δt; x += vΔt; recompute a and du/dt;
-//! v += ½aΔt, u += ½(du/dt)Δt. Δt is the smallest of the Courant condition with the
-//! viscosity term, Δt_C = C h/(c + 1.2(α c + β max μ)) (Monaghan 1992, h = H/2), and the
-//! acceleration condition √(η ε / |a|) (ε the softening).
+//! v += ½aΔt, u += ½(du/dt)Δt. Δt is the smallest of the Courant condition the physics
+//! names ([`CourantCondition`]: with the viscosity term, Δt_C = C h/(c + 1.2(α c + β max μ)),
+//! Monaghan 1992, h = H/2; or by the signal velocity, Δt_C = C H / max v_sig, Monaghan 1997)
+//! and the acceleration condition √(η ε / |a|) (ε the softening).
 
 use crate::eos::{Eos, IsentropeTable, MaterialEos};
 use crate::gravity::{direct, GravityTree};
 use crate::physics::{
-    EnergyScheme, GravitySolver, Physics, PhysicsError, PressureForce, Softening,
+    CourantCondition, EnergyScheme, GravitySolver, Physics, PhysicsError, PressureForce, Softening,
 };
 use crate::sph::forces::{hydro_forces, HydroInput, Limiter, PressureForm};
 use crate::sph::surface::SurfaceCorrection;
@@ -20,6 +21,11 @@ use gi_analysis::material::{MaterialError, MaterialTable};
 use gi_analysis::snapshot::Particles;
 use rayon::prelude::*;
 use std::sync::atomic::AtomicU32;
+use std::time::Instant;
+
+mod phases;
+use phases::Phase;
+pub use phases::PhaseTimes;
 
 /// ISPH tabulates isentropes with labels (u at ρ0) up to this multiple of u_s'. Labels of
 /// hot expanded states are large: vapour at u = 20 u_s' (a 20 km/s impact's ½v²) expanded
@@ -117,7 +123,9 @@ pub struct Simulation {
     pub acc_m_s2: Vec<[f64; 3]>,
     pub du_dt: Vec<f64>,
     pub sound_speed_m_s: Vec<f64>,
-    max_mu: Vec<f64>,
+    /// The signal speed (m/s) each particle's Courant condition divides by (see
+    /// [`Simulation::time_step_limits`]), from its last evaluation.
+    courant_signal_m_s: Vec<f64>,
     pub floors: FloorCounts,
     /// Each particle's block time-step rung (0 with global steps).
     rungs: Vec<u32>,
@@ -130,6 +138,8 @@ pub struct Simulation {
     /// ISPH's variational pressure force: each particle's plain density, ∂ρ/∂H and support
     /// pair from its last evaluation (`None` for classic SPH, and before the first one).
     support: Option<SupportTerms>,
+    /// Wall time by phase of the steps taken since set-up.
+    pub phases: PhaseTimes,
 }
 
 /// What a checkpoint needs besides the particles to continue a run bit for bit: the
@@ -140,7 +150,8 @@ pub struct IntegratorState {
     pub acc_m_s2: Vec<[f64; 3]>,
     pub du_dt: Vec<f64>,
     pub sound_speed_m_s: Vec<f64>,
-    pub max_mu: Vec<f64>,
+    /// The signal speed of each particle's Courant condition (m/s).
+    pub courant_signal_m_s: Vec<f64>,
     pub floors: FloorCounts,
 }
 
@@ -213,11 +224,13 @@ impl Simulation {
             acc_m_s2: vec![[0.0; 3]; n],
             du_dt: vec![0.0; n],
             sound_speed_m_s: vec![0.0; n],
-            max_mu: vec![0.0; n],
+            courant_signal_m_s: vec![0.0; n],
             floors: FloorCounts::default(),
         };
         let mut sim = Self::assemble(particles, table, physics, at_rest)?;
         sim.compute_forces()?;
+        // The profile is of the steps; the set-up's evaluation is not one.
+        sim.phases = PhaseTimes::default();
         Ok(sim)
     }
 
@@ -228,7 +241,7 @@ impl Simulation {
             acc_m_s2: self.acc_m_s2.clone(),
             du_dt: self.du_dt.clone(),
             sound_speed_m_s: self.sound_speed_m_s.clone(),
-            max_mu: self.max_mu.clone(),
+            courant_signal_m_s: self.courant_signal_m_s.clone(),
             floors: self.floors,
         }
     }
@@ -247,7 +260,7 @@ impl Simulation {
             state.acc_m_s2.len(),
             state.du_dt.len(),
             state.sound_speed_m_s.len(),
-            state.max_mu.len(),
+            state.courant_signal_m_s.len(),
         ];
         if lengths.iter().any(|&l| l != n) {
             return Err(RunError::Checkpoint(format!(
@@ -288,13 +301,14 @@ impl Simulation {
             acc_m_s2: state.acc_m_s2,
             du_dt: state.du_dt,
             sound_speed_m_s: state.sound_speed_m_s,
-            max_mu: state.max_mu,
+            courant_signal_m_s: state.courant_signal_m_s,
             floors: state.floors,
             rungs: vec![0; n],
             step_start: vec![0; n],
             step_end: vec![0; n],
             rung_counts: Vec::new(),
             support: None,
+            phases: PhaseTimes::default(),
         })
     }
 
@@ -357,11 +371,9 @@ impl Simulation {
         // Every evaluation follows a drift, so the tree is rebuilt rather than refitted: the
         // build (a parallel Morton sort) costs 0.5 % of a step at 1e5 particles (2 ms of
         // 431 ms, `cargo bench --bench engine`), and it keeps the particles in curve order.
-        let mut tree = Tree::build(&self.particles.positions_m);
-        if !tree.is_identity_order() {
-            self.reorder(&tree.order);
-            tree.adopt_order();
-        }
+        let started = Instant::now();
+        let tree = self.curve_ordered_tree();
+        self.phases.add(Phase::Tree, started);
         // Masks and leads are taken after the reorder, in the order the passes use.
         let (mask, lead): (Vec<bool>, Vec<f64>) = match evaluation {
             Evaluation::All { lead_s } => (vec![true; n], vec![lead_s; n]),
@@ -386,6 +398,9 @@ impl Simulation {
                 (ph.gravity_solver(), ph.softening()),
                 (Some(_), Softening::TiedToSmoothingLength(_))
             );
+        self.phases.evaluations += 1;
+        self.phases.active_particles += mask.iter().filter(|&&a| a).count() as u64;
+        let started = Instant::now();
         let d = needs_h.then(|| {
             smoothing_lengths_and_densities(
                 &tree,
@@ -420,9 +435,11 @@ impl Simulation {
                 }
             }
         }
+        self.phases.add(Phase::Density, started);
         let mut acc = vec![[0.0; 3]; n];
         let mut woken = Vec::new();
         if ph.hydro {
+            let started = Instant::now();
             if ph.energy == EnergyScheme::Isph {
                 self.follow_isentropes(&mask)?;
             }
@@ -449,6 +466,8 @@ impl Simulation {
             self.floors.pressure_floor += floors.pressure_floor;
             self.floors.min_sound_speed += floors.min_sound_speed;
             self.floors.off_table += floors.off_table;
+            self.phases.add(Phase::Eos, started);
+            let started = Instant::now();
             let factors = self
                 .support
                 .as_ref()
@@ -498,10 +517,20 @@ impl Simulation {
                     EnergyScheme::Classic => out.du_dt_pressure[i] + out.du_dt_viscous[i],
                     EnergyScheme::Isph => out.du_dt_viscous[i],
                 };
-                self.max_mu[i] = out.max_mu_m_s[i];
+                self.courant_signal_m_s[i] = match ph.courant_condition {
+                    CourantCondition::Viscous => {
+                        let c = self.sound_speed_m_s[i];
+                        let (alpha, beta) =
+                            ph.viscosity().map_or((0.0, 0.0), |v| (v.alpha, v.beta));
+                        c + 1.2 * (alpha * c + beta * out.max_mu_m_s[i])
+                    }
+                    CourantCondition::SignalVelocity => out.max_signal_m_s[i],
+                };
             }
+            self.phases.add(Phase::Hydro, started);
         }
         if let Some(g) = ph.gravity_solver() {
+            let started = Instant::now();
             let p = &mut self.particles;
             let soft: Vec<f64> = p
                 .smoothing_lengths_m
@@ -521,6 +550,7 @@ impl Simulation {
                 }
                 pot[i] = phi[i];
             }
+            self.phases.add(Phase::Gravity, started);
         }
         for i in (0..n).filter(|&i| mask[i]) {
             self.acc_m_s2[i] = acc[i];
@@ -561,10 +591,15 @@ impl Simulation {
         let old = p.isentrope_labels_j_kg.as_deref();
         let labels: Vec<Option<f64>> = (0..p.len())
             .into_par_iter()
-            .map(|i| match (which(i), old) {
-                (false, Some(old)) => Some(old[i]),
-                _ => self.isentropes[self.eos_index[i]]
-                    .label(p.densities_kg_m3[i], p.internal_energies_j_kg[i]),
+            .map(|i| {
+                let table = &self.isentropes[self.eos_index[i]];
+                let (rho, u) = (p.densities_kg_m3[i], p.internal_energies_j_kg[i]);
+                match (which(i), old) {
+                    (false, Some(old)) => Some(old[i]),
+                    (true, Some(old)) => table.relabel(rho, u, old[i]),
+                    (true, None) => table.label(rho, u),
+                    (false, None) => unreachable!("without labels every particle is selected"),
+                }
             })
             .collect();
         self.particles.isentrope_labels_j_kg = Some(self.all_or_first_bad(labels, failure)?);
@@ -601,13 +636,23 @@ impl Simulation {
         self.acc_m_s2 = permute(&self.acc_m_s2, order);
         self.du_dt = permute(&self.du_dt, order);
         self.sound_speed_m_s = permute(&self.sound_speed_m_s, order);
-        self.max_mu = permute(&self.max_mu, order);
+        self.courant_signal_m_s = permute(&self.courant_signal_m_s, order);
         self.rungs = permute(&self.rungs, order);
         self.step_start = permute(&self.step_start, order);
         self.step_end = permute(&self.step_end, order);
         if let Some(terms) = &self.support {
             self.support = Some(terms.permuted(order));
         }
+    }
+
+    /// The tree of the current positions, with every per-particle array put in its order.
+    fn curve_ordered_tree(&mut self) -> Tree {
+        let mut tree = Tree::build(&self.particles.positions_m);
+        if !tree.is_identity_order() {
+            self.reorder(&tree.order);
+            tree.adopt_order();
+        }
+        tree
     }
 
     /// Whether the pressure force is the variational one ([`crate::sph::variational`]),
@@ -621,11 +666,7 @@ impl Simulation {
     /// positions it stores, so these are the terms the interrupted run held, bit for bit
     /// (`tests/sim.rs`).
     fn recompute_support(&mut self) {
-        let mut tree = Tree::build(&self.particles.positions_m);
-        if !tree.is_identity_order() {
-            self.reorder(&tree.order);
-            tree.adopt_order();
-        }
+        let tree = self.curve_ordered_tree();
         let d = smoothing_lengths_and_densities(
             &tree,
             &self.particles.smoothing_lengths_m,
@@ -668,22 +709,31 @@ impl Simulation {
 
     /// The time step particle `i` allows (s).
     fn particle_time_step(&self, i: usize) -> f64 {
+        let (courant, acceleration) = self.time_step_limits(i);
+        courant.min(acceleration)
+    }
+
+    /// The Courant and the acceleration time step of particle `i` (s; infinite where the
+    /// condition does not apply).
+    fn time_step_limits(&self, i: usize) -> (f64, f64) {
         let ph = self.physics;
         let p = &self.particles;
-        let mut dt = f64::INFINITY;
+        let mut courant = f64::INFINITY;
         if ph.hydro {
-            let h = 0.5 * p.smoothing_lengths_m[i];
-            let c = self.sound_speed_m_s[i];
-            let (alpha, beta) = ph.viscosity().map_or((0.0, 0.0), |v| (v.alpha, v.beta));
-            let signal = c + 1.2 * (alpha * c + beta * self.max_mu[i]);
-            dt = dt.min(ph.courant * h / signal);
+            // Monaghan (1992) is written with h = H/2, Monaghan (1997) with the support H.
+            let length = match ph.courant_condition {
+                CourantCondition::Viscous => 0.5 * p.smoothing_lengths_m[i],
+                CourantCondition::SignalVelocity => p.smoothing_lengths_m[i],
+            };
+            courant = ph.courant * length / self.courant_signal_m_s[i];
         }
         let a = norm(self.acc_m_s2[i]);
+        let mut acceleration = f64::INFINITY;
         if a > 0.0 {
             let eps = ph.softening().length(p.smoothing_lengths_m[i]);
-            dt = dt.min((ph.accel_eta * eps / a).sqrt());
+            acceleration = (ph.accel_eta * eps / a).sqrt();
         }
-        dt
+        (courant, acceleration)
     }
 
     /// The global time step (s): the smallest any particle allows.
@@ -720,10 +770,12 @@ impl Simulation {
                 .map(|i| dt(i) != 0.0 && self.du_dt[i] != 0.0)
                 .collect();
             if moved.contains(&true) {
+                let started = Instant::now();
                 self.relabel(
                     |i| moved[i],
                     "a state outside its isentrope table after viscous heating",
                 )?;
+                self.phases.add(Phase::Eos, started);
             }
         }
         Ok(())
@@ -743,13 +795,16 @@ impl Simulation {
 
     /// One KDK step of length `dt` (s).
     pub fn step(&mut self, dt: f64) -> Result<(), RunError> {
+        let (started, passes_s) = (Instant::now(), self.phases.passes_s());
         self.kick(|_| 0.5 * dt)?;
         self.drift(dt);
         self.compute_forces_for(Evaluation::All { lead_s: 0.5 * dt })?;
         self.kick(|_| 0.5 * dt)?;
         self.time_s += dt;
         self.rung_counts = vec![self.particles.len() as u64];
-        self.check_state()
+        self.check_state()?;
+        self.phases.close_step(started, passes_s);
+        Ok(())
     }
 
     /// One step of hierarchical block time steps (powers of two): the block Δ = δ 2^K, with δ
@@ -772,15 +827,25 @@ impl Simulation {
     /// As [`Simulation::step_block`], with the block no longer than `max_delta_s` (s), e.g.
     /// to end exactly on a snapshot time.
     pub fn step_block_within(&mut self, max_rungs: u32, max_delta_s: f64) -> Result<f64, RunError> {
+        let (started, passes_s) = (Instant::now(), self.phases.passes_s());
         let n = self.particles.len();
         let dts: Vec<f64> = (0..n)
             .into_par_iter()
             .map(|i| self.particle_time_step(i).min(max_delta_s))
             .collect();
-        let dt_min = dts.iter().copied().fold(f64::INFINITY, f64::min);
+        let (shortest, dt_min) =
+            dts.iter()
+                .copied()
+                .enumerate()
+                .fold(
+                    (0, f64::INFINITY),
+                    |b, (i, d)| if d < b.1 { (i, d) } else { b },
+                );
         if !dt_min.is_finite() {
             return Err(RunError::NoTimeStep);
         }
+        self.phases
+            .count_smallest_step(self.time_step_limits(shortest), dt_min);
         // Particles nothing limits ride on the longest finite step.
         let dt_max = dts
             .iter()
@@ -820,6 +885,7 @@ impl Simulation {
         self.step_end = vec![0; n];
         self.time_s += ladder.seconds(ladder.substeps);
         self.check_state()?;
+        self.phases.close_step(started, passes_s);
         Ok(ladder.seconds(ladder.substeps))
     }
 

@@ -56,7 +56,7 @@ pub fn write(
         for (name, v) in [
             ("DuDt", &state.du_dt),
             ("SoundSpeeds", &state.sound_speed_m_s),
-            ("MaxMu", &state.max_mu),
+            ("CourantSignals", &state.courant_signal_m_s),
         ] {
             g.new_dataset_builder()
                 .with_data(&Array1::from(v.clone()))
@@ -101,7 +101,7 @@ fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> 
             acc_m_s2: acc.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
             du_dt: vec("DuDt")?,
             sound_speed_m_s: vec("SoundSpeeds")?,
-            max_mu: vec("MaxMu")?,
+            courant_signal_m_s: vec("CourantSignals")?,
             floors: FloorCounts {
                 pressure_floor: scalar("PressureFloorEvents")?,
                 min_sound_speed: scalar("MinSoundSpeedEvents")?,

@@ -66,6 +66,8 @@ pub struct RunSummary {
     pub interrupted: bool,
     /// Relative change of the total energy since t = 0 (from the log).
     pub energy_drift: f64,
+    /// Wall time of this invocation's steps by phase.
+    pub phases: crate::integrate::PhaseTimes,
 }
 
 /// Runs a scene from t = 0 into `opts.out_dir`.
@@ -161,6 +163,7 @@ impl Default for RunSummary {
             snapshots: Vec::new(),
             interrupted: false,
             energy_drift: 0.0,
+            phases: Default::default(),
         }
     }
 }
@@ -210,6 +213,7 @@ impl Driver<'_> {
         self.summary.time_s = self.sim.time_s;
         self.summary.steps = self.progress.steps;
         self.summary.energy_drift = self.log.energy_drift();
+        self.summary.phases = self.sim.phases;
         result.map(|()| self.summary.clone())
     }
 

@@ -95,8 +95,11 @@ pub struct HydroOutput {
     pub du_dt_pressure: Vec<f64>,
     /// du/dt from viscous heating (J/kg/s), ≥ 0.
     pub du_dt_viscous: Vec<f64>,
-    /// The largest viscous signal max_j μ_ij (m/s), for the Courant condition.
+    /// The largest viscous signal max_j μ_ij (m/s), for the viscous Courant condition.
     pub max_mu_m_s: Vec<f64>,
+    /// The largest signal velocity max_j (c_i + c_j − 3 min(0, v_ij·r̂_ij)) (m/s), at least
+    /// 2 c_i, for the signal-velocity Courant condition (Monaghan 1997).
+    pub max_signal_m_s: Vec<f64>,
 }
 
 /// Balsara factors f_i = |∇·v| / (|∇·v| + |∇×v| + 1e-4 c_i/h_i), with the SPH divergence and
@@ -176,9 +179,9 @@ fn partners(inp: &HydroInput) -> Vec<Partner> {
         .collect()
 }
 
-/// One particle's acceleration (m/s²), pressure work, viscous heating (J/kg/s) and largest
-/// viscous signal (m/s).
-type Row = ([f64; 3], f64, f64, f64);
+/// One particle's acceleration (m/s²), pressure work, viscous heating (J/kg/s), largest
+/// viscous signal and largest signal velocity (m/s).
+type Row = ([f64; 3], f64, f64, f64, f64);
 
 /// What every pair of one evaluation reads.
 struct PairContext<'a> {
@@ -203,6 +206,8 @@ fn pair_sums<const VARIATIONAL: bool, const LIMITER: bool>(
     let me = &partners[i];
     let (hi, pi_rho2) = (me.h, me.p_rho2);
     let (mut a, mut du_p, mut du_v, mut max_mu) = ([0.0; 3], 0.0, 0.0, 0.0f64);
+    // The pair of a particle with itself: v_sig = 2 c_i (Monaghan 1997).
+    let mut max_signal = 2.0 * me.c;
     // The pairs within the larger support radius of the two.
     let Scratch { a: d2, near, .. } = scratch;
     gather_within(&x[i], hi, cands, near, d2);
@@ -228,6 +233,8 @@ fn pair_sums<const VARIATIONAL: bool, const LIMITER: bool>(
         let mj = other.m;
         let pj_rho2 = other.p_rho2;
         let vr = dot(vij, rij);
+        // Approaching pairs (v_ij·r_ij < 0) raise the signal velocity by 3|w_ij|.
+        max_signal = max_signal.max(me.c + other.c - 3.0 * (vr / r).min(0.0));
         let mut pi_ij = 0.0;
         if let Some(v) = inp.viscosity {
             if vr < 0.0 {
@@ -269,7 +276,7 @@ fn pair_sums<const VARIATIONAL: bool, const LIMITER: bool>(
         }
         du_v += 0.5 * mj * pi_ij * vg;
     }
-    (a, pi_rho2 * du_p, du_v, max_mu)
+    (a, pi_rho2 * du_p, du_v, max_mu, max_signal)
 }
 
 /// Every active particle's row by `sums`, a monomorphised [`pair_sums`].
@@ -320,5 +327,6 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
         du_dt_pressure: rows.iter().map(|r| r.1).collect(),
         du_dt_viscous: rows.iter().map(|r| r.2).collect(),
         max_mu_m_s: rows.iter().map(|r| r.3).collect(),
+        max_signal_m_s: rows.iter().map(|r| r.4).collect(),
     }
 }
