@@ -329,8 +329,29 @@ fn planet_writes_ics_profile_and_swift_layout() {
     let total: f64 = snap.particles.masses_kg.iter().sum();
     assert!((total / (0.5 * 5.972e24) - 1.0).abs() < 1e-12);
     assert!((profile.mass_kg() / (0.5 * 5.972e24) - 1.0).abs() < 1e-12);
+    // The paper's granite is not one of SWIFT's materials: refused, naming it and SWIFT's.
+    let o = small_granite_planet(&d("refused.h5"), &["--format", "swift"]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(
+        err.contains("granite (ID 151)") && err.contains("Til_granite (101)"),
+        "{err}"
+    );
+    assert!(!Path::new(&d("refused.h5")).exists());
     // The SWIFT layout: box-centred coordinates and SWIFT's h.
-    let o = small_granite_planet(&d("s.h5"), &["--format", "swift"]);
+    let o = gi(&[
+        "planet",
+        "--layer",
+        "Til_granite:1.0",
+        "--mass",
+        "0.1",
+        "--particles",
+        "2000",
+        "--out",
+        &d("s.h5"),
+        "--format",
+        "swift",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let f = hdf5::File::open(d("s.h5")).unwrap();
     let b = f

@@ -389,8 +389,20 @@ fn swift_initial_conditions_read_back_as_written() {
     use gi_analysis::snapshot::write_swift_ics;
     let dir = tmpdir();
     let path = dir.path().join("ics.hdf5");
-    let snap = sample_snapshot(200);
+    let mut snap = sample_snapshot(200);
     let edge = 1e8;
+    // The paper's iron and granite (gi's IDs) are not SWIFT's materials: refused by name.
+    let err = write_swift_ics(&snap, &path, edge).unwrap_err().to_string();
+    assert!(
+        err.contains("iron (ID 150)") && err.contains("Til_iron (100)"),
+        "{err}"
+    );
+    assert!(!path.exists());
+    // SWIFT's own Tillotson iron and granite.
+    for id in &mut snap.particles.material_ids {
+        *id -= 50;
+    }
+    snap.materials = MaterialTable::builtin().subset(&snap.particles.material_ids);
     write_swift_ics(&snap, &path, edge).unwrap();
     let back = Snapshot::read(&path).unwrap();
     assert_eq!(back.origin, Origin::Swift);

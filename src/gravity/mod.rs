@@ -3,7 +3,9 @@
 //!
 //! A node of size l at distance d from the particle (to the node's centre of mass) is
 //! accepted when l < θ d and the particle lies outside the node's bounding sphere about its
-//! centre of mass; otherwise it is opened, and leaves are summed particle by particle.
+//! centre of mass; otherwise it is opened, and leaves are summed particle by particle. The
+//! walk is made once per group of up to 64 particles, from the nearest point of the group's
+//! cell, and both sums run over lists copied side by side so they evaluate as vectors.
 //! Softening is the cubic-spline kernel of Hernquist & Katz (1989) with compact support
 //! ε = max(ε_i, ε_j) (the form Gadget-2 uses): exactly Newtonian beyond ε, so a node is
 //! only accepted as a multipole when all its particles lie beyond the softening, and tree and
@@ -103,26 +105,28 @@ impl<'a> GravityTree<'a> {
     }
 
     /// Accelerations (m/s²) and potentials (J/kg) of every particle (original order) at
-    /// opening angle `theta`. The tree is walked once per leaf: a node is taken as a
-    /// multipole for all the leaf's particles when it passes the opening test from the
-    /// nearest point of the leaf's cell, otherwise its particles are summed directly.
+    /// opening angle `theta`. The tree is walked once per walk group ([`Tree::groups`], up
+    /// to 64 particles; octree leaves hold ~5, too few to share a walk's cost): a node is
+    /// taken as a multipole for all the group's particles when it passes the opening test
+    /// from the nearest point of the group's cell, otherwise its particles are summed
+    /// directly.
     /// With `active` (tree order), only those particles' fields are computed (the others
     /// get zeros) and leaves without one are not walked.
     pub fn accelerations(&self, theta: f64, active: Option<&[bool]>) -> (Vec<[f64; 3]>, Vec<f64>) {
         let t = self.tree;
         let is_active = |s: usize| active.is_none_or(|a| a[t.order[s]]);
         let chunks: Vec<Vec<([f64; 3], f64)>> = t
-            .leaf_nodes()
+            .groups()
             .par_iter()
             .map_init(
-                || (Multipoles::default(), Vec::new()),
-                |(far, near), &leaf| {
-                    let node = &t.nodes[leaf];
+                || (Multipoles::default(), NearParticles::default()),
+                |(far, near), &group| {
+                    let node = &t.nodes[group];
                     let range = node.start..node.end;
                     if !range.clone().any(is_active) {
                         return range.map(|_| ([0.0; 3], 0.0)).collect();
                     }
-                    self.interaction_lists(leaf, theta, far, near);
+                    self.interaction_lists(group, theta, far, near);
                     range
                         .map(|s| {
                             if is_active(s) {
@@ -144,67 +148,125 @@ impl<'a> GravityTree<'a> {
         (acc, pot)
     }
 
-    /// The multipoles (`far`) and the leaves summed particle by particle (`near`) for every
-    /// particle of `leaf`.
+    /// The multipoles (`far`) and the particles summed one by one (`near`, the particles of
+    /// the leaves the walk does not accept) for every particle of walk group `group`.
     fn interaction_lists(
         &self,
-        leaf: usize,
+        group: usize,
         theta: f64,
         far: &mut Multipoles,
-        near: &mut Vec<usize>,
+        near: &mut NearParticles,
     ) {
         let t = self.tree;
         far.clear();
         near.clear();
-        let l = &t.nodes[leaf];
-        let eps_leaf = self.moments[leaf].eps_max;
+        let l = &t.nodes[group];
+        let eps_group = self.moments[group].eps_max;
         let mut stack = vec![0usize];
         while let Some(n) = stack.pop() {
             let node = &t.nodes[n];
             let m = &self.moments[n];
-            // Distance from the node's centre of mass to the nearest point of the leaf cell.
+            // Distance from the node's centre of mass to the nearest point of the group's cell.
             let d2: f64 = (0..3)
                 .map(|k| ((m.com[k] - l.centre[k]).abs() - l.half).max(0.0).powi(2))
                 .sum();
             let d = d2.sqrt();
             let encloses = node.start <= l.start && l.end <= node.end;
-            if !encloses && 2.0 * node.half < theta * d && d > m.bmax + eps_leaf.max(m.eps_max) {
+            if !encloses && 2.0 * node.half < theta * d && d > m.bmax + eps_group.max(m.eps_max) {
                 far.push(m);
             } else if node.is_leaf() {
-                near.push(n);
+                for j in node.start..node.end {
+                    near.push(j, t.positions[j], self.masses[j], self.softening[j]);
+                }
             } else {
                 stack.extend(node.child_indices());
             }
         }
     }
 
-    /// The field at tree particle `s` from its leaf's interaction lists.
-    fn field_at(&self, s: usize, far: &Multipoles, near: &[usize]) -> ([f64; 3], f64) {
-        let t = self.tree;
-        let x = t.positions[s];
-        let eps_i = self.softening[s];
+    /// The field at tree particle `s` from its group's interaction lists.
+    fn field_at(&self, s: usize, far: &Multipoles, near: &NearParticles) -> ([f64; 3], f64) {
+        let x = self.tree.positions[s];
         let (mut a, mut phi) = far.field_at(x);
-        for &n in near {
-            let node = &t.nodes[n];
-            for j in node.start..node.end {
-                if j != s {
-                    let eps = eps_i.max(self.softening[j]);
-                    pair(
-                        sub(x, t.positions[j]),
-                        self.masses[j],
-                        eps,
-                        &mut a,
-                        &mut phi,
-                    );
-                }
-            }
+        let (near_a, near_phi) = near.field_at(s, x, self.softening[s]);
+        for k in 0..3 {
+            a[k] += near_a[k];
         }
+        phi += near_phi;
         ([G * a[0], G * a[1], G * a[2]], G * phi)
     }
 }
 
-/// The nodes a leaf takes as multipoles, their moments copied side by side in blocks of
-/// [`LANES`], so that each of the leaf's particles reads them in order and evaluates a block
+/// The particles a walk group sums one by one, copied side by side in blocks of [`LANES`] (as
+/// [`Multipoles`]), so that the softened pair sum runs as vectors. The last block is padded
+/// with massless particles far away.
+#[derive(Default)]
+struct NearParticles {
+    blocks: Vec<ParticleBlock>,
+    len: usize,
+}
+
+#[derive(Clone, Copy)]
+struct ParticleBlock {
+    x: [[f64; LANES]; 3],
+    mass: [f64; LANES],
+    softening: [f64; LANES],
+    /// Tree index, so a particle skips itself.
+    index: [usize; LANES],
+}
+
+const PADDING_PARTICLES: ParticleBlock = ParticleBlock {
+    x: [[PADDING_DISTANCE_M; LANES]; 3],
+    mass: [0.0; LANES],
+    softening: [1.0; LANES],
+    index: [usize::MAX; LANES],
+};
+
+impl NearParticles {
+    fn clear(&mut self) {
+        self.blocks.clear();
+        self.len = 0;
+    }
+
+    fn push(&mut self, index: usize, x: [f64; 3], mass: f64, softening: f64) {
+        let l = self.len % LANES;
+        if l == 0 {
+            self.blocks.push(PADDING_PARTICLES);
+        }
+        let b = self.blocks.last_mut().expect("a block was just pushed");
+        for (axis, &c) in b.x.iter_mut().zip(&x) {
+            axis[l] = c;
+        }
+        b.mass[l] = mass;
+        b.softening[l] = softening;
+        b.index[l] = index;
+        self.len += 1;
+    }
+
+    /// The softened field at tree particle `s` (position `x`, softening `eps_s`) of every
+    /// particle but itself, in units of G: each lane keeps its own sums, and the pair's
+    /// branches are selections, so the block runs as vectors.
+    fn field_at(&self, s: usize, x: [f64; 3], eps_s: f64) -> ([f64; 3], f64) {
+        let mut sums = [[0.0; LANES]; 4];
+        for b in &self.blocks {
+            #[allow(clippy::needless_range_loop)]
+            for l in 0..LANES {
+                let r = [x[0] - b.x[0][l], x[1] - b.x[1][l], x[2] - b.x[2][l]];
+                let m = if b.index[l] == s { 0.0 } else { b.mass[l] };
+                let (fac, pot) = softened(r, eps_s.max(b.softening[l]));
+                sums[0][l] -= m * fac * r[0];
+                sums[1][l] -= m * fac * r[1];
+                sums[2][l] -= m * fac * r[2];
+                sums[3][l] += m * pot;
+            }
+        }
+        let total = |c: usize| sums[c].iter().sum::<f64>();
+        ([total(0), total(1), total(2)], total(3))
+    }
+}
+
+/// The nodes a walk group takes as multipoles, their moments copied side by side in blocks
+/// of [`LANES`], so that each of the group's particles reads them in order and evaluates a block
 /// at once. The last block is padded with massless nodes far away, which add exactly zero.
 #[derive(Default)]
 struct Multipoles {
@@ -296,41 +358,49 @@ impl Multipoles {
     }
 }
 
-/// Adds the softened field of mass `m` at offset `r` (target minus source) with softening
-/// support `eps`: cubic-spline softening inside, Newtonian outside. In units of G (the caller
-/// multiplies once per particle).
-#[inline]
-fn pair(r: [f64; 3], m: f64, eps: f64, a: &mut [f64; 3], phi: &mut f64) {
+/// The softened field of a unit mass at offset `r` (target minus source) with softening
+/// support `eps`: (f, φ) with acceleration −f r and potential φ, cubic-spline softening
+/// inside (Hernquist & Katz 1989), Newtonian outside; in units of G. The three branches are
+/// each computed and one selected, so that a block of pairs runs as vectors; at r = 0 the
+/// discarded Newtonian branch is infinite and the inner one is finite.
+#[inline(always)]
+fn softened(r: [f64; 3], eps: f64) -> (f64, f64) {
     let r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
     let d = r2.sqrt();
-    let (fac, pot) = if d >= eps {
-        let inv = 1.0 / d;
+    let inv = 1.0 / d;
+    let h_inv = 1.0 / eps;
+    let u = d * h_inv;
+    let h3 = h_inv * h_inv * h_inv;
+    let inv_u = 1.0 / u;
+    let (inner_f, inner_p) = (
+        h3 * (10.666666666667 + u * u * (32.0 * u - 38.4)),
+        h_inv * (-2.8 + u * u * (5.333333333333 + u * u * (6.4 * u - 9.6))),
+    );
+    let (outer_f, outer_p) = (
+        h3 * (21.333333333333 - 48.0 * u + 38.4 * u * u
+            - 10.666666666667 * u * u * u
+            - 0.066666666667 * inv_u * inv_u * inv_u),
+        h_inv
+            * (-3.2
+                + 0.066666666667 * inv_u
+                + u * u * (10.666666666667 + u * (-16.0 + u * (9.6 - 2.133333333333 * u)))),
+    );
+    if d >= eps {
         (inv * inv * inv, -inv)
+    } else if u < 0.5 {
+        (inner_f, inner_p)
     } else {
-        let h_inv = 1.0 / eps;
-        let u = d * h_inv;
-        let h3 = h_inv * h_inv * h_inv;
-        if u < 0.5 {
-            (
-                h3 * (10.666666666667 + u * u * (32.0 * u - 38.4)),
-                h_inv * (-2.8 + u * u * (5.333333333333 + u * u * (6.4 * u - 9.6))),
-            )
-        } else {
-            let inv_u = 1.0 / u;
-            (
-                h3 * (21.333333333333 - 48.0 * u + 38.4 * u * u
-                    - 10.666666666667 * u * u * u
-                    - 0.066666666667 * inv_u * inv_u * inv_u),
-                h_inv
-                    * (-3.2
-                        + 0.066666666667 * inv_u
-                        + u * u * (10.666666666667 + u * (-16.0 + u * (9.6 - 2.133333333333 * u)))),
-            )
-        }
-    };
-    let f = m * fac;
+        (outer_f, outer_p)
+    }
+}
+
+/// Adds the softened field of mass `m` at offset `r` (target minus source) with softening
+/// support `eps` to `a` and `phi`, in units of G (the caller multiplies once per particle).
+#[inline]
+fn pair(r: [f64; 3], m: f64, eps: f64, a: &mut [f64; 3], phi: &mut f64) {
+    let (f, pot) = softened(r, eps);
     for k in 0..3 {
-        a[k] -= f * r[k];
+        a[k] -= m * f * r[k];
     }
     *phi += m * pot;
 }

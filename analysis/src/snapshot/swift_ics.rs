@@ -6,8 +6,10 @@
 //! `Velocities`, `Masses`, `InternalEnergy`, `SmoothingLength`, `Density`, `ParticleIDs`,
 //! `MaterialIDs`. Coordinates are box-centred (shifted by BoxSize/2), and `SmoothingLength` is
 //! SWIFT's h = H/γ_K for the Wendland C2 kernel SWIFT's planetary examples use
-//! (γ_K = [`SWIFT_WENDLAND_C2_GAMMA`]). gi's material IDs are SWIFT's for the materials SWIFT
-//! has (see [`crate::material`]).
+//! (γ_K = [`SWIFT_WENDLAND_C2_GAMMA`]). Only SWIFT's own materials (SWIFT's IDs and constants,
+//! [`crate::material::swift_materials`]) can be written: a planet of the paper's Table A1
+//! granite (gi's ID 151) would run in SWIFT with another EOS or not at all, so it is refused,
+//! naming the material and SWIFT's nearest one.
 
 use super::write::{array_attr, atomically, close_fully, write_units};
 use super::{schema::UnitSystem, Snapshot, SnapshotError};
@@ -32,6 +34,7 @@ pub fn write_swift_ics(snap: &Snapshot, path: &Path, box_size_m: f64) -> Result<
             message: format!("particle index {i} lies outside the {box_size_m:e} m box"),
         });
     }
+    check_swift_materials(snap, path)?;
     atomically(path, |tmp| {
         let file = write(snap, tmp, box_size_m).map_err(|e| SnapshotError::Hdf5 {
             path: path.to_path_buf(),
@@ -40,6 +43,36 @@ pub fn write_swift_ics(snap: &Snapshot, path: &Path, box_size_m: f64) -> Result<
         })?;
         close_fully(file, tmp)
     })
+}
+
+/// Every particle's material must be one SWIFT has under that ID.
+fn check_swift_materials(snap: &Snapshot, path: &Path) -> Result<(), SnapshotError> {
+    let swift = crate::material::swift_materials();
+    let mut ids = snap.particles.material_ids.clone();
+    ids.sort_unstable();
+    ids.dedup();
+    for id in ids {
+        if swift.iter().any(|m| m.id() == id) {
+            continue;
+        }
+        let name = snap.materials.by_id(id).map_or_else(
+            |_| "an unknown material".to_string(),
+            |m| m.name().to_string(),
+        );
+        let swift_names: Vec<String> = swift
+            .iter()
+            .map(|m| format!("{} ({})", m.name(), m.id()))
+            .collect();
+        return Err(SnapshotError::Invalid {
+            path: path.to_path_buf(),
+            dataset: "/PartType0/MaterialIDs".into(),
+            message: format!(
+                "material {name} (ID {id}) is not one of SWIFT's; SWIFT's materials are {}: build the planet with those to run it in SWIFT",
+                swift_names.join(", ")
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Writes the file's groups and datasets; returns the file with every group closed.
