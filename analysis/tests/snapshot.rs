@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::sample_snapshot;
+use common::{sample_snapshot, swift_sample_snapshot};
 use gi_analysis::material::MaterialTable;
 use gi_analysis::snapshot::{Origin, Snapshot, SnapshotError, WriteOptions};
 use std::path::{Path, PathBuf};
@@ -366,7 +366,7 @@ fn swift_smoothing_lengths_convert_by_the_kernel_gamma_both_ways() {
     // Writing SWIFT initial conditions: h = H / γ_K, exactly.
     let dir = tmpdir();
     let out = dir.path().join("ics.hdf5");
-    let gi_snap = sample_snapshot(100);
+    let gi_snap = swift_sample_snapshot(100);
     write_swift_ics(&gi_snap, &out, 1e8).unwrap();
     let written = hdf5::File::open(&out)
         .unwrap()
@@ -389,7 +389,7 @@ fn swift_initial_conditions_read_back_as_written() {
     use gi_analysis::snapshot::write_swift_ics;
     let dir = tmpdir();
     let path = dir.path().join("ics.hdf5");
-    let mut snap = sample_snapshot(200);
+    let snap = sample_snapshot(200);
     let edge = 1e8;
     // The paper's iron and granite (gi's IDs) are not SWIFT's materials: refused by name.
     let err = write_swift_ics(&snap, &path, edge).unwrap_err().to_string();
@@ -399,10 +399,7 @@ fn swift_initial_conditions_read_back_as_written() {
     );
     assert!(!path.exists());
     // SWIFT's own Tillotson iron and granite.
-    for id in &mut snap.particles.material_ids {
-        *id -= 50;
-    }
-    snap.materials = MaterialTable::builtin().subset(&snap.particles.material_ids);
+    let snap = swift_sample_snapshot(200);
     write_swift_ics(&snap, &path, edge).unwrap();
     let back = Snapshot::read(&path).unwrap();
     assert_eq!(back.origin, Origin::Swift);

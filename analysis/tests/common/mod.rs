@@ -64,6 +64,17 @@ pub fn sample_snapshot(n: usize) -> Snapshot {
     snap
 }
 
+/// [`sample_snapshot`] with SWIFT's own Tillotson iron and granite (IDs 100/101), the
+/// materials a SWIFT initial-conditions file may hold.
+pub fn swift_sample_snapshot(n: usize) -> Snapshot {
+    let mut snap = sample_snapshot(n);
+    for id in &mut snap.particles.material_ids {
+        *id -= 50;
+    }
+    snap.materials = MaterialTable::builtin().subset(&snap.particles.material_ids);
+    snap
+}
+
 /// Appends one particle (u = 1e6 J/kg, P = 0) and returns its index.
 #[allow(clippy::too_many_arguments)]
 pub fn push_particle(
