@@ -376,6 +376,47 @@ struct MultipoleBlock {
     quad: [[f64; LANES]; 6],
 }
 
+/// What both sums over a block need of one lane at target point x.
+struct Lane {
+    /// x minus the node's centre of mass (m).
+    r: [f64; 3],
+    /// Traceless quadrupole, xx, yy, zz, xy, xz, yz.
+    q: [f64; 6],
+    /// Mass (kg).
+    m: f64,
+    /// 1/|r|.
+    inv: f64,
+    /// Q·r and r·Q·r.
+    qr: [f64; 3],
+    rqr: f64,
+}
+
+impl MultipoleBlock {
+    /// Lane `l` seen from `x`: one lane index addresses thirteen arrays at once.
+    #[inline(always)]
+    fn lane(&self, l: usize, x: [f64; 3]) -> Lane {
+        let r = [
+            x[0] - self.com[0][l],
+            x[1] - self.com[1][l],
+            x[2] - self.com[2][l],
+        ];
+        let q = std::array::from_fn(|k| self.quad[k][l]);
+        let qr = [
+            q[0] * r[0] + q[3] * r[1] + q[4] * r[2],
+            q[3] * r[0] + q[1] * r[1] + q[5] * r[2],
+            q[4] * r[0] + q[5] * r[1] + q[2] * r[2],
+        ];
+        Lane {
+            r,
+            q,
+            m: self.mass[l],
+            inv: 1.0 / (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt(),
+            qr,
+            rqr: r[0] * qr[0] + r[1] * qr[1] + r[2] * qr[2],
+        }
+    }
+}
+
 const PADDING_BLOCK: MultipoleBlock = MultipoleBlock {
     com: [[PADDING_DISTANCE_M; LANES]; 3],
     mass: [0.0; LANES],
@@ -411,28 +452,19 @@ impl Multipoles {
         for b in &self.blocks {
             #[allow(clippy::needless_range_loop)]
             for l in 0..LANES {
-                let r = [c[0] - b.com[0][l], c[1] - b.com[1][l], c[2] - b.com[2][l]];
-                let q = [
-                    b.quad[0][l],
-                    b.quad[1][l],
-                    b.quad[2][l],
-                    b.quad[3][l],
-                    b.quad[4][l],
-                    b.quad[5][l],
-                ];
-                let m = b.mass[l];
-                let inv = 1.0 / (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+                let Lane {
+                    r,
+                    q,
+                    m,
+                    inv,
+                    qr,
+                    rqr,
+                } = b.lane(l, c);
                 let inv2 = inv * inv;
                 let f3 = inv2 * inv;
                 let f5 = f3 * inv2;
                 let f7 = f5 * inv2;
                 let f9 = f7 * inv2;
-                let qr = [
-                    q[0] * r[0] + q[3] * r[1] + q[4] * r[2],
-                    q[3] * r[0] + q[1] * r[1] + q[5] * r[2],
-                    q[4] * r[0] + q[5] * r[1] + q[2] * r[2],
-                ];
-                let rqr = r[0] * qr[0] + r[1] * qr[1] + r[2] * qr[2];
                 // φ0 and A: the monopole and quadrupole field at c (as `field_at`).
                 s[0][l] += -m * inv - 0.5 * rqr * f5;
                 let radial = -m * f3 - 2.5 * rqr * f7;
@@ -487,33 +519,19 @@ impl Multipoles {
     fn field_at(&self, x: [f64; 3]) -> ([f64; 3], f64) {
         let mut sums = [[0.0; LANES]; 4];
         for b in &self.blocks {
-            // One lane index addresses thirteen arrays at once: clearer than thirteen zips.
             #[allow(clippy::needless_range_loop)]
             for l in 0..LANES {
-                let r = [x[0] - b.com[0][l], x[1] - b.com[1][l], x[2] - b.com[2][l]];
-                let q = [
-                    b.quad[0][l],
-                    b.quad[1][l],
-                    b.quad[2][l],
-                    b.quad[3][l],
-                    b.quad[4][l],
-                    b.quad[5][l],
-                ];
-                let inv = 1.0 / (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+                let Lane {
+                    r, m, inv, qr, rqr, ..
+                } = b.lane(l, x);
                 let inv2 = inv * inv;
                 let inv3 = inv2 * inv;
                 let inv5 = inv3 * inv2;
-                let qr = [
-                    q[0] * r[0] + q[3] * r[1] + q[4] * r[2],
-                    q[3] * r[0] + q[1] * r[1] + q[5] * r[2],
-                    q[4] * r[0] + q[5] * r[1] + q[2] * r[2],
-                ];
-                let rqr = r[0] * qr[0] + r[1] * qr[1] + r[2] * qr[2];
-                let radial = -b.mass[l] * inv3 - 2.5 * rqr * inv5 * inv2;
+                let radial = -m * inv3 - 2.5 * rqr * inv5 * inv2;
                 sums[0][l] += radial * r[0] + qr[0] * inv5;
                 sums[1][l] += radial * r[1] + qr[1] * inv5;
                 sums[2][l] += radial * r[2] + qr[2] * inv5;
-                sums[3][l] += -b.mass[l] * inv - 0.5 * rqr * inv5;
+                sums[3][l] += -m * inv - 0.5 * rqr * inv5;
             }
         }
         let total = |c: usize| sums[c].iter().sum::<f64>();
