@@ -78,14 +78,14 @@ fn spline_second_derivatives(y: &[f64], h: f64) -> Vec<f64> {
 }
 
 /// The natural cubic spline through `y` (second derivatives `m`, spacing `h`) at `t` ∈ [0, n−1]·h.
+/// Inlined, so the unused slope is never computed.
+#[inline(always)]
 fn spline_eval(y: &[f64], m: &[f64], h: f64, t: f64) -> f64 {
-    let k = ((t / h).floor() as usize).min(y.len() - 2);
-    let a = (k as f64 + 1.0) - t / h;
-    let b = 1.0 - a;
-    a * y[k] + b * y[k + 1] + ((a * a * a - a) * m[k] + (b * b * b - b) * m[k + 1]) * h * h / 6.0
+    spline_eval_with_slope(y, m, h, t).0
 }
 
 /// The spline of [`spline_eval`] and its slope dy/dt at `t`.
+#[inline(always)]
 fn spline_eval_with_slope(y: &[f64], m: &[f64], h: f64, t: f64) -> (f64, f64) {
     let k = ((t / h).floor() as usize).min(y.len() - 2);
     let a = (k as f64 + 1.0) - t / h;
