@@ -7,10 +7,10 @@
 //! Set GI_BENCH_MAX_N to skip the larger planets (e.g. GI_BENCH_MAX_N=100000).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use gi::engine::Simulation;
 use gi::eos::MaterialTable;
 use gi::gravity::{GravityTree, DEFAULT_OPENING_ANGLE};
 use gi::ic::{generate, IcOptions, Method};
-use gi::integrate::Simulation;
 use gi::kernel::Kernel;
 use gi::physics::Physics;
 use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
@@ -45,8 +45,8 @@ fn bench_engine(c: &mut Criterion) {
         .filter(|&n| n <= max_n)
     {
         let mut sim = planet_sim(n);
-        let p = sim.particles.clone();
-        let c_s = sim.sound_speed_m_s.clone();
+        let p = sim.state.particles.clone();
+        let c_s = sim.state.sound_speed_m_s.clone();
         let mut g = c.benchmark_group(format!("engine_n{n}"));
         g.sample_size(10);
         g.throughput(Throughput::Elements(p.len() as u64));

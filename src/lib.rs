@@ -10,10 +10,10 @@
 
 pub mod cli;
 pub mod cost;
+pub mod engine;
 pub mod eos;
 pub mod gravity;
 pub mod ic;
-pub mod integrate;
 pub mod kernel;
 pub mod physics;
 pub mod planet;

@@ -2,9 +2,9 @@
 //! round-off with symmetric (direct) gravity, and the energy drift of an isolated planet in
 //! equilibrium with tree gravity.
 
+use gi::engine::Simulation;
 use gi::eos::MaterialTable;
 use gi::ic::{generate, IcOptions, Method};
-use gi::integrate::Simulation;
 use gi::physics::{Gravity, Physics};
 use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use gi_analysis::snapshot::Particles;
@@ -24,7 +24,7 @@ fn granite_planet(n: usize) -> Particles {
 }
 
 fn total_energy(sim: &Simulation) -> f64 {
-    let (k, i, p) = sim.energies();
+    let (k, i, p) = sim.state.energies();
     k + i + p
 }
 
@@ -55,21 +55,22 @@ fn momentum_and_angular_momentum_are_conserved_to_round_off() {
         ..Physics::default()
     };
     let mut sim = Simulation::new(p, &MaterialTable::builtin(), physics).unwrap();
-    let (p0, l0) = sim.momenta();
+    let (p0, l0) = sim.state.momenta();
     let scale_p: f64 = sim
+        .state
         .particles
         .masses_kg
         .iter()
-        .zip(&sim.particles.velocities_m_s)
+        .zip(&sim.state.particles.velocities_m_s)
         .map(|(m, v)| m * (v[0].abs() + v[1].abs() + v[2].abs()))
         .sum();
-    let scale_l: f64 = (0..sim.particles.len())
+    let scale_l: f64 = (0..sim.state.particles.len())
         .map(|i| {
             let (x, v) = (
-                sim.particles.positions_m[i],
-                sim.particles.velocities_m_s[i],
+                sim.state.particles.positions_m[i],
+                sim.state.particles.velocities_m_s[i],
             );
-            sim.particles.masses_kg[i]
+            sim.state.particles.masses_kg[i]
                 * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
                 * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
         })
@@ -78,7 +79,7 @@ fn momentum_and_angular_momentum_are_conserved_to_round_off() {
         let dt = sim.time_step();
         sim.step(dt).unwrap();
     }
-    let (p1, l1) = sim.momenta();
+    let (p1, l1) = sim.state.momenta();
     for k in 0..3 {
         assert!(
             (p1[k] - p0[k]).abs() < 1e-12 * scale_p,
@@ -94,7 +95,7 @@ fn momentum_and_angular_momentum_are_conserved_to_round_off() {
         );
     }
     // The stirring was damped: viscosity turned kinetic into internal energy.
-    assert!(sim.du_dt.iter().any(|&d| d > 0.0));
+    assert!(sim.state.du_dt.iter().any(|&d| d > 0.0));
 }
 
 #[test]
@@ -106,21 +107,21 @@ fn isolated_planet_energy_drift_over_two_hours_is_small() {
     )
     .unwrap();
     let e0 = total_energy(&sim);
-    let (k0, _, p0) = sim.energies();
+    let (k0, _, p0) = sim.state.energies();
     let mut steps = 0;
     let mut v_rms_max: f64 = 0.0;
     while sim.time_s < 2.0 * 3600.0 {
         let dt = sim.time_step();
         sim.step(dt).unwrap();
         steps += 1;
-        let (k, _, _) = sim.energies();
-        let m: f64 = sim.particles.masses_kg.iter().sum();
+        let (k, _, _) = sim.state.energies();
+        let m: f64 = sim.state.particles.masses_kg.iter().sum();
         v_rms_max = v_rms_max.max((2.0 * k / m).sqrt());
     }
     let drift = (total_energy(&sim) - e0) / e0.abs();
     println!(
         "{steps} global steps to {:.0} s: relative energy drift {drift:.3e} (E_kin0 {k0:.3e} J, E_pot0 {p0:.3e} J), max v_rms {v_rms_max:.1} m/s, floors {:?}",
-        sim.time_s, sim.floors
+        sim.time_s, sim.state.floors
     );
     // Measured: 1.07e-5 over the two hours.
     assert!(drift.abs() < 5e-5, "energy drift {drift:e}");

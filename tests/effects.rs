@@ -1,8 +1,8 @@
 //! Effects are runtime choices, and an effect that is off is not computed: a gravity-only
 //! two-body orbit needs no smoothing lengths, and with everything off particles coast.
 
+use gi::engine::Simulation;
 use gi::eos::MaterialTable;
-use gi::integrate::Simulation;
 use gi::physics::{Gravity, Physics};
 use gi::planet::G;
 use gi_analysis::snapshot::Particles;
@@ -41,14 +41,14 @@ fn gravity_only_orbit_keeps_its_radius_and_skips_hydro() {
     let mut sim = Simulation::new(two_particles(a, m), &MaterialTable::builtin(), physics).unwrap();
     let period = 2.0 * std::f64::consts::PI * (a.powi(3) / (2.0 * G * m)).sqrt();
     let e0 = {
-        let (k, _, p) = sim.energies();
+        let (k, _, p) = sim.state.energies();
         k + p
     };
     while sim.time_s < period {
         let dt = sim.time_step().min(period - sim.time_s);
         sim.step(dt).unwrap();
     }
-    let x = &sim.particles.positions_m;
+    let x = &sim.state.particles.positions_m;
     let sep = ((x[0][0] - x[1][0]).powi(2) + (x[0][1] - x[1][1]).powi(2)).sqrt();
     assert!(
         (sep / a - 1.0).abs() < 1e-4,
@@ -60,11 +60,11 @@ fn gravity_only_orbit_keeps_its_radius_and_skips_hydro() {
         back < 1e-2,
         "particle 2 is {back:e} of the separation from its start"
     );
-    let (k, _, p) = sim.energies();
+    let (k, _, p) = sim.state.energies();
     assert!(((k + p) / e0 - 1.0).abs() < 1e-6);
     // No hydro and a fixed softening: smoothing lengths and densities were never touched.
-    assert_eq!(sim.particles.smoothing_lengths_m, vec![123.0; 2]);
-    assert_eq!(sim.particles.densities_kg_m3, vec![2700.0; 2]);
+    assert_eq!(sim.state.particles.smoothing_lengths_m, vec![123.0; 2]);
+    assert_eq!(sim.state.particles.densities_kg_m3, vec![2700.0; 2]);
 }
 
 #[test]
@@ -80,14 +80,14 @@ fn with_every_effect_off_particles_coast() {
     assert_eq!(sim.time_step(), f64::INFINITY, "nothing limits the step");
     sim.step(100.0).unwrap();
     for i in 0..2 {
-        let id = sim.particles.ids[i] as usize - 1;
+        let id = sim.state.particles.ids[i] as usize - 1;
         for k in 0..3 {
             let expected = p0.positions_m[id][k] + 100.0 * p0.velocities_m_s[id][k];
-            assert_eq!(sim.particles.positions_m[i][k], expected);
+            assert_eq!(sim.state.particles.positions_m[i][k], expected);
         }
     }
     assert!(
-        sim.particles.potentials_j_kg.is_none(),
+        sim.state.particles.potentials_j_kg.is_none(),
         "gravity off: no potentials computed"
     );
 }

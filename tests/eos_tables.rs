@@ -301,7 +301,7 @@ fn expanding_forsterite_ball(eos: &TabulatedEos) -> gi_analysis::snapshot::Parti
 /// isentrope labels are Tillotson's, refuses a table with the reason.
 #[test]
 fn the_engine_runs_a_table_material_adiabatically() {
-    use gi::integrate::Simulation;
+    use gi::engine::Simulation;
     use gi::physics::{EnergyScheme, Gravity, Physics};
     let table = MaterialTable::builtin();
     let Ok(Material::Table(forsterite)) = table.by_name("ANEOS_forsterite") else {
@@ -321,11 +321,11 @@ fn the_engine_runs_a_table_material_adiabatically() {
         eos.entropy(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
             .unwrap()
     };
-    let s0: Vec<f64> = (0..sim.particles.len())
-        .map(|i| entropy(&sim.particles, i))
+    let s0: Vec<f64> = (0..sim.state.particles.len())
+        .map(|i| entropy(&sim.state.particles, i))
         .collect();
     let e0 = {
-        let (k, i, p) = sim.energies();
+        let (k, i, p) = sim.state.energies();
         k + i + p
     };
     let t_end = 20.0;
@@ -333,9 +333,9 @@ fn the_engine_runs_a_table_material_adiabatically() {
         let dt = sim.time_step().min(t_end - sim.time_s);
         sim.step(dt).unwrap();
     }
-    let (k, i, p) = sim.energies();
+    let (k, i, p) = sim.state.energies();
     let drift = ((k + i + p) - e0).abs() / e0.abs();
-    let part = &sim.particles;
+    let part = &sim.state.particles;
     let mean_rho = part.densities_kg_m3.iter().sum::<f64>() / part.len() as f64;
     // Classic SPH's decompression error (the paper's Fig. 8) raises the entropy of the
     // condensed particles here by a median 3.8 % in 20 s (the table itself is consistent to
@@ -351,7 +351,7 @@ fn the_engine_runs_a_table_material_adiabatically() {
         changes[changes.len() / 2],
         changes.len(),
         part.len(),
-        sim.floors.off_table
+        sim.state.floors.off_table
     );
     assert!(
         mean_rho < 0.97 * 1.3 * forsterite.rho0_kg_m3,
@@ -359,7 +359,7 @@ fn the_engine_runs_a_table_material_adiabatically() {
     );
     // Measured 1.04e-3 (the Courant steps of a 40 GPa ball's free decompression).
     assert!(drift < 3e-3, "energy drift {drift:e}");
-    assert_eq!(sim.floors.off_table, 0);
+    assert_eq!(sim.state.floors.off_table, 0);
     let isph = Physics {
         energy: EnergyScheme::Isph,
         ..physics

@@ -3,7 +3,7 @@
 //! linear momentum to round-off where the forces are symmetric, and energy within the bound
 //! stated per case.
 
-use gi::integrate::Simulation;
+use gi::engine::Simulation;
 use gi::scene::{bodies, LoadedScene};
 use gi_analysis::material::MaterialTable;
 
@@ -13,12 +13,12 @@ fn run(text: &str, t_end_s: f64) -> (Simulation, f64, [f64; 3], f64) {
     let loaded = LoadedScene::from_str(text, "hard-case.toml", ".".into()).unwrap();
     let init = bodies::build(&loaded).unwrap();
     let mut sim = Simulation::new(init.particles, &init.table, loaded.scene.physics).unwrap();
-    let (k, i, p) = sim.energies();
-    let (mom, _) = sim.momenta();
-    let scale: f64 = (0..sim.particles.len())
+    let (k, i, p) = sim.state.energies();
+    let (mom, _) = sim.state.momenta();
+    let scale: f64 = (0..sim.state.particles.len())
         .map(|j| {
-            let v = sim.particles.velocities_m_s[j];
-            sim.particles.masses_kg[j] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+            let v = sim.state.particles.velocities_m_s[j];
+            sim.state.particles.masses_kg[j] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
         })
         .sum::<f64>()
         .max(1e-300);
@@ -36,17 +36,17 @@ fn run(text: &str, t_end_s: f64) -> (Simulation, f64, [f64; 3], f64) {
 }
 
 fn energy_change(sim: &Simulation, e0: f64) -> f64 {
-    let (k, i, p) = sim.energies();
+    let (k, i, p) = sim.state.energies();
     (k + i + p - e0) / e0.abs()
 }
 
 fn momentum_change(sim: &Simulation, p0: [f64; 3], scale: f64) -> f64 {
-    let (p, _) = sim.momenta();
+    let (p, _) = sim.state.momenta();
     (0..3).map(|k| (p[k] - p0[k]).abs()).fold(0.0, f64::max) / scale
 }
 
 fn all_finite_and_warm(sim: &Simulation) {
-    let p = &sim.particles;
+    let p = &sim.state.particles;
     for i in 0..p.len() {
         assert!(p.internal_energies_j_kg[i] >= 0.0 && p.densities_kg_m3[i].is_finite());
         assert!(p.positions_m[i]
@@ -83,7 +83,7 @@ fn reimpact(energy: &str) -> (usize, f64) {
     );
     let (sim, e0, _, _) = run(&text, 3.0);
     all_finite_and_warm(&sim);
-    (sim.below_cold_curve(), energy_change(&sim, e0))
+    (sim.state.below_cold_curve(), energy_change(&sim, e0))
 }
 
 #[test]
@@ -117,15 +117,15 @@ fn hot_vapour_and_compressed_rock_expand_into_vacuum() {
         );
         let (sim, e0, p0, _) = run(&text, 2.0);
         all_finite_and_warm(&sim);
-        let (k, _, _) = sim.energies();
+        let (k, _, _) = sim.state.energies();
         assert!(k > 1e-3 * e0.abs(), "the ball must expand");
         let de = energy_change(&sim, e0);
         // Block steps: energy to 1 % (7e-4 measured for the vapour); momentum relative to the
         // expansion's Σ m|v|.
-        let scale: f64 = (0..sim.particles.len())
+        let scale: f64 = (0..sim.state.particles.len())
             .map(|j| {
-                let v = sim.particles.velocities_m_s[j];
-                sim.particles.masses_kg[j] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+                let v = sim.state.particles.velocities_m_s[j];
+                sim.state.particles.masses_kg[j] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
             })
             .sum();
         let dp = momentum_change(&sim, p0, scale);
@@ -168,6 +168,7 @@ fn slabs_at_20_km_s_stay_stable() {
     assert!(de.abs() < 2e-3 && dp < 1e-10, "ΔE/E {de}, Δp {dp}");
     // The collision heated the contact to the vapour region.
     let hottest = sim
+        .state
         .particles
         .internal_energies_j_kg
         .iter()
@@ -200,7 +201,7 @@ fn close_particle_pairs_stay_finite() {
         p.positions_m[i] = [x[0] + 1e-3, x[1], x[2]];
     }
     let mut sim = Simulation::new(init.particles, &init.table, loaded.scene.physics).unwrap();
-    let (k, i, pot) = sim.energies();
+    let (k, i, pot) = sim.state.energies();
     let e0 = k + i + pot;
     while sim.time_s < 0.5 {
         let dt = sim.time_step().min(0.5 - sim.time_s);
@@ -224,7 +225,7 @@ fn iron_core_granite_mantle_planet_stays_stable() {
     // Measured: 1.7e-5.
     assert!(de.abs() < 6e-5, "energy changed by {de}");
     // The core stays a core: iron is still the densest material at the centre.
-    let p = &sim.particles;
+    let p = &sim.state.particles;
     let r = |i: usize| p.positions_m[i].iter().map(|x| x * x).sum::<f64>().sqrt();
     let mean_r = |id: i32| {
         let v: Vec<f64> = (0..p.len())
@@ -256,20 +257,20 @@ fn a_bad_state_mid_run_stops_naming_the_particle() {
     for (what, damage) in [
         (
             "non-finite",
-            (|sim: &mut Simulation, k: usize| sim.particles.velocities_m_s[k][1] = f64::NAN)
+            (|sim: &mut Simulation, k: usize| sim.state.particles.velocities_m_s[k][1] = f64::NAN)
                 as fn(&mut Simulation, usize),
         ),
         ("infinite", |sim: &mut Simulation, k: usize| {
-            sim.particles.positions_m[k][2] = f64::INFINITY
+            sim.state.particles.positions_m[k][2] = f64::INFINITY
         }),
         (
             "negative internal energy",
-            |sim: &mut Simulation, k: usize| sim.particles.internal_energies_j_kg[k] = -1e9,
+            |sim: &mut Simulation, k: usize| sim.state.particles.internal_energies_j_kg[k] = -1e9,
         ),
     ] {
         let (mut sim, _, _, _) = run(&text, 0.05);
-        let k = sim.particles.len() / 3;
-        let id = sim.particles.ids[k];
+        let k = sim.state.particles.len() / 3;
+        let id = sim.state.particles.ids[k];
         damage(&mut sim, k);
         let dt = sim.time_step().min(1e-3);
         let err = sim

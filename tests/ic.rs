@@ -203,7 +203,7 @@ fn ballic_radii_move_within_their_room_and_keep_shell_order() {
 /// v_RMS (m/s) of a 1e4 BALLIC planet left alone (ISPH, tree gravity, the paper's free-surface
 /// correction, block steps), sampled every block step up to `t_end_s`.
 fn v_rms_history(p: gi_analysis::snapshot::Particles, t_end_s: f64) -> Vec<f64> {
-    use gi::integrate::Simulation;
+    use gi::engine::Simulation;
     use gi::physics::{EnergyScheme, Physics};
     let table = MaterialTable::builtin();
     let physics = Physics {
@@ -215,7 +215,7 @@ fn v_rms_history(p: gi_analysis::snapshot::Particles, t_end_s: f64) -> Vec<f64> 
     let mut v = Vec::new();
     while sim.time_s < t_end_s {
         sim.step_block_within(8, t_end_s - sim.time_s).unwrap();
-        v.push((2.0 * sim.energies().0 / mass).sqrt());
+        v.push((2.0 * sim.state.energies().0 / mass).sqrt());
     }
     v
 }

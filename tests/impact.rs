@@ -2,8 +2,8 @@
 //! `TwoBody::place` and integrated with gi's own leapfrog reach contact at the time, speed and
 //! impact parameter asked, on bound and unbound orbits; impossible starts are refused.
 
+use gi::engine::Simulation;
 use gi::eos::MaterialTable;
-use gi::integrate::Simulation;
 use gi::physics::{Gravity, Physics};
 use gi::planet::G;
 use gi::scene::impact::{ImpactError, Start, TwoBody};
@@ -68,7 +68,7 @@ fn reaches_contact(o: &TwoBody, start: Start) {
     for _ in 0..steps {
         sim.step(dt).unwrap();
     }
-    let p = &sim.particles;
+    let p = &sim.state.particles;
     // Particles are reordered by the tree; find them by ID.
     let at = |id: u64| p.ids.iter().position(|&i| i == id).unwrap();
     let (t, i) = (at(0), at(1));

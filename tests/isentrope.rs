@@ -37,7 +37,7 @@ fn table_matches_direct_integration() {
         );
         let m = eos.params().clone();
         // The table a run builds.
-        let v_max = gi::integrate::ISPH_LABEL_MAX_FACTOR * m.us2_j_kg;
+        let v_max = gi::engine::ISPH_LABEL_MAX_FACTOR * m.us2_j_kg;
         let table = IsentropeTable::new(&eos, v_max);
         let err_at = |rho: f64, v: f64| {
             // Accurate enough to measure the table: the reference's own error is below 1e-5.
@@ -137,7 +137,7 @@ fn hot_expanded_states_have_labels() {
                 .clone(),
         );
         let m = eos.params().clone();
-        let table = IsentropeTable::new(&eos, gi::integrate::ISPH_LABEL_MAX_FACTOR * m.us2_j_kg);
+        let table = IsentropeTable::new(&eos, gi::engine::ISPH_LABEL_MAX_FACTOR * m.us2_j_kg);
         for (rho_over_rho0, u) in [(5e-3, 2.5e7), (1e-6, 1e8), (1.1e-11, 20.0 * m.us2_j_kg)] {
             let rho = rho_over_rho0 * m.rho0_kg_m3;
             let v = table
@@ -165,7 +165,7 @@ fn hot_expanded_states_have_labels() {
 fn relabel_from_a_nearby_label_agrees_with_the_full_search() {
     let eos = granite();
     let m = eos.params().clone();
-    let table = IsentropeTable::new(&eos, gi::integrate::ISPH_LABEL_MAX_FACTOR * m.us2_j_kg);
+    let table = IsentropeTable::new(&eos, gi::engine::ISPH_LABEL_MAX_FACTOR * m.us2_j_kg);
     let mut worst: f64 = 0.0;
     for rho_over_rho0 in [1e-8, 1e-3, 0.3, 0.8, 0.99, 1.0, 1.5, 5.0] {
         let rho = rho_over_rho0 * m.rho0_kg_m3;

@@ -6,8 +6,8 @@
 #[path = "common/ball.rs"]
 mod ball;
 
+use gi::engine::Simulation;
 use gi::eos::{integrate_isentrope, Eos, MaterialTable, TillotsonEos};
-use gi::integrate::Simulation;
 use gi::physics::{EnergyScheme, Gravity, Physics};
 use gi_analysis::snapshot::Particles;
 use std::collections::HashMap;
@@ -31,9 +31,9 @@ fn run(energy: EnergyScheme, t_end_s: f64) -> (f64, bool) {
         ..Physics::default()
     };
     let mut sim = Simulation::new(expanding_granite_ball(&eos), &table, physics).unwrap();
-    let start: HashMap<u64, (f64, f64)> = (0..sim.particles.len())
+    let start: HashMap<u64, (f64, f64)> = (0..sim.state.particles.len())
         .map(|i| {
-            let p = &sim.particles;
+            let p = &sim.state.particles;
             (
                 p.ids[i],
                 (p.densities_kg_m3[i], p.internal_energies_j_kg[i]),
@@ -44,12 +44,13 @@ fn run(energy: EnergyScheme, t_end_s: f64) -> (f64, bool) {
         let dt = sim.time_step().min(t_end_s - sim.time_s);
         sim.step(dt).unwrap();
     }
-    let mean_rho = sim.particles.densities_kg_m3.iter().sum::<f64>() / sim.particles.len() as f64;
+    let mean_rho =
+        sim.state.particles.densities_kg_m3.iter().sum::<f64>() / sim.state.particles.len() as f64;
     assert!(
         mean_rho < 0.9 * 1.3 * 2700.0,
         "the ball must have expanded (mean ρ {mean_rho})"
     );
-    let p = &sim.particles;
+    let p = &sim.state.particles;
     let mut worst: f64 = 0.0;
     let mut below = false;
     for i in 0..p.len() {

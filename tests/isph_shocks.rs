@@ -3,8 +3,8 @@
 //! work it does is what the isentropes take, and ISPH conserves energy through shocks as
 //! classic SPH does. Energy is normalised by |E_kin| + |E_int| + |E_pot| at the start.
 
+use gi::engine::Simulation;
 use gi::eos::{Eos, MaterialTable, TillotsonEos};
-use gi::integrate::Simulation;
 use gi::kernel::Kernel;
 use gi::scene::{bodies, LoadedScene, TimeSteps};
 use gi::sph::forces::{hydro_forces, HydroInput, PressureForm};
@@ -18,7 +18,7 @@ fn energy_change(text: &str, t_end_s: f64) -> f64 {
     let loaded = LoadedScene::from_str(text, "shock.toml", ".".into()).unwrap();
     let init = bodies::build(&loaded).unwrap();
     let mut sim = Simulation::new(init.particles, &init.table, loaded.scene.physics).unwrap();
-    let (k, i, p) = sim.energies();
+    let (k, i, p) = sim.state.energies();
     let (e0, scale) = (k + i + p, k.abs() + i.abs() + p.abs());
     while sim.time_s < t_end_s {
         match loaded.scene.run.time_steps {
@@ -32,7 +32,7 @@ fn energy_change(text: &str, t_end_s: f64) -> f64 {
             }
         }
     }
-    let (k, i, p) = sim.energies();
+    let (k, i, p) = sim.state.energies();
     (k + i + p - e0) / scale
 }
 

@@ -8,7 +8,7 @@
 //! reach the axis, and before the fronts reach the slabs' back surfaces (which move in at
 //! u_p: at 10 km/s the back of a 20-spacing slab is 9.4 spacings out when the front is at 8).
 
-use gi::integrate::Simulation;
+use gi::engine::Simulation;
 use gi::scene::slabs::SlabCollision;
 use gi::scene::{bodies, LoadedScene};
 
@@ -60,7 +60,7 @@ fn slabs_match_rankine_hugoniot(u_p: f64) {
     let mut states = Vec::new();
     for k in 0..6 {
         run_to(&mut sim, (3.0 + k as f64) * D / v_front);
-        states.push((sim.time_s, sim.particles.clone()));
+        states.push((sim.time_s, sim.state.particles.clone()));
     }
     let views: Vec<(f64, &gi_analysis::snapshot::Particles)> =
         states.iter().map(|(t, p)| (*t, p)).collect();

@@ -19,8 +19,8 @@
 //! It costs one force evaluation an iteration, [`ITERATIONS`] at most.
 
 use super::{adopt_profile_state, model_gravity, room, IcError, IcReport};
+use crate::engine::forces_at_rest;
 use crate::eos::MaterialTable;
-use crate::integrate::Simulation;
 use crate::physics::Physics;
 use gi_analysis::profile::RadialProfile;
 use gi_analysis::snapshot::Particles;
@@ -72,12 +72,11 @@ fn shell_forces(
     table: &MaterialTable,
     radii: &[f64],
 ) -> Result<ShellForces, IcError> {
-    let mut sim = Simulation::new(particles.clone(), table, Physics::default())
-        .and_then(|mut s| s.compute_forces().map(|_| s))
+    let sim = forces_at_rest(particles.clone(), table, Physics::default())
         .map_err(|e| IcError::Invalid(format!("balancing forces: {e}")))?;
     let n = radii.len();
     let (mut a_r, mut c2, mut count) = (vec![0.0; n], vec![0.0; n], vec![0usize; n]);
-    let q = &mut sim.particles;
+    let q = &sim.particles;
     for i in 0..q.len() {
         let k = shell_of[(q.ids[i] - first_id) as usize];
         let x = q.positions_m[i];

@@ -12,7 +12,7 @@
 //!   interior shells' mean δ (shell-to-shell oscillation), angular scatter = mass-weighted
 //!   mean of the standard deviation of δ within each interior shell.
 
-use crate::integrate::Simulation;
+use crate::engine::forces_at_rest;
 use crate::kernel::Kernel;
 use crate::physics::Physics;
 use crate::sph::gather_density;
@@ -300,9 +300,8 @@ pub fn radial_forces(
         neighbours,
         ..Physics::default()
     };
-    let mut sim = Simulation::new(snap.particles.clone(), &snap.materials, physics)
+    let sim = forces_at_rest(snap.particles.clone(), &snap.materials, physics)
         .map_err(|e| e.to_string())?;
-    sim.compute_forces().map_err(|e| e.to_string())?;
     let p = &sim.particles;
     let radius = radii_of(&p.positions_m);
     let a_r: Vec<f64> = (0..p.len())

@@ -2,7 +2,7 @@
 //! integrator state in `/Checkpoint`, written atomically, from which `gi sim --restart`
 //! continues bit for bit.
 
-use crate::integrate::{FloorCounts, IntegratorState, Simulation};
+use crate::engine::{FloorCounts, IntegratorState, Simulation};
 use anyhow::Context;
 use gi_analysis::material::MaterialTable;
 use gi_analysis::profile::RadialProfile;
@@ -39,8 +39,8 @@ pub fn write(
     profile: Option<&RadialProfile>,
     progress: Progress,
 ) -> anyhow::Result<()> {
-    let mut particles = sim.particles.clone();
-    particles.temperatures_k = Some(sim.temperatures());
+    let mut particles = sim.state.particles.clone();
+    particles.temperatures_k = Some(sim.state.temperatures());
     let mut snap = Snapshot::new(sim.time_s, particles, table);
     snap.scene_toml = Some(scene_toml.to_string());
     snap.profile = profile.cloned();

@@ -1,7 +1,7 @@
 //! Writing the per-step log of conserved quantities (its columns are
 //! [`gi_analysis::runlog`]'s), and keeping the rows a checkpoint knows on restart.
 
-use crate::integrate::Simulation;
+use crate::engine::Simulation;
 use anyhow::Context;
 use gi_analysis::recording::Conserved;
 use gi_analysis::runlog::{header, LogRow, STEP_COLUMN, TOTAL_ENERGY_COLUMN};
@@ -78,11 +78,11 @@ impl Log {
 
     /// One row after step `step` of length `dt_s`; returns what it logged.
     pub fn row(&mut self, sim: &Simulation, step: u64, dt_s: f64) -> anyhow::Result<Conserved> {
-        let (kin, int, pot) = sim.energies();
+        let (kin, int, pot) = sim.state.energies();
         let total = kin + int + pot;
         self.first_total_j.get_or_insert(total);
         self.last_total_j = total;
-        let (p, l) = sim.momenta();
+        let (p, l) = sim.state.momenta();
         let row = LogRow {
             step,
             time_s: sim.time_s,
@@ -92,11 +92,11 @@ impl Log {
             potential_j: pot,
             momentum_kg_m_s: p,
             angular_momentum_kg_m2_s: l,
-            pressure_floor_events: sim.floors.pressure_floor,
-            min_sound_speed_events: sim.floors.min_sound_speed,
-            surface_fallback_events: sim.floors.surface_fallback,
-            off_table_events: sim.floors.off_table,
-            below_cold_curve: sim.below_cold_curve(),
+            pressure_floor_events: sim.state.floors.pressure_floor,
+            min_sound_speed_events: sim.state.floors.min_sound_speed,
+            surface_fallback_events: sim.state.floors.surface_fallback,
+            off_table_events: sim.state.floors.off_table,
+            below_cold_curve: sim.state.below_cold_curve(),
             rung_counts: sim.rung_counts.clone(),
         }
         .to_csv(self.rungs);

@@ -7,7 +7,7 @@
 pub mod checkpoint;
 mod log;
 
-use crate::integrate::Simulation;
+use crate::engine::Simulation;
 use crate::scene::{bodies, LoadedScene, OutputField, Scene, TimeSteps};
 use anyhow::Context;
 use checkpoint::Progress;
@@ -67,7 +67,7 @@ pub struct RunSummary {
     /// Relative change of the total energy since t = 0 (from the log).
     pub energy_drift: f64,
     /// Wall time of this invocation's steps by phase.
-    pub phases: crate::integrate::PhaseTimes,
+    pub phases: crate::engine::PhaseTimes,
 }
 
 /// Runs a scene from t = 0 into `opts.out_dir`.
@@ -318,7 +318,7 @@ impl Driver<'_> {
 
     fn write_snapshot(&mut self) -> anyhow::Result<()> {
         let run = &self.scene.run;
-        let mut particles = self.sim.particles.clone();
+        let mut particles = self.sim.state.particles.clone();
         let wants = |f: OutputField| run.output_fields.contains(&f);
         if !wants(OutputField::Potential) {
             particles.potentials_j_kg = None;
@@ -326,7 +326,8 @@ impl Driver<'_> {
         if !wants(OutputField::IsentropeLabel) {
             particles.isentrope_labels_j_kg = None;
         }
-        particles.temperatures_k = wants(OutputField::Temperature).then(|| self.sim.temperatures());
+        particles.temperatures_k =
+            wants(OutputField::Temperature).then(|| self.sim.state.temperatures());
         let mut snap = Snapshot::new(self.sim.time_s, particles, &self.table);
         snap.scene_toml = Some(self.scene_toml.clone());
         snap.profile = self.profile.clone();

@@ -1,0 +1,294 @@
+//! The force passes of one evaluation, in order: smoothing lengths and densities, the EOS
+//! (after the energy scheme's hook), hydrodynamic forces and heating, gravity. Each pass
+//! runs only where the physics has its effect (`None` in [`Physics`]'s accessors is the
+//! effect switched off, and a pass that is off costs nothing). The passes know nothing of
+//! time steps: the caller says which particles to evaluate and how far ahead to predict v
+//! and u.
+
+use super::phases::{Phase, PhaseTimes};
+use super::state::ParticleState;
+use super::{FloorCounts, RunError};
+use crate::eos::Eos;
+use crate::gravity::{direct, GravityTree};
+use crate::physics::{CourantCondition, GravitySolver, Physics, Softening};
+use crate::sph::forces::{hydro_forces, HydroInput, HydroOutput, Limiter, PressureForm};
+use crate::sph::{smoothing_lengths_and_densities, Densities, DensityOptions};
+use crate::tree::Tree;
+use rayon::prelude::*;
+use std::sync::atomic::AtomicU32;
+use std::time::Instant;
+
+/// Which particles an evaluation computes, with what the stepper knows of them (all in
+/// the tree order of the evaluation).
+pub(crate) struct Selection<'a> {
+    /// The particles evaluated; the others keep their last results.
+    pub mask: &'a [bool],
+    /// How far ahead (s) of the state each evaluated particle's v and u are predicted.
+    pub lead_s: &'a [f64],
+    /// Block steps: each particle's rung, for the time-step limiter; `None` with global
+    /// steps.
+    pub rungs: Option<&'a [u32]>,
+}
+
+/// Smoothing lengths are needed by hydro, and by gravity softened with them; a run with
+/// neither makes no pass over the neighbours.
+fn needs_smoothing_lengths(ph: &Physics) -> bool {
+    ph.hydro
+        || matches!(
+            (ph.gravity_solver(), ph.softening()),
+            (Some(_), Softening::TiedToSmoothingLength(_))
+        )
+}
+
+impl ParticleState {
+    /// Evaluates the particles `sel` selects at the current positions (`tree` of them, the
+    /// state in its order). Returns, for block steps, the rung the time-step limiter asks
+    /// each particle to wake to (0: none); empty where no limiter ran.
+    pub(crate) fn evaluate(
+        &mut self,
+        tree: &Tree,
+        sel: &Selection,
+        phases: &mut PhaseTimes,
+    ) -> Result<Vec<u32>, RunError> {
+        let n = self.len();
+        let all = sel.mask.iter().all(|&a| a);
+        let active = (!all).then_some(sel.mask);
+        phases.evaluations += 1;
+        phases.active_particles += sel.mask.iter().filter(|&&a| a).count() as u64;
+        let started = Instant::now();
+        if needs_smoothing_lengths(&self.physics) {
+            self.density_pass(tree, sel.mask, active);
+        }
+        phases.add(Phase::Density, started);
+        let mut acc = vec![[0.0; 3]; n];
+        let mut woken = Vec::new();
+        if self.physics.hydro {
+            let started = Instant::now();
+            let v_pred = self.eos_pass(sel)?;
+            phases.add(Phase::Eos, started);
+            let started = Instant::now();
+            woken = self.hydro_pass(tree, sel, active, &v_pred, &mut acc);
+            phases.add(Phase::Hydro, started);
+        }
+        if let Some(g) = self.physics.gravity_solver() {
+            let started = Instant::now();
+            self.gravity_pass(tree, g, sel.mask, active, &mut acc);
+            phases.add(Phase::Gravity, started);
+        }
+        for i in (0..n).filter(|&i| sel.mask[i]) {
+            self.acc_m_s2[i] = acc[i];
+        }
+        Ok(woken)
+    }
+
+    /// Support radii and (corrected) densities of the particles in `mask`, with the
+    /// scheme's support terms when it asks for them.
+    fn density_pass(&mut self, tree: &Tree, mask: &[bool], active: Option<&[bool]>) {
+        let ph = self.physics;
+        let mut d = self.densities(tree, active);
+        // The estimates are copied into the particles and released here, before the forces
+        // and gravity allocate theirs (at 6.4e6 particles they are 200 MB). Without the
+        // correction the corrected density is the plain one (and 0 fell back).
+        self.floors.surface_fallback += d.surface_fallbacks as u64;
+        if let Some(fresh) = d.support.take() {
+            self.scheme.take_support(fresh, mask);
+        }
+        let p = &mut self.particles;
+        for i in (0..p.len()).filter(|&i| mask[i]) {
+            p.smoothing_lengths_m[i] = d.h_m[i];
+            if ph.hydro {
+                p.densities_kg_m3[i] = d.rho_corrected_kg_m3[i];
+            }
+        }
+    }
+
+    /// The density pass's estimates of the particles `active` selects (all: `None`), with
+    /// the scheme's support terms when it asks for them.
+    fn densities(&self, tree: &Tree, active: Option<&[bool]>) -> Densities {
+        let ph = self.physics;
+        smoothing_lengths_and_densities(
+            tree,
+            &self.particles.smoothing_lengths_m,
+            ph.neighbours,
+            &self.particles.masses_kg,
+            ph.kernel,
+            DensityOptions {
+                // Only hydro reads the corrected density; without it no estimator runs.
+                surface: ph.surface_correction().map(|_| &self.surface),
+                active,
+                support_terms: self.scheme.support_terms(),
+            },
+        )
+    }
+
+    /// Gives the scheme its support terms of every particle at the current positions and
+    /// support radii (`tree` of them), leaving the particles as they are. A checkpoint is
+    /// written between steps, where every particle was just evaluated at the positions it
+    /// stores, so these are the terms the interrupted run held, bit for bit (`tests/sim.rs`).
+    pub(crate) fn recompute_support(&mut self, tree: &Tree) {
+        if let Some(fresh) = self.densities(tree, None).support {
+            let all = vec![true; self.len()];
+            self.scheme.take_support(fresh, &all);
+        }
+    }
+
+    /// The scheme's hook, then pressures and sound speeds of the selected particles at the
+    /// u they have at the evaluation's time. Returns the velocities predicted to that time.
+    fn eos_pass(&mut self, sel: &Selection) -> Result<Vec<[f64; 3]>, RunError> {
+        let mask = sel.mask;
+        self.scheme
+            .before_eos(&mut self.particles, &self.eos_index, mask)?;
+        let (v_pred, u_pred) = self.predicted(sel.lead_s);
+        let states: Vec<_> = (0..self.len())
+            .into_par_iter()
+            .map(|i| {
+                mask[i].then(|| {
+                    self.eos[self.eos_index[i]].state(self.particles.densities_kg_m3[i], u_pred[i])
+                })
+            })
+            .collect();
+        let p = &mut self.particles;
+        let mut floors = FloorCounts::default();
+        for (i, s) in states.into_iter().enumerate() {
+            let Some(s) = s else { continue };
+            p.pressures_pa[i] = s.pressure_pa;
+            self.sound_speed_m_s[i] = s.sound_speed_m_s;
+            floors.pressure_floor += s.pressure_floored as u64;
+            floors.min_sound_speed += s.sound_speed_floored as u64;
+            floors.off_table += s.off_table as u64;
+        }
+        self.floors.pressure_floor += floors.pressure_floor;
+        self.floors.min_sound_speed += floors.min_sound_speed;
+        self.floors.off_table += floors.off_table;
+        Ok(v_pred)
+    }
+
+    /// Velocities (m/s) and, where the scheme predicts them, specific energies (J/kg)
+    /// predicted `lead[i]` seconds ahead with the last acceleration and heating rate. After a
+    /// KDK half kick and drift, v and u are half a step behind the positions; the pressure
+    /// work, the viscosity and the EOS want them at the positions' time, or the energy
+    /// equation is only first order in Δt (measured: the energy error of an expanding
+    /// vapour ball halved with Δt). With no lead the state is used as it is.
+    fn predicted(&self, lead: &[f64]) -> (Vec<[f64; 3]>, Vec<f64>) {
+        let p = &self.particles;
+        if lead.iter().all(|&l| l == 0.0) {
+            return (p.velocities_m_s.clone(), p.internal_energies_j_kg.clone());
+        }
+        let v = (0..p.len())
+            .map(|i| {
+                let (v, a) = (p.velocities_m_s[i], self.acc_m_s2[i]);
+                [
+                    v[0] + lead[i] * a[0],
+                    v[1] + lead[i] * a[1],
+                    v[2] + lead[i] * a[2],
+                ]
+            })
+            .collect();
+        let u = match self.scheme.predicts_energy() {
+            false => p.internal_energies_j_kg.clone(),
+            true => (0..p.len())
+                .map(|i| (p.internal_energies_j_kg[i] + lead[i] * self.du_dt[i]).max(0.0))
+                .collect(),
+        };
+        (v, u)
+    }
+
+    /// Hydrodynamic accelerations into `acc`, the scheme's du/dt and each particle's
+    /// Courant signal speed, for the selected particles; returns the limiter's wake-up rungs.
+    fn hydro_pass(
+        &mut self,
+        tree: &Tree,
+        sel: &Selection,
+        active: Option<&[bool]>,
+        v_pred: &[[f64; 3]],
+        acc: &mut [[f64; 3]],
+    ) -> Vec<u32> {
+        let ph = self.physics;
+        let p = &self.particles;
+        let factors = self.scheme.force_factors(p);
+        let wake: Vec<AtomicU32> = match sel.rungs {
+            Some(_) => (0..p.len()).map(|_| AtomicU32::new(0)).collect(),
+            None => Vec::new(),
+        };
+        let out = hydro_forces(&HydroInput {
+            limiter: sel.rungs.map(|rungs| Limiter { rungs, wake: &wake }),
+            pressure: factors.as_ref().map_or(PressureForm::Symmetric, |f| {
+                PressureForm::Variational {
+                    own: &f.own,
+                    imbalance: &f.imbalance,
+                }
+            }),
+            tree,
+            velocities_m_s: v_pred,
+            masses_kg: &p.masses_kg,
+            h_m: &p.smoothing_lengths_m,
+            rho_kg_m3: &p.densities_kg_m3,
+            p_pa: &p.pressures_pa,
+            c_m_s: &self.sound_speed_m_s,
+            kernel: ph.kernel,
+            viscosity: ph.viscosity(),
+            active,
+        });
+        let support = factors
+            .as_ref()
+            .and_then(|f| self.scheme.support_accelerations(f, p));
+        for i in (0..p.len()).filter(|&i| sel.mask[i]) {
+            acc[i] = out.acc_m_s2[i];
+            if let Some(a) = &support {
+                for k in 0..3 {
+                    acc[i][k] += a[i][k];
+                }
+            }
+            self.du_dt[i] = self
+                .scheme
+                .du_dt(out.du_dt_pressure[i], out.du_dt_viscous[i]);
+            self.courant_signal_m_s[i] = courant_signal(&ph, self.sound_speed_m_s[i], &out, i);
+        }
+        wake.into_iter().map(AtomicU32::into_inner).collect()
+    }
+
+    /// Gravitational accelerations added into `acc` and potentials of the selected particles.
+    fn gravity_pass(
+        &mut self,
+        tree: &Tree,
+        solver: GravitySolver,
+        mask: &[bool],
+        active: Option<&[bool]>,
+        acc: &mut [[f64; 3]],
+    ) {
+        let softening = self.physics.softening();
+        let p = &mut self.particles;
+        let n = p.len();
+        let soft: Vec<f64> = p
+            .smoothing_lengths_m
+            .iter()
+            .map(|&h| softening.length(h))
+            .collect();
+        let (a, phi) = match solver {
+            GravitySolver::Tree { theta } => {
+                GravityTree::new(tree, &p.masses_kg, &soft).accelerations(theta, active)
+            }
+            GravitySolver::Direct => direct(&p.positions_m, &p.masses_kg, &soft),
+        };
+        let pot = p.potentials_j_kg.get_or_insert_with(|| vec![0.0; n]);
+        for i in (0..n).filter(|&i| mask[i]) {
+            for k in 0..3 {
+                acc[i][k] += a[i][k];
+            }
+            pot[i] = phi[i];
+        }
+    }
+}
+
+/// The signal speed particle `i`'s Courant condition divides by (m/s): with the viscous
+/// condition c + 1.2(α c + β max μ) (Monaghan 1992), with the signal-velocity one the
+/// largest v_sig over its pairs (Monaghan 1997).
+fn courant_signal(ph: &Physics, c: f64, out: &HydroOutput, i: usize) -> f64 {
+    match ph.courant_condition {
+        CourantCondition::Viscous => {
+            let (alpha, beta) = ph.viscosity().map_or((0.0, 0.0), |v| (v.alpha, v.beta));
+            c + 1.2 * (alpha * c + beta * out.max_mu_m_s[i])
+        }
+        CourantCondition::SignalVelocity => out.max_signal_m_s[i],
+    }
+}

@@ -1,0 +1,235 @@
+//! The engine: particles evolved under the physics a run names, in three parts.
+//! - [`state`]: the particle state (particles, their EOS, the last evaluation's results and
+//!   the energy scheme's own data);
+//! - [`forces`]: the force passes of one evaluation (densities, EOS, hydro, gravity, each
+//!   run only where its effect is on);
+//! - [`stepper`]: kick–drift–kick leapfrog with a global time step or hierarchical block
+//!   steps, which decides which particles each evaluation is for.
+//!
+//! The energy schemes (classic SPH, ISPH) are modules of [`scheme`] behind one set of
+//! per-particle hooks. Initial-condition code that wants the forces on a planet at rest calls
+//! [`forces_at_rest`], not a whole simulation.
+
+mod forces;
+mod phases;
+mod scheme;
+mod state;
+mod stepper;
+
+pub use phases::PhaseTimes;
+pub use scheme::ISPH_LABEL_MAX_FACTOR;
+pub use state::ParticleState;
+
+use crate::physics::{Physics, PhysicsError};
+use gi_analysis::material::{MaterialError, MaterialTable};
+use gi_analysis::snapshot::Particles;
+use stepper::BlockSteps;
+
+/// Why a run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("particle ID {id} (index {index}) has {what}: x = {x:?} m, v = {v:?} m/s, u = {u:e} J/kg, ρ = {rho:e} kg/m^3")]
+    BadState {
+        id: u64,
+        index: usize,
+        what: String,
+        x: [f64; 3],
+        v: [f64; 3],
+        u: f64,
+        rho: f64,
+    },
+    #[error("material ID {0} of a particle is not in the material table")]
+    UnknownMaterial(i32),
+    #[error("{0}")]
+    Material(#[from] MaterialError),
+    #[error("{0}")]
+    Physics(#[from] PhysicsError),
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
+    #[error("nothing limits the time step (no hydro and no acceleration): block steps need one; use a fixed step")]
+    NoTimeStep,
+}
+
+impl RunError {
+    /// Particle `i` of `p` is in a state the run cannot go on from: `what`, with the state.
+    pub(crate) fn bad_state(p: &Particles, i: usize, what: &str) -> Self {
+        RunError::BadState {
+            id: p.ids[i],
+            index: i,
+            what: what.into(),
+            x: p.positions_m[i],
+            v: p.velocities_m_s[i],
+            u: p.internal_energies_j_kg[i],
+            rho: p.densities_kg_m3[i],
+        }
+    }
+}
+
+/// Counts of floors acting (physics, not errors, but visible).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FloorCounts {
+    pub pressure_floor: u64,
+    pub min_sound_speed: u64,
+    /// EOS evaluations off a tabulated material's grid (given the grid edge's values).
+    pub off_table: u64,
+    /// Density evaluations whose linear surface estimate fell back to the uniform one.
+    pub surface_fallback: u64,
+}
+
+/// A running simulation: the particle state, the time, and the stepper's bookkeeping.
+pub struct Simulation {
+    pub state: ParticleState,
+    pub time_s: f64,
+    /// Each particle's place in the current block (block steps only).
+    steps: BlockSteps,
+    /// Particles on each rung (0 = the longest step) in the last step.
+    pub rung_counts: Vec<u64>,
+    /// Wall time by phase of the steps taken since set-up.
+    pub phases: PhaseTimes,
+}
+
+/// What a checkpoint needs besides the particles to continue a run bit for bit: the
+/// accelerations, heating rates and signal speeds the next opening kick and time step use.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntegratorState {
+    pub time_s: f64,
+    pub acc_m_s2: Vec<[f64; 3]>,
+    pub du_dt: Vec<f64>,
+    pub sound_speed_m_s: Vec<f64>,
+    /// The signal speed of each particle's Courant condition (m/s).
+    pub courant_signal_m_s: Vec<f64>,
+    pub floors: FloorCounts,
+}
+
+impl IntegratorState {
+    /// Nothing evaluated yet, at t = 0.
+    fn at_rest(n: usize) -> Self {
+        IntegratorState {
+            time_s: 0.0,
+            acc_m_s2: vec![[0.0; 3]; n],
+            du_dt: vec![0.0; n],
+            sound_speed_m_s: vec![0.0; n],
+            courant_signal_m_s: vec![0.0; n],
+            floors: FloorCounts::default(),
+        }
+    }
+}
+
+/// The state of `particles` (their densities, pressures and smoothing lengths recomputed,
+/// their ISPH labels found afresh) after one evaluation of every particle.
+fn evaluated_state(
+    particles: Particles,
+    table: &MaterialTable,
+    physics: Physics,
+) -> Result<Simulation, RunError> {
+    let n = particles.len();
+    let mut particles = particles;
+    // Labels are (re)computed from the initial state.
+    particles.isentrope_labels_j_kg = None;
+    let mut sim = Simulation::assemble(particles, table, physics, IntegratorState::at_rest(n))?;
+    sim.compute_forces()?;
+    Ok(sim)
+}
+
+/// The forces on `particles` where they are, at rest in time: the state after one evaluation
+/// of every particle (in the engine's tree order), for initial-condition code that weighs
+/// forces without stepping.
+pub fn forces_at_rest(
+    particles: Particles,
+    table: &MaterialTable,
+    physics: Physics,
+) -> Result<ParticleState, RunError> {
+    evaluated_state(particles, table, physics).map(|sim| sim.state)
+}
+
+impl Simulation {
+    /// Sets up a run of `particles` (their densities, pressures and smoothing lengths are
+    /// recomputed) and evaluates the forces at the start.
+    pub fn new(
+        particles: Particles,
+        table: &MaterialTable,
+        physics: Physics,
+    ) -> Result<Self, RunError> {
+        let mut sim = evaluated_state(particles, table, physics)?;
+        // The profile is of the steps; the set-up's evaluation is not one.
+        sim.phases = PhaseTimes::default();
+        Ok(sim)
+    }
+
+    /// The integrator state a checkpoint stores with the particles.
+    pub fn integrator_state(&self) -> IntegratorState {
+        let st = &self.state;
+        IntegratorState {
+            time_s: self.time_s,
+            acc_m_s2: st.acc_m_s2.clone(),
+            du_dt: st.du_dt.clone(),
+            sound_speed_m_s: st.sound_speed_m_s.clone(),
+            courant_signal_m_s: st.courant_signal_m_s.clone(),
+            floors: st.floors,
+        }
+    }
+
+    /// Continues a run from a checkpoint: the particles (in their stored order, with their
+    /// ISPH labels) and the integrator state, without re-evaluating the forces, so the next
+    /// steps are those the interrupted run would have taken.
+    pub fn resume(
+        particles: Particles,
+        table: &MaterialTable,
+        physics: Physics,
+        state: IntegratorState,
+    ) -> Result<Self, RunError> {
+        let n = particles.len();
+        let lengths = [
+            state.acc_m_s2.len(),
+            state.du_dt.len(),
+            state.sound_speed_m_s.len(),
+            state.courant_signal_m_s.len(),
+        ];
+        if lengths.iter().any(|&l| l != n) {
+            return Err(RunError::Checkpoint(format!(
+                "integrator state has {lengths:?} entries for {n} particles"
+            )));
+        }
+        let mut sim = Self::assemble(particles, table, physics, state)?;
+        sim.state.scheme.check_resumable(&sim.state.particles)?;
+        if sim.state.scheme.support_terms() {
+            sim.recompute_support();
+        }
+        Ok(sim)
+    }
+
+    /// A simulation of `particles` with the EOS of their materials and `state`.
+    fn assemble(
+        particles: Particles,
+        table: &MaterialTable,
+        physics: Physics,
+        state: IntegratorState,
+    ) -> Result<Self, RunError> {
+        let n = particles.len();
+        let time_s = state.time_s;
+        Ok(Simulation {
+            state: ParticleState::assemble(particles, table, physics, state)?,
+            time_s,
+            steps: BlockSteps::new(n),
+            rung_counts: Vec::new(),
+            phases: PhaseTimes::default(),
+        })
+    }
+
+    /// Smoothing lengths, densities, EOS, hydrodynamic forces and gravity at the current
+    /// positions.
+    pub fn compute_forces(&mut self) -> Result<(), RunError> {
+        self.compute_forces_for(stepper::Evaluation::All { lead_s: 0.0 })
+            .map(drop)
+    }
+
+    /// The variational force's support terms at the checkpoint's positions and support
+    /// radii, as the interrupted run held them.
+    fn recompute_support(&mut self) {
+        let (tree, order) = self.state.curve_ordered_tree();
+        if let Some(order) = order {
+            self.steps.permute(&order);
+        }
+        self.state.recompute_support(&tree);
+    }
+}

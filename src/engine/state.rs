@@ -1,0 +1,210 @@
+//! The particle state the force passes read and write: the particles, each one's material
+//! EOS, the last evaluation's accelerations, heating rates and signal speeds, the energy
+//! scheme's own per-particle data, and the counts of floors that acted. It knows nothing of
+//! time steps; the stepper ([`super::stepper`]) drives it.
+
+use super::scheme::{scheme_for, Scheme};
+use super::{FloorCounts, IntegratorState, RunError};
+use crate::eos::{Eos, MaterialEos};
+use crate::physics::Physics;
+use crate::sph::surface::SurfaceCorrection;
+use crate::tree::{permute, Tree};
+use gi_analysis::material::MaterialTable;
+use gi_analysis::snapshot::Particles;
+use rayon::prelude::*;
+
+/// Particles with everything a force evaluation reads and writes (one order throughout:
+/// the tree's, after each evaluation's reorder).
+pub struct ParticleState {
+    pub particles: Particles,
+    pub physics: Physics,
+    /// EOS of each material present; `eos_index[i]` is particle i's.
+    pub(crate) eos: Vec<MaterialEos>,
+    pub(crate) eos_index: Vec<usize>,
+    /// The energy scheme's hooks and its own per-particle data.
+    pub(crate) scheme: Box<dyn Scheme>,
+    pub(crate) surface: SurfaceCorrection,
+    /// Acceleration of the last evaluation (m/s²).
+    pub acc_m_s2: Vec<[f64; 3]>,
+    /// The du/dt the kicks integrate (J/kg/s), by the energy scheme.
+    pub du_dt: Vec<f64>,
+    pub sound_speed_m_s: Vec<f64>,
+    /// The signal speed (m/s) each particle's Courant condition divides by, from its last
+    /// evaluation.
+    pub(crate) courant_signal_m_s: Vec<f64>,
+    pub floors: FloorCounts,
+}
+
+/// The EOS of each material present, and each particle's index into them.
+fn eos_of(
+    particles: &Particles,
+    table: &MaterialTable,
+) -> Result<(Vec<MaterialEos>, Vec<usize>), RunError> {
+    let mut ids: Vec<i32> = particles.material_ids.clone();
+    ids.sort_unstable();
+    ids.dedup();
+    let eos = ids
+        .iter()
+        .map(|&id| {
+            let m = table.by_id(id).map_err(|_| RunError::UnknownMaterial(id))?;
+            MaterialEos::new(m).map_err(RunError::Material)
+        })
+        .collect::<Result<Vec<_>, RunError>>()?;
+    let eos_index = particles
+        .material_ids
+        .iter()
+        .map(|id| ids.binary_search(id).expect("collected above"))
+        .collect();
+    Ok((eos, eos_index))
+}
+
+pub(crate) fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+impl ParticleState {
+    /// The state of `particles` with the EOS of their materials, the scheme `physics`
+    /// names and the last evaluation's results `state`.
+    pub(crate) fn assemble(
+        particles: Particles,
+        table: &MaterialTable,
+        physics: Physics,
+        state: IntegratorState,
+    ) -> Result<Self, RunError> {
+        physics.check()?;
+        let (eos, eos_index) = eos_of(&particles, table)?;
+        let scheme = scheme_for(&physics, &eos)?;
+        Ok(ParticleState {
+            particles,
+            physics,
+            eos,
+            eos_index,
+            scheme,
+            surface: SurfaceCorrection::new(physics.kernel, physics.surface_estimator),
+            acc_m_s2: state.acc_m_s2,
+            du_dt: state.du_dt,
+            sound_speed_m_s: state.sound_speed_m_s,
+            courant_signal_m_s: state.courant_signal_m_s,
+            floors: state.floors,
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.particles.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.particles.len() == 0
+    }
+
+    /// Puts every per-particle array in the tree's Morton order, so neighbour and gravity
+    /// walks touch memory in order (and a future domain is a contiguous range of the curve).
+    fn reorder(&mut self, order: &[usize]) {
+        self.particles.permute(order);
+        self.eos_index = permute(&self.eos_index, order);
+        self.acc_m_s2 = permute(&self.acc_m_s2, order);
+        self.du_dt = permute(&self.du_dt, order);
+        self.sound_speed_m_s = permute(&self.sound_speed_m_s, order);
+        self.courant_signal_m_s = permute(&self.courant_signal_m_s, order);
+        self.scheme.permute(order);
+    }
+
+    /// The tree of the current positions, with every per-particle array put in its order,
+    /// and that order (new index s holds old order[s]) where it changed, for arrays kept
+    /// outside the state.
+    pub(crate) fn curve_ordered_tree(&mut self) -> (Tree, Option<Vec<usize>>) {
+        let mut tree = Tree::build(&self.particles.positions_m);
+        if tree.is_identity_order() {
+            return (tree, None);
+        }
+        let order = tree.order.clone();
+        self.reorder(&order);
+        tree.adopt_order();
+        (tree, Some(order))
+    }
+
+    /// A NaN or infinity anywhere, or a negative internal energy, stops the run.
+    pub(crate) fn check(&self) -> Result<(), RunError> {
+        let p = &self.particles;
+        for i in 0..p.len() {
+            let finite = p.positions_m[i]
+                .iter()
+                .chain(&p.velocities_m_s[i])
+                .chain(&self.acc_m_s2[i])
+                .all(|v| v.is_finite())
+                && p.internal_energies_j_kg[i].is_finite()
+                && self.du_dt[i].is_finite();
+            let what = if !finite {
+                Some("a non-finite position, velocity, acceleration or energy")
+            } else if p.internal_energies_j_kg[i] < 0.0 {
+                Some("a negative internal energy")
+            } else {
+                None
+            };
+            if let Some(what) = what {
+                return Err(RunError::bad_state(p, i, what));
+            }
+        }
+        Ok(())
+    }
+
+    /// Each particle's temperature (K) from its material's EOS.
+    pub fn temperatures(&self) -> Vec<f64> {
+        let p = &self.particles;
+        (0..p.len())
+            .map(|i| {
+                self.eos[self.eos_index[i]]
+                    .temperature(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
+            })
+            .collect()
+    }
+
+    /// Particles whose (ρ, u) lies below their material's cold curve (u < u_c(ρ)): states
+    /// no real material reaches, which classic SPH can produce when cold expanded material
+    /// is recompressed (the paper's Fig. 5) and ISPH cannot.
+    pub fn below_cold_curve(&self) -> usize {
+        let p = &self.particles;
+        (0..p.len())
+            .into_par_iter()
+            .filter(|&i| {
+                p.internal_energies_j_kg[i]
+                    < self.eos[self.eos_index[i]].cold_energy(p.densities_kg_m3[i])
+            })
+            .count()
+    }
+
+    /// Kinetic, internal and potential energy (J).
+    pub fn energies(&self) -> (f64, f64, f64) {
+        let p = &self.particles;
+        let kin: f64 = (0..p.len())
+            .map(|i| 0.5 * p.masses_kg[i] * norm(p.velocities_m_s[i]).powi(2))
+            .sum();
+        let int: f64 = (0..p.len())
+            .map(|i| p.masses_kg[i] * p.internal_energies_j_kg[i])
+            .sum();
+        let pot: f64 = p.potentials_j_kg.as_ref().map_or(0.0, |phi| {
+            0.5 * phi
+                .iter()
+                .zip(&p.masses_kg)
+                .map(|(f, m)| f * m)
+                .sum::<f64>()
+        });
+        (kin, int, pot)
+    }
+
+    /// Total linear momentum (kg m/s) and angular momentum about the origin (kg m²/s).
+    pub fn momenta(&self) -> ([f64; 3], [f64; 3]) {
+        let p = &self.particles;
+        let (mut lin, mut ang) = ([0.0; 3], [0.0; 3]);
+        for i in 0..p.len() {
+            let (x, v, m) = (p.positions_m[i], p.velocities_m_s[i], p.masses_kg[i]);
+            for k in 0..3 {
+                lin[k] += m * v[k];
+            }
+            ang[0] += m * (x[1] * v[2] - x[2] * v[1]);
+            ang[1] += m * (x[2] * v[0] - x[0] * v[2]);
+            ang[2] += m * (x[0] * v[1] - x[1] * v[0]);
+        }
+        (lin, ang)
+    }
+}
