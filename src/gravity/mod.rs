@@ -17,6 +17,7 @@
 //! direct summation then agree to the multipole error alone. Pairs are symmetric.
 
 use crate::tree::Tree;
+use multiversion::multiversion;
 use rayon::prelude::*;
 
 /// Newton's constant (m³ kg⁻¹ s⁻²).
@@ -119,7 +120,6 @@ impl<'a> GravityTree<'a> {
     /// get zeros) and leaves without one are not walked.
     pub fn accelerations(&self, theta: f64, active: Option<&[bool]>) -> (Vec<[f64; 3]>, Vec<f64>) {
         let t = self.tree;
-        let is_active = |s: usize| active.is_none_or(|a| a[t.order[s]]);
         let chunks: Vec<Vec<([f64; 3], f64)>> = t
             .groups()
             .par_iter()
@@ -131,24 +131,7 @@ impl<'a> GravityTree<'a> {
                         NearParticles::default(),
                     )
                 },
-                |(whole, far, near), &group| {
-                    let node = &t.nodes[group];
-                    let range = node.start..node.end;
-                    if !range.clone().any(is_active) {
-                        return range.map(|_| ([0.0; 3], 0.0)).collect();
-                    }
-                    self.interaction_lists(group, theta, whole, far, near);
-                    let local = whole.local_at(node.centre);
-                    range
-                        .map(|s| {
-                            if is_active(s) {
-                                self.field_at(s, (&local, node.centre), far, near)
-                            } else {
-                                ([0.0; 3], 0.0)
-                            }
-                        })
-                        .collect()
-                },
+                |lists, &group| group_fields(self, group, theta, active, lists),
             )
             .collect();
         let mut acc = vec![[0.0; 3]; t.positions.len()];
@@ -214,6 +197,7 @@ impl<'a> GravityTree<'a> {
 
     /// The field at tree particle `s` from its group's local expansion (and its centre) and
     /// interaction lists.
+    #[inline(always)]
     fn field_at(
         &self,
         s: usize,
@@ -231,6 +215,39 @@ impl<'a> GravityTree<'a> {
         phi += far_phi + near_phi;
         ([G * a[0], G * a[1], G * a[2]], G * phi)
     }
+}
+
+/// The fields at the particles of walk group `group` (tree order; zeros for the inactive),
+/// with `lists` as scratch. Compiled once more for AVX2 and chosen at run time where the
+/// processor has it: the sums over the lists' blocks then run four lanes wide, with the same
+/// results (Rust contracts no multiply–add into FMA, so every operation rounds as in the
+/// baseline build).
+#[multiversion(targets("x86_64+avx2+fma"))]
+fn group_fields(
+    g: &GravityTree,
+    group: usize,
+    theta: f64,
+    active: Option<&[bool]>,
+    (whole, far, near): &mut (Multipoles, Multipoles, NearParticles),
+) -> Vec<([f64; 3], f64)> {
+    let t = g.tree;
+    let is_active = |s: usize| active.is_none_or(|a| a[t.order[s]]);
+    let node = &t.nodes[group];
+    let range = node.start..node.end;
+    if !range.clone().any(is_active) {
+        return range.map(|_| ([0.0; 3], 0.0)).collect();
+    }
+    g.interaction_lists(group, theta, whole, far, near);
+    let local = whole.local_at(node.centre);
+    range
+        .map(|s| {
+            if is_active(s) {
+                g.field_at(s, (&local, node.centre), far, near)
+            } else {
+                ([0.0; 3], 0.0)
+            }
+        })
+        .collect()
 }
 
 /// A node joins a group's local expansion when the group's particles lie within this
@@ -258,6 +275,7 @@ struct Local {
 
 impl Local {
     /// The expansion's field at offset `d` = x − c from its centre.
+    #[inline(always)]
     fn field_at(&self, d: [f64; 3]) -> ([f64; 3], f64) {
         let (j, k) = (&self.j, &self.k);
         let (xx, yy, zz) = (d[0] * d[0], d[1] * d[1], d[2] * d[2]);
@@ -333,6 +351,7 @@ impl NearParticles {
     /// The softened field at tree particle `s` (position `x`, softening `eps_s`) of every
     /// particle but itself, in units of G: each lane keeps its own sums, and the pair's
     /// branches are selections, so the block runs as vectors.
+    #[inline(always)]
     fn field_at(&self, s: usize, x: [f64; 3], eps_s: f64) -> ([f64; 3], f64) {
         let mut sums = [[0.0; LANES]; 4];
         for b in &self.blocks {
@@ -447,6 +466,7 @@ impl Multipoles {
 
     /// The local expansion about `c` of the field of every node in the list (M2L), the
     /// lanes summed apart as in [`Multipoles::field_at`].
+    #[inline(always)]
     fn local_at(&self, c: [f64; 3]) -> Local {
         let mut s = [[0.0; LANES]; 20];
         for b in &self.blocks {
@@ -516,6 +536,7 @@ impl Multipoles {
     /// φ = −M/d − ½ r·Q·r/d⁵, a = −∇φ. Floating-point sums are not reassociated by the
     /// compiler, so each lane keeps its own partial sums (which lets the arithmetic of a
     /// block run as vectors).
+    #[inline(always)]
     fn field_at(&self, x: [f64; 3]) -> ([f64; 3], f64) {
         let mut sums = [[0.0; LANES]; 4];
         for b in &self.blocks {

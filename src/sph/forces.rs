@@ -14,6 +14,7 @@
 use super::{dot, gather_within, per_group, sub, Candidates, Scratch};
 use crate::kernel::{Kernel, ScaledKernel};
 use crate::tree::Tree;
+use multiversion::multiversion;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -192,7 +193,10 @@ struct PairContext<'a> {
 }
 
 /// The pair sums of particle `i` over its neighbour candidates, with the variational
-/// pressure terms or the symmetric ones, and with or without the time-step limiter.
+/// pressure terms or the symmetric ones, and with or without the time-step limiter. Compiled
+/// once more for AVX2, chosen at run time (the same results: see [`crate::gravity`]'s
+/// `group_fields`).
+#[multiversion(targets("x86_64+avx2+fma"))]
 fn pair_sums<const VARIATIONAL: bool, const LIMITER: bool>(
     ctx: &PairContext,
     i: usize,

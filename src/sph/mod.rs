@@ -8,6 +8,7 @@ pub mod variational;
 
 use crate::kernel::Kernel;
 use crate::tree::{permute, Tree};
+use multiversion::multiversion;
 use rayon::prelude::*;
 use surface::{SurfaceCorrection, SurfaceEstimator};
 use variational::{SupportRow, SupportTerms};
@@ -159,6 +160,7 @@ impl Candidates {
 /// reach) of `x_i` (the particle itself among them when a candidate), and their squared
 /// distances (tree order). Written without a branch on the distance, which near the
 /// kernel's edge is a coin toss the processor would keep mispredicting.
+#[inline(always)]
 pub(crate) fn gather_within(
     x_i: &[f64; 3],
     reach_i: f64,
@@ -278,7 +280,9 @@ struct DensityContext<'a> {
 }
 
 /// Particle `i`'s support radius, densities and imbalance, and with `SUPPORT` its support
-/// terms (a default row otherwise, which the caller drops).
+/// terms (a default row otherwise, which the caller drops). Compiled once more for AVX2,
+/// chosen at run time (the same results: see [`crate::gravity`]'s `group_fields`).
+#[multiversion(targets("x86_64+avx2+fma"))]
 fn density_row<const SUPPORT: bool>(
     ctx: &DensityContext,
     i: usize,
