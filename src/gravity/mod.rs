@@ -234,20 +234,20 @@ fn group_fields(
     let is_active = |s: usize| active.is_none_or(|a| a[t.order[s]]);
     let node = &t.nodes[group];
     let range = node.start..node.end;
+    let mut fields = vec![([0.0; 3], 0.0); range.len()];
     if !range.clone().any(is_active) {
-        return range.map(|_| ([0.0; 3], 0.0)).collect();
+        return fields;
     }
     g.interaction_lists(group, theta, whole, far, near);
     let local = whole.local_at(node.centre);
-    range
-        .map(|s| {
-            if is_active(s) {
-                g.field_at(s, (&local, node.centre), far, near)
-            } else {
-                ([0.0; 3], 0.0)
-            }
-        })
-        .collect()
+    // A plain loop, not an iterator adapter: the adapter's `fold` is a generic function of
+    // its own, compiled for the baseline, and the sums would run there.
+    for (field, s) in fields.iter_mut().zip(range) {
+        if is_active(s) {
+            *field = g.field_at(s, (&local, node.centre), far, near);
+        }
+    }
+    fields
 }
 
 /// A node joins a group's local expansion when the group's particles lie within this
