@@ -89,12 +89,8 @@ impl ParticleState {
         })
     }
 
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.particles.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.particles.len() == 0
     }
 
     /// Puts every per-particle array in the tree's Morton order, so neighbour and gravity
