@@ -9,6 +9,7 @@
 //! run's scene (stored in the checkpoint) softens.
 
 use anyhow::Context;
+use gi::engine::energies_of;
 use gi::gi_analysis::snapshot::{Particles, Snapshot};
 use gi::gravity::direct;
 use gi::physics::Softening;
@@ -24,20 +25,8 @@ fn energies(p: &Particles, softening: Softening) -> (f64, f64, f64, f64) {
         .map(|&h| softening.length(h))
         .collect();
     let (_, phi) = direct(&p.positions_m, &p.masses_kg, &soft);
-    let m = &p.masses_kg;
-    let kin: f64 = (0..p.len())
-        .map(|i| {
-            let v = p.velocities_m_s[i];
-            0.5 * m[i] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-        })
-        .sum();
-    let int: f64 = (0..p.len())
-        .map(|i| m[i] * p.internal_energies_j_kg[i])
-        .sum();
-    let direct_pot = 0.5 * (0..p.len()).map(|i| m[i] * phi[i]).sum::<f64>();
-    let tree_pot = p.potentials_j_kg.as_ref().map_or(0.0, |f| {
-        0.5 * (0..p.len()).map(|i| m[i] * f[i]).sum::<f64>()
-    });
+    let direct_pot = 0.5 * (0..p.len()).map(|i| p.masses_kg[i] * phi[i]).sum::<f64>();
+    let (kin, int, tree_pot) = energies_of(p);
     (kin, int, direct_pot, tree_pot)
 }
 

@@ -18,7 +18,7 @@ mod stepper;
 
 pub use phases::PhaseTimes;
 pub use scheme::ISPH_LABEL_MAX_FACTOR;
-pub use state::ParticleState;
+pub use state::{energies_of, ParticleState};
 
 use crate::physics::{Physics, PhysicsError};
 use gi_analysis::material::{MaterialError, MaterialTable};

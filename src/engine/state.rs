@@ -58,6 +58,25 @@ fn eos_of(
     Ok((eos, eos_index))
 }
 
+/// Kinetic, internal and potential energy (J) of `p`, the potential from its stored
+/// potentials (0 without them).
+pub fn energies_of(p: &Particles) -> (f64, f64, f64) {
+    let kin: f64 = (0..p.len())
+        .map(|i| 0.5 * p.masses_kg[i] * norm(p.velocities_m_s[i]).powi(2))
+        .sum();
+    let int: f64 = (0..p.len())
+        .map(|i| p.masses_kg[i] * p.internal_energies_j_kg[i])
+        .sum();
+    let pot: f64 = p.potentials_j_kg.as_ref().map_or(0.0, |phi| {
+        0.5 * phi
+            .iter()
+            .zip(&p.masses_kg)
+            .map(|(f, m)| f * m)
+            .sum::<f64>()
+    });
+    (kin, int, pot)
+}
+
 pub(crate) fn norm(a: [f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
@@ -171,21 +190,7 @@ impl ParticleState {
 
     /// Kinetic, internal and potential energy (J).
     pub fn energies(&self) -> (f64, f64, f64) {
-        let p = &self.particles;
-        let kin: f64 = (0..p.len())
-            .map(|i| 0.5 * p.masses_kg[i] * norm(p.velocities_m_s[i]).powi(2))
-            .sum();
-        let int: f64 = (0..p.len())
-            .map(|i| p.masses_kg[i] * p.internal_energies_j_kg[i])
-            .sum();
-        let pot: f64 = p.potentials_j_kg.as_ref().map_or(0.0, |phi| {
-            0.5 * phi
-                .iter()
-                .zip(&p.masses_kg)
-                .map(|(f, m)| f * m)
-                .sum::<f64>()
-        });
-        (kin, int, pot)
+        energies_of(&self.particles)
     }
 
     /// Total linear momentum (kg m/s) and angular momentum about the origin (kg m²/s).

@@ -221,7 +221,8 @@ impl<'a> GravityTree<'a> {
 /// with `lists` as scratch. Compiled once more for AVX2 and chosen at run time where the
 /// processor has it: the sums over the lists' blocks then run four lanes wide, with the same
 /// results (Rust contracts no multiply–add into FMA, so every operation rounds as in the
-/// baseline build).
+/// baseline build). A free function, not a method: multiversion cannot clone one that
+/// takes `self`.
 #[multiversion(targets("x86_64+avx2+fma"))]
 fn group_fields(
     g: &GravityTree,
