@@ -8,33 +8,17 @@
 
 #[path = "common/ball.rs"]
 mod ball;
+#[path = "common/tables.rs"]
+mod tables;
 
 use gi::eos::{Eos, MaterialEos, MaterialTable, TabulatedEos, TillotsonEos};
 use gi_analysis::material::sesame::SesameTable;
-use gi_analysis::material::{table_dir, Material, TabulatedMaterial};
+use gi_analysis::material::{Material, TabulatedMaterial};
 use std::process::Command;
-use std::sync::{Arc, Once};
-
-/// Fetches the tables once per test binary (idempotent), into the directory gi reads.
-fn tables() {
-    static FETCH: Once = Once::new();
-    FETCH.call_once(|| {
-        let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/fetch-eos-tables.sh");
-        let out = Command::new("bash")
-            .arg(script)
-            .arg(table_dir())
-            .output()
-            .expect("running scripts/fetch-eos-tables.sh");
-        assert!(
-            out.status.success(),
-            "the EOS tables could not be fetched: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    });
-}
+use std::sync::Arc;
 
 fn tabulated() -> Vec<TabulatedMaterial> {
-    tables();
+    tables::fetch_tables();
     MaterialTable::builtin()
         .materials()
         .iter()
@@ -231,7 +215,7 @@ fn a_table_of_tillotson_granite_matches_tillotson_between_its_nodes() {
 
 #[test]
 fn gi_eos_evaluates_a_table_from_temperature_or_energy() {
-    tables();
+    tables::fetch_tables();
     let gi = |args: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_gi"))
             .args(args)
@@ -307,7 +291,7 @@ fn the_engine_runs_a_table_material_adiabatically() {
     let Ok(Material::Table(forsterite)) = table.by_name("ANEOS_forsterite") else {
         panic!("ANEOS_forsterite is a built-in table");
     };
-    tables();
+    tables::fetch_tables();
     let eos = TabulatedEos::load(forsterite).unwrap();
     let physics = Physics {
         gravity: Gravity::None,

@@ -1,15 +1,16 @@
 //! Hydrostatic planet models: equilibrium residual, mass closure, convergence with radial
-//! resolution, the uniform incompressible sphere, continuity of P across layers, and clear
-//! errors for impossible requests.
+//! resolution, the uniform incompressible sphere, continuity of P across layers, clear
+//! errors for impossible requests, and planets of tabulated materials (ANEOS iron and
+//! forsterite, whose tables `scripts/fetch-eos-tables.sh` fetches).
 
-use gi::eos::{MaterialTable, Tillotson};
+#[path = "common/tables.rs"]
+mod tables;
+
+use gi::eos::{Eos, Material, MaterialEos, MaterialTable};
 use gi::planet::{solve, LayerSpec, Planet, PlanetSpec, Surface, Thermal, EARTH_MASS_KG, G};
 
-fn material(name: &str) -> Tillotson {
-    MaterialTable::builtin()
-        .tillotson(name, "test")
-        .unwrap()
-        .clone()
+fn material(name: &str) -> Material {
+    MaterialTable::builtin().by_name(name).unwrap().clone()
 }
 
 fn granite_planet(steps: usize) -> PlanetSpec {
@@ -76,6 +77,135 @@ fn hydrostatic_residual(p: &Planet) -> f64 {
     worst
 }
 
+/// max over radial steps of |ΔP − ∫ G m ρ / r² dr| / ∫ G m ρ / r² dr, the integral by the
+/// trapezoid rule between adjacent rows (the centre row and interfaces skipped). A table's
+/// pressure is linear between its nodes, so P(r) has a kink at every node the profile
+/// crosses; a centred difference of P there measures the kink, not the balance of forces,
+/// while the integral form measures the balance at second order in the step.
+fn hydrostatic_residual_integral(p: &Planet) -> f64 {
+    let pr = &p.profile;
+    let g = |i: usize| G * pr.m_kg[i] * pr.rho_kg_m3[i] / (pr.r_m[i] * pr.r_m[i]);
+    (1..pr.len() - 1)
+        .filter(|&i| pr.r_m[i + 1] > pr.r_m[i] && pr.material_id[i] == pr.material_id[i + 1])
+        .map(|i| {
+            let weight = 0.5 * (g(i) + g(i + 1)) * (pr.r_m[i + 1] - pr.r_m[i]);
+            ((pr.p_pa[i] - pr.p_pa[i + 1]) - weight).abs() / weight
+        })
+        .fold(0.0, f64::max)
+}
+
+/// An iron core under a forsterite mantle, both ANEOS (Stewart et al. 2019, 2020), 1 M⊕,
+/// the surface at 1 bar and 2000 K.
+fn aneos_earth(thermal: Thermal) -> PlanetSpec {
+    tables::fetch_tables();
+    let layer = |name: &str, mass_fraction: f64| LayerSpec {
+        material: material(name),
+        mass_fraction,
+        thermal,
+    };
+    PlanetSpec {
+        layers: vec![layer("ANEOS_iron", 0.3), layer("ANEOS_forsterite", 0.7)],
+        mass_kg: EARTH_MASS_KG,
+        surface: Surface::PressureTemperature {
+            pressure_pa: 1e5,
+            temperature_k: 2000.0,
+        },
+        radial_steps: 4000,
+    }
+}
+
+/// The row where the material changes (the interface is listed twice at one radius).
+fn interface_row(p: &Planet) -> usize {
+    let pr = &p.profile;
+    (1..pr.len())
+        .find(|&i| pr.material_id[i] != pr.material_id[i - 1])
+        .expect("an interface")
+}
+
+#[test]
+fn a_two_layer_aneos_planet_is_hydrostatic_and_closes_its_mass() {
+    let p = solve(&aneos_earth(Thermal::Isentropic)).unwrap();
+    assert!(p.warnings.is_empty(), "{:?}", p.warnings);
+    assert!(
+        p.central_mass_residual.abs() < 1e-10,
+        "mass closure {:e}",
+        p.central_mass_residual
+    );
+    let res = hydrostatic_residual_integral(&p);
+    println!(
+        "ANEOS Earth: hydrostatic residual {res:.2e}, R = {:.6e} m",
+        p.profile.radius_m()
+    );
+    assert!(res < 1e-4, "hydrostatic residual {res:e}");
+    let pr = &p.profile;
+    let i = interface_row(&p);
+    assert!((pr.p_pa[i] / pr.p_pa[i - 1] - 1.0).abs() < 1e-10, "P jumps");
+    assert!(
+        (pr.t_k[i] - pr.t_k[i - 1]).abs() < 1e-6 * pr.t_k[i],
+        "T jumps"
+    );
+    assert!((pr.m_kg[i] / pr.mass_kg() - 0.3).abs() < 1e-12);
+    // The mantle is an adiabat of the table's interpolation: its u rises from the surface by
+    // ∫ P/ρ² dρ (eq. 13), here by the trapezoid rule over the profile's rows.
+    let mantle = i..pr.len();
+    let work: f64 = mantle
+        .clone()
+        .zip(mantle.clone().skip(1))
+        .map(|(j, k)| {
+            0.5 * (pr.p_pa[j] / pr.rho_kg_m3[j].powi(2) + pr.p_pa[k] / pr.rho_kg_m3[k].powi(2))
+                * (pr.rho_kg_m3[j] - pr.rho_kg_m3[k])
+        })
+        .sum();
+    let du = pr.u_j_kg[i] - pr.u_j_kg[pr.len() - 1];
+    println!(
+        "mantle: Δu = {du:.6e} J/kg, ∫ P/ρ² dρ = {work:.6e} J/kg, relative difference {:.2e}",
+        du / work - 1.0
+    );
+    assert!(
+        (du / work - 1.0).abs() < 3e-8,
+        "Δu {du:e} against ∫ P/ρ² dρ {work:e}"
+    );
+}
+
+#[test]
+fn an_entropy_profile_keeps_the_tables_entropy() {
+    let p = solve(&aneos_earth(Thermal::Entropy)).unwrap();
+    assert!(p.warnings.is_empty(), "{:?}", p.warnings);
+    assert!(p.central_mass_residual.abs() < 1e-10);
+    let res = hydrostatic_residual_integral(&p);
+    println!(
+        "ANEOS Earth on the tables' isentropes: hydrostatic residual {res:.2e}, R = {:.6e} m",
+        p.profile.radius_m()
+    );
+    assert!(res < 1e-4, "hydrostatic residual {res:e}");
+    let pr = &p.profile;
+    let i = interface_row(&p);
+    for (layer, rows) in [("ANEOS_iron", 0..i), ("ANEOS_forsterite", i..pr.len())] {
+        let eos = MaterialEos::new(&material(layer)).unwrap();
+        let s: Vec<f64> = rows
+            .map(|j| eos.entropy(pr.rho_kg_m3[j], pr.u_j_kg[j]).unwrap())
+            .collect();
+        let top = s[s.len() - 1];
+        let drift = s.iter().map(|x| (x / top - 1.0).abs()).fold(0.0, f64::max);
+        println!("{layer}: s = {top:.2} J/K/kg, drifts by {drift:.2e}");
+        assert!(
+            drift < 1e-8,
+            "{layer}: s drifts by {drift:e} of its top value"
+        );
+    }
+}
+
+#[test]
+fn an_entropy_profile_needs_an_eos_with_entropy() {
+    let mut spec = granite_planet(500);
+    spec.layers[0].thermal = Thermal::Entropy;
+    let e = solve(&spec).unwrap_err().to_string();
+    assert!(
+        e.contains("granite") && e.contains("tabulates entropy"),
+        "{e}"
+    );
+}
+
 #[test]
 fn granite_planet_is_hydrostatic_and_closes_its_mass() {
     let p = solve(&granite_planet(4000)).unwrap();
@@ -127,21 +257,23 @@ fn profile_converges_with_radial_resolution() {
             .abs()
             .max((p.p_pa[0] / reference.p_pa[0] - 1.0).abs());
         println!("{steps} steps: |ΔR/R|, |ΔP_c/P_c| up to {err:.3e}");
-        // At least second order: the EOS has kinks (u = u_s, ρ = ρ0) the profile crosses.
-        assert!(
-            err < last / 3.5 || err < 1e-12,
-            "error {err:e} after {last:e}: not converging"
-        );
+        // The steps are halved where RK4 and two half steps disagree (at the EOS's kinks,
+        // u = u_s and ρ = ρ0), so every resolution reaches the same profile to about the
+        // step control's tolerance, and it is the halving, not the base step, that converges.
+        assert!(err < 2e-9, "{steps} steps: error {err:e}");
         last = err;
     }
-    assert!(last < 1e-6, "2000 steps still differ by {last:e}");
+    assert!(last < 5e-10, "2000 steps still differ by {last:e}");
 }
 
 #[test]
 fn incompressible_sphere_matches_the_analytic_pressure() {
     // A Tillotson material so stiff that ρ stays at ρ0 to 1e-6, with no thermal pressure:
     // P(r) = (2π/3) G ρ0² (R² − r²), R = (3M / 4πρ0)^(1/3).
-    let mut stiff = material("granite");
+    let mut stiff = MaterialTable::builtin()
+        .tillotson("granite", "test")
+        .unwrap()
+        .clone();
     stiff.name = "stiff".into();
     stiff.a = 0.0;
     stiff.b = 0.0;
@@ -150,7 +282,7 @@ fn incompressible_sphere_matches_the_analytic_pressure() {
     let mass = 0.1 * EARTH_MASS_KG;
     let spec = PlanetSpec {
         layers: vec![LayerSpec {
-            material: stiff.clone(),
+            material: stiff.clone().into(),
             mass_fraction: 1.0,
             thermal: Thermal::Isentropic,
         }],

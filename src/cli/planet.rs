@@ -11,9 +11,11 @@ use std::path::PathBuf;
 
 /// Build a planet in hydrostatic equilibrium and place its particles.
 ///
-/// Layers are listed from the centre outwards as MATERIAL:MASS_FRACTION[:THERMAL], THERMAL
-/// one of isentropic (default), isothermal, uniform-energy; e.g. `--layer iron:0.3 --layer
-/// basalt:0.7`. Masses are in Earth masses (1 M⊕ = 5.972e24 kg). The surface is either
+/// Layers are listed from the centre outwards as MATERIAL:MASS_FRACTION[:THERMAL], MATERIAL
+/// any of the material table's (Tillotson or tabulated), THERMAL one of isentropic (default:
+/// the adiabat du/dρ = P/ρ²), isothermal, uniform-energy, or entropy (a table's own isentrope);
+/// e.g. `--layer iron:0.3 --layer basalt:0.7` or `--layer ANEOS_iron:0.3 --layer
+/// ANEOS_forsterite:0.7`. Masses are in Earth masses (1 M⊕ = 5.972e24 kg). The surface is either
 /// (--surface-pressure, --surface-temperature) or (--surface-density, --surface-energy), the
 /// paper's ρ(R) = ρ0 on a chosen isentrope.
 #[derive(Debug, clap::Args)]
@@ -95,7 +97,7 @@ fn parse_layer(table: &MaterialTable, s: &str) -> anyhow::Result<LayerSpec> {
     if !(2..=3).contains(&parts.len()) {
         bail!("--layer '{s}': expected MATERIAL:MASS_FRACTION[:THERMAL]");
     }
-    let material = table.tillotson(parts[0], "planet profiles")?.clone();
+    let material = table.by_name(parts[0])?.clone();
     let mass_fraction: f64 = parts[1]
         .parse()
         .with_context(|| format!("--layer '{s}': '{}' is not a mass fraction", parts[1]))?;
@@ -103,8 +105,9 @@ fn parse_layer(table: &MaterialTable, s: &str) -> anyhow::Result<LayerSpec> {
         "isentropic" => Thermal::Isentropic,
         "isothermal" => Thermal::Isothermal,
         "uniform-energy" => Thermal::UniformEnergy,
+        "entropy" => Thermal::Entropy,
         other => bail!(
-            "--layer '{s}': unknown thermal profile '{other}' (isentropic, isothermal, uniform-energy)"
+            "--layer '{s}': unknown thermal profile '{other}' (isentropic, isothermal, uniform-energy, entropy)"
         ),
     };
     Ok(LayerSpec {

@@ -1,6 +1,6 @@
 //! The ideal gas P = (γ − 1) ρ u, for tests and hydro validation (Sod tubes, Sedov blasts).
 
-use super::{Eos, EosState, Region};
+use super::{Eos, EosState, PressureDerivatives, Region};
 
 /// An ideal gas with adiabatic index γ and specific heat c_v.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,6 +53,19 @@ impl Eos for IdealGas {
 
     fn region(&self, _rho_kg_m3: f64, _u_j_kg: f64) -> Option<Region> {
         None
+    }
+
+    fn pressure_derivatives(&self, rho_kg_m3: f64, u_j_kg: f64) -> PressureDerivatives {
+        PressureDerivatives {
+            p: (self.gamma - 1.0) * rho_kg_m3 * u_j_kg,
+            dp_drho: (self.gamma - 1.0) * u_j_kg,
+            dp_du: (self.gamma - 1.0) * rho_kg_m3,
+        }
+    }
+
+    /// u = c_v T whatever the density.
+    fn isotherm_slope(&self, _rho_kg_m3: f64, _u_j_kg: f64) -> f64 {
+        0.0
     }
 }
 

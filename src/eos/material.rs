@@ -1,6 +1,6 @@
 //! The EOS of one material of the material table, whatever its kind.
 
-use super::{Eos, EosState, Region, TabulatedEos, TillotsonEos};
+use super::{Eos, EosState, PressureDerivatives, Region, TabulatedEos, TillotsonEos};
 use gi_analysis::material::{Material, MaterialError};
 
 /// The EOS of one material. An enum rather than a trait object: the engine calls it once per
@@ -43,6 +43,22 @@ impl MaterialEos {
             MaterialEos::Table(e) => &e.material().name,
         }
     }
+
+    /// The material's ID, as snapshots store it (`MaterialIDs`).
+    pub fn id(&self) -> i32 {
+        match self {
+            MaterialEos::Tillotson(e) => e.params().id,
+            MaterialEos::Table(e) => e.material().id,
+        }
+    }
+
+    /// The material's reference density ρ0 (kg/m³).
+    pub fn rho0_kg_m3(&self) -> f64 {
+        match self {
+            MaterialEos::Tillotson(e) => e.params().rho0_kg_m3,
+            MaterialEos::Table(e) => e.material().rho0_kg_m3,
+        }
+    }
 }
 
 /// Forwards each [`Eos`] method to the variant's EOS.
@@ -82,5 +98,29 @@ impl Eos for MaterialEos {
 
     fn entropy(&self, rho_kg_m3: f64, u_j_kg: f64) -> Option<f64> {
         forward!(self, e => e.entropy(rho_kg_m3, u_j_kg))
+    }
+
+    fn energy_at_entropy(&self, rho_kg_m3: f64, s_j_kg_k: f64) -> Option<f64> {
+        forward!(self, e => e.energy_at_entropy(rho_kg_m3, s_j_kg_k))
+    }
+
+    fn density_limit_kg_m3(&self) -> Option<f64> {
+        forward!(self, e => e.density_limit_kg_m3())
+    }
+
+    fn pressure_floor_pa(&self) -> f64 {
+        forward!(self, e => e.pressure_floor_pa())
+    }
+
+    fn pressure_derivatives(&self, rho_kg_m3: f64, u_j_kg: f64) -> PressureDerivatives {
+        forward!(self, e => e.pressure_derivatives(rho_kg_m3, u_j_kg))
+    }
+
+    fn isotherm_slope(&self, rho_kg_m3: f64, u_j_kg: f64) -> f64 {
+        forward!(self, e => e.isotherm_slope(rho_kg_m3, u_j_kg))
+    }
+
+    fn isentrope_slope(&self, rho_kg_m3: f64, u_j_kg: f64) -> Option<f64> {
+        forward!(self, e => e.isentrope_slope(rho_kg_m3, u_j_kg))
     }
 }

@@ -66,4 +66,34 @@ pub trait Eos: Send + Sync {
     fn entropy(&self, _rho_kg_m3: f64, _u_j_kg: f64) -> Option<f64> {
         None
     }
+
+    /// The specific energy (J/kg) of density ρ (kg/m³) at specific entropy s (J/K/kg), where
+    /// the EOS defines an entropy.
+    fn energy_at_entropy(&self, _rho_kg_m3: f64, _s_j_kg_k: f64) -> Option<f64> {
+        None
+    }
+
+    /// The highest density (kg/m³) the EOS describes, where it has one (a table's last
+    /// density node).
+    fn density_limit_kg_m3(&self) -> Option<f64> {
+        None
+    }
+
+    /// The pressure (Pa) below which [`Eos::state`] sets the pressure to this floor.
+    fn pressure_floor_pa(&self) -> f64 {
+        0.0
+    }
+
+    /// The raw pressure (Pa; tension kept, no floor) with ∂P/∂ρ|_u and ∂P/∂u|_ρ: what
+    /// hydrostatic profiles integrate and where they find pressure roots.
+    fn pressure_derivatives(&self, rho_kg_m3: f64, u_j_kg: f64) -> PressureDerivatives;
+
+    /// (∂u/∂ρ)_T (J m³ kg⁻²): the slope of the isotherm through (ρ, u) in the u–ρ plane.
+    fn isotherm_slope(&self, rho_kg_m3: f64, u_j_kg: f64) -> f64;
+
+    /// (∂u/∂ρ)_s (J m³ kg⁻²): the slope through (ρ, u) of the isentrope of the EOS's own
+    /// entropy, where it defines one ([`Eos::entropy`]).
+    fn isentrope_slope(&self, _rho_kg_m3: f64, _u_j_kg: f64) -> Option<f64> {
+        None
+    }
 }

@@ -2,7 +2,7 @@
 //! interface: the table's P and c with the same floors as Tillotson (tension to zero, a
 //! minimum sound speed), and off-grid states flagged for the engine's counters.
 
-use super::{Eos, EosState, Region, DEFAULT_MIN_SOUND_SPEED_M_S};
+use super::{Eos, EosState, PressureDerivatives, Region, DEFAULT_MIN_SOUND_SPEED_M_S};
 use gi_analysis::material::sesame::SesameTable;
 use gi_analysis::material::{MaterialError, TabulatedMaterial};
 use std::sync::Arc;
@@ -93,5 +93,38 @@ impl Eos for TabulatedEos {
 
     fn entropy(&self, rho_kg_m3: f64, u_j_kg: f64) -> Option<f64> {
         Some(self.table.state(rho_kg_m3, u_j_kg).entropy_j_kg_k)
+    }
+
+    fn energy_at_entropy(&self, rho_kg_m3: f64, s_j_kg_k: f64) -> Option<f64> {
+        Some(self.table.energy_at_entropy(rho_kg_m3, s_j_kg_k).0)
+    }
+
+    fn density_limit_kg_m3(&self) -> Option<f64> {
+        self.table.densities_kg_m3().last().copied()
+    }
+
+    fn pressure_derivatives(&self, rho_kg_m3: f64, u_j_kg: f64) -> PressureDerivatives {
+        let p = self.table.gradients(rho_kg_m3, u_j_kg).pressure;
+        PressureDerivatives {
+            p: p.value,
+            dp_drho: p.d_rho,
+            dp_du: p.d_u,
+        }
+    }
+
+    fn isotherm_slope(&self, rho_kg_m3: f64, u_j_kg: f64) -> f64 {
+        self.table
+            .gradients(rho_kg_m3, u_j_kg)
+            .temperature
+            .level_slope()
+    }
+
+    fn isentrope_slope(&self, rho_kg_m3: f64, u_j_kg: f64) -> Option<f64> {
+        Some(
+            self.table
+                .gradients(rho_kg_m3, u_j_kg)
+                .entropy
+                .level_slope(),
+        )
     }
 }

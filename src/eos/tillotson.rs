@@ -233,4 +233,18 @@ impl Eos for TillotsonEos {
     fn region(&self, rho_kg_m3: f64, u_j_kg: f64) -> Option<Region> {
         Some(self.params.region(rho_kg_m3, u_j_kg))
     }
+
+    fn pressure_derivatives(&self, rho_kg_m3: f64, u_j_kg: f64) -> PressureDerivatives {
+        self.raw(rho_kg_m3, u_j_kg)
+    }
+
+    fn pressure_floor_pa(&self) -> f64 {
+        self.params.p_min_pa
+    }
+
+    /// T = (u − u_c(ρ))/c_v, so an isotherm runs parallel to the cold curve, whose slope is
+    /// P(ρ, u_c)/ρ² (eq. 13 along the isentrope through (ρ0, 0)).
+    fn isotherm_slope(&self, rho_kg_m3: f64, _u_j_kg: f64) -> f64 {
+        self.pressure(rho_kg_m3, self.cold_energy(rho_kg_m3)) / (rho_kg_m3 * rho_kg_m3)
+    }
 }

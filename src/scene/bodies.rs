@@ -125,7 +125,7 @@ fn body_from_planet(
         .iter()
         .map(|l| {
             Ok(LayerSpec {
-                material: table.tillotson(&l.material, "planet profiles")?.clone(),
+                material: table.by_name(&l.material)?.clone(),
                 mass_fraction: l.mass_fraction,
                 thermal: l.thermal,
             })

@@ -190,6 +190,31 @@ pub struct TableState {
     pub off_grid: OffGrid,
 }
 
+/// A quantity of the table's interpolation at one (ρ, u) with its partial derivatives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gradient {
+    pub value: f64,
+    /// ∂/∂ρ at constant u (per kg/m³).
+    pub d_rho: f64,
+    /// ∂/∂u at constant ρ (per J/kg).
+    pub d_u: f64,
+}
+
+impl Gradient {
+    /// (∂u/∂ρ) along the quantity's level set through the state: −(∂/∂ρ)/(∂/∂u).
+    pub fn level_slope(&self) -> f64 {
+        -self.d_rho / self.d_u
+    }
+}
+
+/// P (Pa), T (K) and s (J/K/kg) of the interpolation at one (ρ, u), with their derivatives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TableGradients {
+    pub pressure: Gradient,
+    pub temperature: Gradient,
+    pub entropy: Gradient,
+}
+
 /// One grid node's tabulated values.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TableNode {
@@ -519,6 +544,50 @@ impl SesameTable {
                 density_above,
                 energy_above,
             },
+        }
+    }
+
+    /// P, T and s at (ρ, u) with their partial derivatives along ρ (at constant u) and u (at
+    /// constant ρ), of the interpolation itself: exact inside a cell, one-sided on a node (the
+    /// cell [`Self::state`] interpolates in), and zero along an axis the state is off the grid
+    /// in, where the edge value is held.
+    pub fn gradients(&self, rho_kg_m3: f64, u_j_kg: f64) -> TableGradients {
+        let (i, x, density_off) = self.locate_density(rho_kg_m3);
+        // Per bracketing row: (P, T, s) at u and their slopes in u.
+        let row = |k: usize| {
+            let (j, w, off) = self.locate_energy(k, u_j_kg);
+            let (a, b) = (self.row(k)[j], self.row(k)[j + 1]);
+            let (ta, tb) = (self.t[j], self.t[j + 1]);
+            let du = b[0] - a[0];
+            let slope = |va: f64, vb: f64| {
+                if off.is_some() || du <= 0.0 {
+                    0.0
+                } else {
+                    (vb - va) / du
+                }
+            };
+            [
+                (lerp(a[1], b[1], w), slope(a[1], b[1])),
+                (lerp(ta, tb, w), slope(ta, tb)),
+                (lerp(a[3], b[3], w), slope(a[3], b[3])),
+            ]
+        };
+        let (ra, rb) = (row(i), row(i + 1));
+        // Values are linear in ln ρ between the rows: ∂/∂ρ = (v_b − v_a) / (ρ Δln ρ).
+        let per_rho = if density_off.is_some() {
+            0.0
+        } else {
+            1.0 / (rho_kg_m3 * (self.ln_rho[i + 1] - self.ln_rho[i]))
+        };
+        let gradient = |q: usize| Gradient {
+            value: lerp(ra[q].0, rb[q].0, x),
+            d_rho: (rb[q].0 - ra[q].0) * per_rho,
+            d_u: lerp(ra[q].1, rb[q].1, x),
+        };
+        TableGradients {
+            pressure: gradient(0),
+            temperature: gradient(1),
+            entropy: gradient(2),
         }
     }
 
