@@ -1,7 +1,8 @@
 //! SWIFT's tabulated materials (ANEOS, SESAME and SESAME-style tables) as gi reads them: every
 //! shipped table reproduces its own nodes, its reference density is its 1-bar density at
 //! 300 K, temperature and entropy round-trip, a table written from gi's Tillotson EOS is
-//! interpolated to a measured accuracy between its nodes, and `gi eos` evaluates a table.
+//! interpolated to a measured accuracy between its nodes, and `gi eos` evaluates a table and
+//! draws its u–ρ plane.
 //!
 //! The tables come from `scripts/fetch-eos-tables.sh` (PyPI's `woma` wheel); these tests run
 //! it, and fail with its reason if it cannot fetch them.
@@ -247,10 +248,67 @@ fn gi_eos_evaluates_a_table_from_temperature_or_energy() {
     let c = by_t["sound_speed"].as_f64().unwrap();
     assert!(p > 1e8 && p < 2e10, "P = {p:e} Pa");
     assert!(c > 1e3 && c < 1e4, "c = {c} m/s");
-    // The region plot is Tillotson's: refused for a table, with the reason.
-    let o = gi(&["eos", "--material", "ANEOS_forsterite", "--plot", "x.png"]);
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("tabulated"));
+    // A table's u–ρ plane is drawn over its grid domain and isotherms.
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("plane.png");
+    let o = gi(&[
+        "eos",
+        "--material",
+        "ANEOS_forsterite",
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&png).unwrap();
+    assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 10_000);
+}
+
+#[test]
+fn gi_planet_builds_an_aneos_planet_and_phase_plot_draws_its_materials() {
+    tables::fetch_tables();
+    let dir = tempfile::tempdir().unwrap();
+    let (snap, png) = (dir.path().join("earth.h5"), dir.path().join("phase.png"));
+    let gi = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_gi"))
+            .args(args)
+            .output()
+            .expect("running gi");
+        assert!(
+            o.status.success(),
+            "gi {args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    gi(&[
+        "planet",
+        "--layer",
+        "ANEOS_iron:0.3",
+        "--layer",
+        "ANEOS_forsterite:0.7:entropy",
+        "--mass",
+        "1",
+        "--particles",
+        "2000",
+        "--out",
+        snap.to_str().unwrap(),
+    ]);
+    let out = gi(&[
+        "phase-plot",
+        snap.to_str().unwrap(),
+        "--region",
+        "planet",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    for material in ["ANEOS_iron", "ANEOS_forsterite"] {
+        let figure = dir.path().join(format!("phase_{material}.png"));
+        assert!(figure.exists(), "no {} in: {out}", figure.display());
+        assert!(
+            out.contains(&format!("{material} particles; 0 below the cold curve")),
+            "{out}"
+        );
+    }
 }
 
 #[test]

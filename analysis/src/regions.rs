@@ -1,6 +1,6 @@
 //! The parts of an impact a phase diagram looks at (the paper's Figs. 5 and 10):
 //!
-//! - planet: the most massive self-bound clump;
+//! - planet: the most massive self-bound clump, with any clump centred inside it (a core);
 //! - remnant: the second most massive self-bound clump (the impactor's remnant);
 //! - arm: the material of neither clump lying between them: outside both clumps' radii, its
 //!   projection on the line from the planet's centre to the remnant's falls strictly between
@@ -89,8 +89,24 @@ pub fn find(p: &Particles, linking: f64) -> Option<Regions> {
         .collect();
     bound.sort_by(|a, b| b.mass_kg.total_cmp(&a.mass_kg));
     let mut it = bound.into_iter();
-    let planet = it.next()?;
-    let remnant = it.next();
+    let mut planet = it.next()?;
+    // A clump centred inside the planet is part of it: a dense core whose particles sit
+    // farther from the mantle's than the linking length (a layered planet's initial shells)
+    // links on its own.
+    let (inside, outside): (Vec<Clump>, Vec<Clump>) = it.partition(|c| {
+        let d = sub(c.centre_m, planet.centre_m);
+        dot(d, d).sqrt() < planet.radius_m
+    });
+    if !inside.is_empty() {
+        let members = planet
+            .members
+            .iter()
+            .copied()
+            .chain(inside.into_iter().flat_map(|c| c.members))
+            .collect();
+        planet = self_bound(p, members)?;
+    }
+    let remnant = outside.into_iter().next();
     let arm = match &remnant {
         None => Vec::new(),
         Some(r) => {

@@ -1,7 +1,7 @@
 //! `gi eos`: evaluate a material's EOS at one state or on a grid, or draw its Tillotson regions.
 
 use crate::eos::{Eos, MaterialEos, DEFAULT_MIN_SOUND_SPEED_M_S};
-use crate::reports::phase::{self, logspace};
+use crate::reports::phase::logspace;
 use anyhow::{bail, Context};
 use gi_analysis::plot::phase::PhaseRanges;
 use std::path::PathBuf;
@@ -130,13 +130,8 @@ pub fn run(args: EosArgs) -> anyhow::Result<()> {
     };
     let mut did_something = false;
     if let Some(path) = &args.plot {
-        let Some(tillotson) = eos.tillotson() else {
-            bail!(
-                "--plot draws the Tillotson regions; '{}' is tabulated (use --csv for its grid)",
-                material.name()
-            );
-        };
-        plot_regions(tillotson, ranges, path)?;
+        crate::reports::phase::draw(path, &eos, ranges, &[])
+            .with_context(|| format!("drawing the u–ρ plane of {}", material.name()))?;
         eprintln!("wrote {}", path.display());
         did_something = true;
     }
@@ -246,13 +241,4 @@ fn print_table(eos: &MaterialEos, ranges: PhaseRanges, n: usize) -> std::io::Res
         }
     }
     out.flush()
-}
-
-fn plot_regions(
-    eos: &crate::eos::TillotsonEos,
-    ranges: PhaseRanges,
-    path: &std::path::Path,
-) -> anyhow::Result<()> {
-    phase::draw(path, eos, ranges, &[])
-        .with_context(|| format!("drawing the region plot of {}", eos.params().name))
 }

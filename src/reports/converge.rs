@@ -72,11 +72,7 @@ fn arm_phase(out: &Path, r: &TimeReport, any_run: &Path) -> anyhow::Result<Optio
     };
     let first = RunDir::new(any_run).snapshots()?;
     let snap = Snapshot::read(&first[0])?;
-    let m = snap
-        .materials
-        .by_id(id)?
-        .tillotson("the arm's phase plot")?
-        .clone();
+    let m = snap.materials.by_id(id)?;
     let sets: Vec<PointSet> = r
         .runs
         .iter()
@@ -96,7 +92,12 @@ fn arm_phase(out: &Path, r: &TimeReport, any_run: &Path) -> anyhow::Result<Optio
         })
         .collect();
     let name = "arm_phase.png".to_string();
-    let eos = crate::eos::TillotsonEos::new(m.clone());
-    super::phase::draw(&out.join(&name), &eos, PhaseRanges::around(&m), &sets)?;
+    let eos = crate::eos::MaterialEos::new(m)?;
+    super::phase::draw(
+        &out.join(&name),
+        &eos,
+        PhaseRanges::around_material(m),
+        &sets,
+    )?;
     Ok(Some(name))
 }

@@ -1,18 +1,21 @@
-//! u–ρ phase diagrams (the paper's Figs. 5 and 10): chosen particles over the four Tillotson
-//! regions and the cold curve of their material, one figure per material.
+//! u–ρ phase diagrams (the paper's Figs. 5 and 10): chosen particles over their material's
+//! map of the plane, one figure per material: a Tillotson material's four regions and cold
+//! curve, or a tabulated material's grid domain and isotherms.
 
-use crate::eos::{Eos, TillotsonEos};
+use crate::eos::{Eos, MaterialEos};
 use anyhow::bail;
 use gi_analysis::bound::{BoundOptions, OriginRule};
-use gi_analysis::material::Tillotson;
-use gi_analysis::plot::phase::{self, PhaseRanges, PointSet};
+use gi_analysis::plot::phase::{self, Backdrop, PhaseRanges, PointSet};
 use gi_analysis::regions::{self, Region};
 use gi_analysis::snapshot::{Particles, Snapshot};
 use plotters::style::RGBColor;
 use std::path::{Path, PathBuf};
 
-/// Densities at which the cold curve is drawn across a diagram's window.
-const COLD_CURVE_POINTS: usize = 400;
+/// Densities at which the cold curve, a table's domain and its isotherms are drawn across a
+/// diagram's window.
+const CURVE_POINTS: usize = 400;
+/// The isotherms drawn over a tabulated material (K): from a planet's surface to vapour.
+const ISOTHERMS_K: [f64; 6] = [1e3, 2e3, 5e3, 1e4, 2e4, 5e4];
 
 /// How particles are coloured.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -53,11 +56,7 @@ const ORIGIN_COLOURS: [RGBColor; 3] = [
 ];
 
 /// The cold curve (ρ, u_c) at `n` log-spaced densities over `density_kg_m3`, for drawing.
-pub fn cold_curve_points(
-    eos: &TillotsonEos,
-    density_kg_m3: (f64, f64),
-    n: usize,
-) -> Vec<(f64, f64)> {
+pub fn cold_curve_points(eos: &dyn Eos, density_kg_m3: (f64, f64), n: usize) -> Vec<(f64, f64)> {
     logspace(density_kg_m3, n)
         .map(|rho| (rho, eos.cold_energy(rho)))
         .collect()
@@ -73,15 +72,50 @@ pub fn logspace((lo, hi): (f64, f64), n: usize) -> impl Iterator<Item = f64> {
     (0..n).map(move |i| lo * (step * i as f64).exp())
 }
 
-/// Draws `sets` of one material (its EOS `eos`) over its regions and cold curve to `path`.
+/// Draws `sets` of one material (its EOS `eos`) over its map of the u–ρ plane to `path`.
 pub fn draw(
     path: &Path,
-    eos: &TillotsonEos,
+    eos: &MaterialEos,
     ranges: PhaseRanges,
     sets: &[PointSet],
 ) -> anyhow::Result<()> {
-    let cold = cold_curve_points(eos, ranges.density_kg_m3, COLD_CURVE_POINTS);
-    phase::draw(path, eos.params(), &cold, ranges, sets)?;
+    match eos {
+        MaterialEos::Tillotson(t) => {
+            let cold = cold_curve_points(t, ranges.density_kg_m3, CURVE_POINTS);
+            let backdrop = Backdrop::Tillotson {
+                material: t.params(),
+                cold: &cold,
+            };
+            phase::draw(path, &backdrop, ranges, sets)?;
+        }
+        MaterialEos::Table(t) => {
+            let densities: Vec<f64> = logspace(ranges.density_kg_m3, CURVE_POINTS).collect();
+            let domain: Vec<(f64, f64, f64)> = densities
+                .iter()
+                .map(|&rho| {
+                    let (lo, hi) = t.table().energy_range(rho);
+                    (rho, lo, hi)
+                })
+                .collect();
+            let isotherms: Vec<(f64, Vec<(f64, f64)>)> = ISOTHERMS_K
+                .iter()
+                .map(|&t_k| {
+                    let points = densities
+                        .iter()
+                        .map(|&rho| (rho, t.energy_at_temperature(rho, t_k)))
+                        .collect();
+                    (t_k, points)
+                })
+                .collect();
+            let backdrop = Backdrop::Table {
+                name: &t.material().name,
+                id: t.material().id,
+                domain: &domain,
+                isotherms: &isotherms,
+            };
+            phase::draw(path, &backdrop, ranges, sets)?;
+        }
+    }
     Ok(())
 }
 
@@ -97,16 +131,16 @@ pub fn draw_region(snap: &Snapshot, plot: &PhasePlot) -> anyhow::Result<Vec<Phas
     ids.dedup();
     let mut figures = Vec::new();
     for &id in &ids {
-        let m = snap.materials.by_id(id)?.tillotson("the u–ρ phase plot")?;
-        let eos = TillotsonEos::new(m.clone());
+        let m = snap.materials.by_id(id)?;
+        let eos = MaterialEos::new(m)?;
         let of_material: Vec<usize> = chosen
             .iter()
             .copied()
             .filter(|&i| p.material_ids[i] == id)
             .collect();
-        let groups = groups_of(plot, m, p, &of_material);
+        let groups = groups_of(plot, m.name(), p, &of_material);
         let ranges = ranges_holding(
-            PhaseRanges::around(m),
+            PhaseRanges::around_material(m),
             groups.iter().flat_map(|g| g.points.iter()),
         );
         let sets: Vec<PointSet> = groups
@@ -117,10 +151,10 @@ pub fn draw_region(snap: &Snapshot, plot: &PhasePlot) -> anyhow::Result<Vec<Phas
                 color: g.colour,
             })
             .collect();
-        let out = path_for(&plot.out, &m.name, ids.len() > 1);
+        let out = path_for(&plot.out, m.name(), ids.len() > 1);
         draw(&out, &eos, ranges, &sets)?;
         figures.push(PhaseFigure {
-            material: m.name.clone(),
+            material: m.name().to_string(),
             particles: of_material.len(),
             below_cold_curve: of_material
                 .iter()
@@ -154,10 +188,10 @@ struct Group {
     points: Vec<(f64, f64)>,
 }
 
-fn groups_of(plot: &PhasePlot, m: &Tillotson, p: &Particles, of_material: &[usize]) -> Vec<Group> {
+fn groups_of(plot: &PhasePlot, name: &str, p: &Particles, of_material: &[usize]) -> Vec<Group> {
     match plot.colour_by {
         ColourBy::Material => vec![Group {
-            label: m.name.clone(),
+            label: name.to_string(),
             colour: ORIGIN_COLOURS[0],
             points: points(p, of_material),
         }],
