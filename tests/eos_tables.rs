@@ -339,11 +339,10 @@ fn expanding_forsterite_ball(eos: &TabulatedEos) -> gi_analysis::snapshot::Parti
 }
 
 /// The engine on a table: a compressed forsterite ball expanding without viscosity or gravity
-/// conserves energy to a measured tolerance and stays on the table's grid; ISPH, whose
-/// isentrope labels are Tillotson's, refuses a table with the reason.
+/// conserves energy to a measured tolerance and stays on the table's grid, with classic SPH
+/// and with ISPH, which keeps each particle on the isentrope of the table's own entropy.
 #[test]
 fn the_engine_runs_a_table_material_adiabatically() {
-    use gi::engine::Simulation;
     use gi::physics::{EnergyScheme, Gravity, Physics};
     let table = MaterialTable::builtin();
     let Ok(Material::Table(forsterite)) = table.by_name("ANEOS_forsterite") else {
@@ -358,13 +357,94 @@ fn the_engine_runs_a_table_material_adiabatically() {
         ..Physics::default()
     };
     let ball = expanding_forsterite_ball(&eos);
-    let mut sim = Simulation::new(ball.clone(), &table, physics).unwrap();
     let entropy = |p: &gi_analysis::snapshot::Particles, i: usize| {
         eos.entropy(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
             .unwrap()
     };
-    let s0: Vec<f64> = (0..sim.state.particles.len())
-        .map(|i| entropy(&sim.state.particles, i))
+    let classic = expand(&ball, &table, physics, &entropy);
+    classic.print("classic SPH");
+    assert!(
+        classic.mean_density_kg_m3 < 0.97 * 1.3 * forsterite.rho0_kg_m3,
+        "the ball must have expanded"
+    );
+    // Measured 1.04e-3 (the Courant steps of a 40 GPa ball's free decompression).
+    assert!(classic.energy_drift < 3e-3, "{classic:?}");
+    // Classic SPH's decompression error (the paper's Fig. 8) raises the entropy of the
+    // condensed particles by a median 1.5 % in 20 s (the table itself is consistent to
+    // 3e-5: T ds = du + P dV between its nodes).
+    assert!(classic.median_entropy_change > 0.005, "{classic:?}");
+    assert_eq!(classic.off_table, 0);
+    let isph = Physics {
+        energy: EnergyScheme::Isph,
+        ..physics
+    };
+    let isph = expand(&ball, &table, isph, &entropy);
+    isph.print("ISPH");
+    // ISPH moves u along the table's adiabats (du = P/ρ² dρ with the dynamics' pressure):
+    // each particle stays on the one through its start to the isentrope table's accuracy
+    // (measured 1.4e-6), where classic SPH departs from it (4.4e-1).
+    assert!(isph.adiabat_departure < 1e-5, "{isph:?}");
+    assert!(
+        classic.adiabat_departure > 10.0 * isph.adiabat_departure,
+        "classic {classic:?} against ISPH {isph:?}"
+    );
+    // Above ρ0 the table's own entropy agrees with its adiabats (measured 3.8e-5).
+    assert!(isph.median_entropy_change.abs() < 2e-4, "{isph:?}");
+    // ISPH's energy error at a free surface with the density correction (measured 5.9e-2;
+    // a granite ball's is 2.5e-2; the README's ISPH paragraph): bounded, not yet small.
+    assert!(isph.energy_drift < 0.12, "{isph:?}");
+    assert_eq!(isph.off_table, 0);
+}
+
+/// What 20 s of a ball's free expansion did.
+#[derive(Debug)]
+struct Expansion {
+    mean_density_kg_m3: f64,
+    energy_drift: f64,
+    /// Median relative change of s over the particles still denser than ρ0.
+    median_entropy_change: f64,
+    /// Largest |u − u_adiabat(ρ)| / u_adiabat, the adiabat du = P/ρ² dρ through each
+    /// particle's initial (ρ, u), over the particles still denser than ρ0.
+    adiabat_departure: f64,
+    condensed: usize,
+    off_table: u64,
+}
+
+impl Expansion {
+    fn print(&self, scheme: &str) {
+        println!(
+            "forsterite ball, {scheme}, 20 s: mean ρ {:.0} kg/m³, energy drift {:e}, median \
+             Δs/s {:e} and largest departure from the adiabat {:e} over {} condensed \
+             particles, off-table events {}",
+            self.mean_density_kg_m3,
+            self.energy_drift,
+            self.median_entropy_change,
+            self.adiabat_departure,
+            self.condensed,
+            self.off_table
+        );
+    }
+}
+
+fn expand(
+    ball: &gi_analysis::snapshot::Particles,
+    table: &MaterialTable,
+    physics: gi::physics::Physics,
+    entropy: &dyn Fn(&gi_analysis::snapshot::Particles, usize) -> f64,
+) -> Expansion {
+    let rho0 = table.by_name("ANEOS_forsterite").unwrap().rho0_kg_m3();
+    let mut sim = gi::engine::Simulation::new(ball.clone(), table, physics).unwrap();
+    // Each particle's entropy and (ρ, u) at the start, by ID (the engine reorders them).
+    let p = &sim.state.particles;
+    let start: std::collections::HashMap<u64, (f64, f64, f64)> = (0..p.len())
+        .map(|i| {
+            let state = (
+                p.densities_kg_m3[i],
+                p.internal_energies_j_kg[i],
+                entropy(p, i),
+            );
+            (p.ids[i], state)
+        })
         .collect();
     let e0 = {
         let (k, i, p) = sim.state.energies();
@@ -376,38 +456,36 @@ fn the_engine_runs_a_table_material_adiabatically() {
         sim.step(dt).unwrap();
     }
     let (k, i, p) = sim.state.energies();
-    let drift = ((k + i + p) - e0).abs() / e0.abs();
     let part = &sim.state.particles;
-    let mean_rho = part.densities_kg_m3.iter().sum::<f64>() / part.len() as f64;
-    // Classic SPH's decompression error (the paper's Fig. 8) raises the entropy of the
-    // condensed particles here by a median 3.8 % in 20 s (the table itself is consistent to
-    // 3e-5: T ds = du + P dV between its nodes); printed, for ISPH on tables to improve.
     let mut changes: Vec<f64> = (0..part.len())
-        .filter(|&i| part.densities_kg_m3[i] > forsterite.rho0_kg_m3)
-        .map(|i| (entropy(part, i) - s0[part.ids[i] as usize]) / s0[part.ids[i] as usize])
+        .filter(|&i| part.densities_kg_m3[i] > rho0)
+        .map(|i| {
+            let s0 = start[&part.ids[i]].2;
+            (entropy(part, i) - s0) / s0
+        })
         .collect();
     changes.sort_by(f64::total_cmp);
-    println!(
-        "forsterite ball at {t_end} s: mean ρ {mean_rho:.0} kg/m³, energy drift {drift:e}, \
-         median Δs/s {:e} over {} condensed particles of {}, off-table events {}",
-        changes[changes.len() / 2],
-        changes.len(),
-        part.len(),
-        sim.state.floors.off_table
-    );
-    assert!(
-        mean_rho < 0.97 * 1.3 * forsterite.rho0_kg_m3,
-        "the ball must have expanded"
-    );
-    // Measured 1.04e-3 (the Courant steps of a 40 GPa ball's free decompression).
-    assert!(drift < 3e-3, "energy drift {drift:e}");
-    assert_eq!(sim.state.floors.off_table, 0);
-    let isph = Physics {
-        energy: EnergyScheme::Isph,
-        ..physics
-    };
-    let err = Simulation::new(ball, &table, isph)
-        .err()
-        .expect("ISPH refuses");
-    assert!(err.to_string().contains("ANEOS_forsterite"), "{err}");
+    let eos = MaterialEos::new(table.by_name("ANEOS_forsterite").unwrap()).unwrap();
+    let adiabat_departure = (0..part.len())
+        .filter(|&i| part.densities_kg_m3[i] > rho0)
+        .map(|i| {
+            let (rho_start, u_start, _) = start[&part.ids[i]];
+            let expected = gi::eos::integrate_isentrope(
+                &eos,
+                rho_start,
+                u_start,
+                part.densities_kg_m3[i],
+                400,
+            );
+            (part.internal_energies_j_kg[i] - expected).abs() / expected
+        })
+        .fold(0.0, f64::max);
+    Expansion {
+        adiabat_departure,
+        mean_density_kg_m3: part.densities_kg_m3.iter().sum::<f64>() / part.len() as f64,
+        energy_drift: ((k + i + p) - e0).abs() / e0.abs(),
+        median_entropy_change: changes[changes.len() / 2],
+        condensed: changes.len(),
+        off_table: sim.state.floors.off_table,
+    }
 }

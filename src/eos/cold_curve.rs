@@ -25,8 +25,8 @@ const SUBSTEPS: usize = 4;
 
 /// Integrates the isentrope du/d ln ρ = P(ρ, u)/ρ from (ρ_from, u_from) to ρ_to with `steps`
 /// classical Runge–Kutta steps in ln ρ, using the floored Tillotson pressure. Returns u (J/kg).
-pub fn integrate_isentrope(
-    eos: &TillotsonEos,
+pub fn integrate_isentrope<E: Eos + ?Sized>(
+    eos: &E,
     rho_from: f64,
     u_from: f64,
     rho_to: f64,

@@ -1,4 +1,5 @@
-//! Isentrope tables for the entropy-conserving scheme ISPH (the paper's §4, Figs. 6–7).
+//! Isentrope tables for the entropy-conserving scheme ISPH (the paper's §4, Figs. 6–7), of a
+//! Tillotson material or a tabulated one ([`IsentropeTable::for_material`]).
 //!
 //! An isentrope is labelled by v, its specific energy at the reference density ρ0, and
 //! follows du/dρ = P(ρ, u)/ρ² (eq. 13, with the pressure the dynamics uses: tension floored),
@@ -21,7 +22,7 @@
 //! Kink-aware nodes are the known improvement.
 
 use super::cold_curve::integrate_isentrope;
-use super::TillotsonEos;
+use super::{Eos, MaterialEos, TabulatedEos, TillotsonEos};
 use rayon::prelude::*;
 
 /// Density nodes of the table (about 100 per decade of density).
@@ -36,6 +37,9 @@ pub const LABEL_SCALE_OVER_US: f64 = 1e-3;
 pub const DENSITY_RANGE: (f64, f64) = (1e-12, 30.0);
 /// RK4 steps between density nodes.
 const SUBSTEPS: usize = 8;
+/// v_c (J/kg) of a tabulated material's labels: the label coordinate is linear below it, as
+/// Tillotson's is below 1e-3 u_s (granite: 3.5e3 J/kg).
+const TABLE_LABEL_SCALE_J_KG: f64 = 3.5e3;
 
 /// The isentrope table of one material.
 #[derive(Debug, Clone)]
@@ -104,13 +108,40 @@ const RELABEL_NEWTON_ITERATIONS: usize = 8;
 const LABEL_COORDINATE_TOLERANCE: f64 = 1e-14;
 
 impl IsentropeTable {
+    /// The isentropes of `eos`'s material, with labels up to `label_max_over_us2` × u_s'
+    /// for a Tillotson material and up to the table's hottest state at ρ0 for a table.
+    pub fn for_material(eos: &MaterialEos, label_max_over_us2: f64) -> Self {
+        match eos {
+            MaterialEos::Tillotson(t) => Self::new(t, label_max_over_us2 * t.params().us2_j_kg),
+            MaterialEos::Table(t) => Self::of_table(t),
+        }
+    }
+
     /// Tabulates isentropes of `eos` with labels from 0 to `v_max` (J/kg).
     pub fn new(eos: &TillotsonEos, v_max: f64) -> Self {
-        let rho0 = eos.params().rho0_kg_m3;
+        let v_c = LABEL_SCALE_OVER_US * eos.params().us_j_kg;
+        Self::integrate(eos, eos.params().rho0_kg_m3, v_c, v_max)
+    }
+
+    /// The isentropes of a table, integrated as Tillotson's are from the pressure the
+    /// dynamics uses (eq. 13), so that the work the pressure force does is what the labels
+    /// take. They are not the level sets of the table's own entropy: where a table's
+    /// pressure is clipped at zero just below ρ0 (ANEOS forsterite at 850 K), its isentropes
+    /// leave the adiabats by up to 10 % in u (at 0.9 ρ0), which the pressure force would not
+    /// pay for. Above ρ0 the two agree to ~1e-4 in u. Labels reach the table's hottest state
+    /// at ρ0.
+    pub fn of_table(eos: &TabulatedEos) -> Self {
+        let rho0 = eos.material().rho0_kg_m3;
+        let v_max = eos.table().energy_range(rho0).1;
+        Self::integrate(eos, rho0, TABLE_LABEL_SCALE_J_KG, v_max)
+    }
+
+    /// Isentropes of `eos` labelled by u at `rho0` from 0 to `v_max` (J/kg), the label
+    /// coordinate linear below `v_c` (J/kg) and logarithmic above.
+    fn integrate<E: Eos + Sync>(eos: &E, rho0: f64, v_c: f64, v_max: f64) -> Self {
         let (lo, hi) = DENSITY_RANGE;
         let x_lo = (lo * rho0).ln();
         let dx = (hi / lo).ln() / (DENSITY_NODES - 1) as f64;
-        let v_c = LABEL_SCALE_OVER_US * eos.params().us_j_kg;
         let s_span = (v_max / v_c).ln_1p();
         let ds = 1.0 / (LABEL_NODES - 1) as f64;
         let rho_at = |i: usize| (x_lo + i as f64 * dx).exp();
@@ -141,7 +172,7 @@ impl IsentropeTable {
             for (i, &ui) in col.iter().enumerate() {
                 let rho = rho_at(i);
                 u[i * LABEL_NODES + k] = ui;
-                du[i * LABEL_NODES + k] = crate::eos::Eos::pressure(eos, rho, ui) / rho;
+                du[i * LABEL_NODES + k] = eos.pressure(rho, ui) / rho;
             }
         }
         let mut u_ss = vec![0.0; u.len()];

@@ -1,4 +1,5 @@
-//! ISPH (the paper's §4): each particle carries the label of its isentrope (u at ρ0); u
+//! ISPH (the paper's §4): each particle carries the label of its isentrope (u at ρ0; for a
+//! tabulated material too, see [`IsentropeTable::of_table`]); u
 //! follows that isentrope as the density changes, and only viscous heating moves a particle
 //! to another one (a relabel after each kick). u cannot fall below the cold curve.
 //!
@@ -10,7 +11,6 @@ use super::{all_or_first_bad, Scheme};
 use crate::engine::RunError;
 use crate::eos::{IsentropeTable, MaterialEos};
 use crate::sph::variational::{support_accelerations, ForceFactors, SupportTerms};
-use gi_analysis::material::MaterialError;
 use gi_analysis::snapshot::Particles;
 use rayon::prelude::*;
 
@@ -32,24 +32,13 @@ pub(crate) struct Isph {
 }
 
 impl Isph {
-    /// The isentrope tables of the materials `eos` (Tillotson only: the labels are u at ρ0
-    /// on its isentropes).
+    /// The isentrope tables of the materials `eos`: Tillotson's labelled by u at ρ0 on their
+    /// isentropes, a table's by u at ρ0 on the isentropes of its own entropy.
     pub(crate) fn new(eos: &[MaterialEos], variational: bool) -> Result<Self, RunError> {
         let isentropes = eos
             .iter()
-            .map(|e| {
-                let t = e.tillotson().ok_or_else(|| {
-                    RunError::Material(MaterialError::NotTillotson {
-                        name: e.name().to_string(),
-                        purpose: "ISPH's isentrope labels".into(),
-                    })
-                })?;
-                Ok(IsentropeTable::new(
-                    t,
-                    ISPH_LABEL_MAX_FACTOR * t.params().us2_j_kg,
-                ))
-            })
-            .collect::<Result<_, RunError>>()?;
+            .map(|e| IsentropeTable::for_material(e, ISPH_LABEL_MAX_FACTOR))
+            .collect();
         Ok(Isph {
             isentropes,
             variational,
