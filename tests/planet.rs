@@ -78,14 +78,16 @@ fn hydrostatic_residual(p: &Planet) -> f64 {
 }
 
 /// max over radial steps of |ΔP − ∫ G m ρ / r² dr| / ∫ G m ρ / r² dr, the integral by the
-/// trapezoid rule between adjacent rows (the centre row and interfaces skipped). A table's
-/// pressure is linear between its nodes, so P(r) has a kink at every node the profile
-/// crosses; a centred difference of P there measures the kink, not the balance of forces,
-/// while the integral form measures the balance at second order in the step.
+/// trapezoid rule between adjacent rows (interfaces skipped). A table's pressure is linear
+/// between its nodes, so P(r) has a kink at every node the profile crosses; a centred
+/// difference of P there measures the kink, not the balance of forces, while the integral
+/// form measures the balance at second order in the step. The first rows out from the centre
+/// are skipped as in [`hydrostatic_residual`]: each holds ~1e14 kg of an Earth, so the mass
+/// closure's own tolerance (1e-13 of the total, ~6e11 kg) moves their weight by ~0.1 %.
 fn hydrostatic_residual_integral(p: &Planet) -> f64 {
     let pr = &p.profile;
     let g = |i: usize| G * pr.m_kg[i] * pr.rho_kg_m3[i] / (pr.r_m[i] * pr.r_m[i]);
-    (1..pr.len() - 1)
+    (5..pr.len() - 1)
         .filter(|&i| pr.r_m[i + 1] > pr.r_m[i] && pr.material_id[i] == pr.material_id[i + 1])
         .map(|i| {
             let weight = 0.5 * (g(i) + g(i + 1)) * (pr.r_m[i + 1] - pr.r_m[i]);
@@ -192,6 +194,42 @@ fn an_entropy_profile_keeps_the_tables_entropy() {
             drift < 1e-8,
             "{layer}: s drifts by {drift:e} of its top value"
         );
+    }
+}
+
+#[test]
+fn isothermal_and_power_law_aneos_planets_follow_their_temperature_law() {
+    for (thermal, alpha) in [
+        (Thermal::Isothermal, 0.0),
+        (Thermal::PowerLaw { exponent: 0.5 }, 0.5),
+    ] {
+        let p = solve(&aneos_earth(thermal)).unwrap();
+        assert!(p.warnings.is_empty(), "{:?}", p.warnings);
+        assert!(p.central_mass_residual.abs() < 1e-10);
+        let res = hydrostatic_residual_integral(&p);
+        println!(
+            "ANEOS Earth, {thermal}: hydrostatic residual {res:.2e}, R = {:.6e} m, T_c = {:.0} K",
+            p.profile.radius_m(),
+            p.profile.t_k[0]
+        );
+        assert!(res < 1e-4, "{thermal}: hydrostatic residual {res:e}");
+        let pr = &p.profile;
+        let i = interface_row(&p);
+        // Each layer's law starts from its own top: the surface, and the core's side of the
+        // interface (T is continuous there).
+        for (rows, top) in [(0..i, i - 1), (i..pr.len(), pr.len() - 1)] {
+            let worst = rows
+                .map(|j| {
+                    let law = pr.t_k[top] * (pr.rho_kg_m3[j] / pr.rho_kg_m3[top]).powf(alpha);
+                    (pr.t_k[j] / law - 1.0).abs()
+                })
+                .fold(0.0, f64::max);
+            println!("  layer topped at row {top}: T departs from the law by {worst:.1e}");
+            assert!(
+                worst < 1e-14,
+                "{thermal}: T departs from ρ^{alpha} by {worst:e}"
+            );
+        }
     }
 }
 
@@ -335,8 +373,12 @@ fn pressure_and_temperature_are_continuous_across_the_core_mantle_interface() {
 }
 
 #[test]
-fn isothermal_and_uniform_energy_layers_keep_their_profile() {
-    for thermal in [Thermal::Isothermal, Thermal::UniformEnergy] {
+fn isothermal_power_law_and_uniform_energy_layers_keep_their_profile() {
+    for thermal in [
+        Thermal::Isothermal,
+        Thermal::UniformEnergy,
+        Thermal::PowerLaw { exponent: 0.5 },
+    ] {
         let mut spec = granite_planet(2000);
         spec.layers[0].thermal = thermal;
         let p = solve(&spec).unwrap();
@@ -345,10 +387,56 @@ fn isothermal_and_uniform_energy_layers_keep_their_profile() {
         for i in 0..pr.len() {
             match thermal {
                 Thermal::Isothermal => assert!((pr.t_k[i] - pr.t_k[top]).abs() < 1e-6),
+                Thermal::PowerLaw { exponent } => {
+                    let law = pr.t_k[top] * (pr.rho_kg_m3[i] / pr.rho_kg_m3[top]).powf(exponent);
+                    assert!(
+                        (pr.t_k[i] / law - 1.0).abs() < 1e-14,
+                        "row {i}: T = {} K, the law gives {law} K",
+                        pr.t_k[i]
+                    );
+                }
                 _ => assert_eq!(pr.u_j_kg[i], pr.u_j_kg[top]),
             }
         }
         assert!(hydrostatic_residual(&p) < 1e-4, "{thermal:?}");
+    }
+}
+
+#[test]
+fn a_power_law_of_exponent_zero_is_the_isotherm() {
+    let solve_with = |thermal| {
+        let mut spec = two_layer(2000);
+        for l in &mut spec.layers {
+            l.thermal = thermal;
+        }
+        solve(&spec).unwrap()
+    };
+    let iso = solve_with(Thermal::Isothermal);
+    let flat = solve_with(Thermal::PowerLaw { exponent: 0.0 });
+    let (r_iso, r_flat) = (iso.profile.radius_m(), flat.profile.radius_m());
+    println!("isothermal R = {r_iso:.9e} m, power=0 R = {r_flat:.9e} m");
+    assert!((r_flat / r_iso - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn thermal_profiles_read_as_they_are_written() {
+    for t in [
+        Thermal::Isentropic,
+        Thermal::Isothermal,
+        Thermal::UniformEnergy,
+        Thermal::Entropy,
+        Thermal::PowerLaw { exponent: -0.25 },
+    ] {
+        assert_eq!(t.name().parse::<Thermal>(), Ok(t));
+    }
+    assert_eq!("uniform-energy".parse(), Ok(Thermal::UniformEnergy));
+    for (bad, says) in [
+        ("power=", "exponent"),
+        ("power=inf", "exponent"),
+        ("hot", "power=ALPHA"),
+    ] {
+        let e = bad.parse::<Thermal>().unwrap_err();
+        assert!(e.contains(bad) && e.contains(says), "{bad}: {e}");
     }
 }
 

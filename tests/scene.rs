@@ -239,3 +239,55 @@ fn match_density_is_a_planet_body_key() {
         "{e}"
     );
 }
+
+/// A scene whose one body is the 200-particle SWIFT fixture (material IDs 100 and 101).
+fn swift_fixture_scene(extra: &str) -> String {
+    let file =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/swift_impact_n200.hdf5");
+    format!(
+        "name = \"t\"\n[run]\nend_time_s = 1.0\nsnapshot_interval_s = 1.0\n[[body]]\nname = \"swift\"\nfile = \"{}\"\n{extra}\n",
+        file.display()
+    )
+}
+
+#[test]
+fn a_file_bodys_material_ids_can_be_read_as_other_materials() {
+    let ids = |text: &str| {
+        let init = gi::scene::bodies::build(&load(text).unwrap()).unwrap();
+        let count = |id| {
+            init.particles
+                .material_ids
+                .iter()
+                .filter(|&&m| m == id)
+                .count()
+        };
+        (count(100), count(101), count(150), count(151))
+    };
+    let (fe, granite, _, _) = ids(&swift_fixture_scene(""));
+    assert!(
+        fe > 0 && granite > 0,
+        "the fixture holds both SWIFT materials"
+    );
+    let remapped = ids(&swift_fixture_scene(
+        "read_ids_as = { 100 = \"iron\", 101 = \"granite\" }",
+    ));
+    assert_eq!(remapped, (0, 0, fe, granite));
+    let absent = swift_fixture_scene("read_ids_as = { 104 = \"ice\" }");
+    let e = gi::scene::bodies::build(&load(&absent).unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("104") && e.contains("swift_impact_n200"), "{e}");
+    let e = err(&swift_fixture_scene("read_ids_as = { iron = \"iron\" }"));
+    assert!(
+        e.contains("body.read_ids_as") && e.contains("'iron'"),
+        "{e}"
+    );
+    let e = err(&SMALL.replace(
+        "particles = 500",
+        "particles = 500\nread_ids_as = { 100 = \"iron\" }",
+    ));
+    assert!(
+        e.contains("read_ids_as") && e.contains("from a file"),
+        "{e}"
+    );
+}

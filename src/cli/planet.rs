@@ -13,8 +13,8 @@ use std::path::PathBuf;
 ///
 /// Layers are listed from the centre outwards as MATERIAL:MASS_FRACTION[:THERMAL], MATERIAL
 /// any of the material table's (Tillotson or tabulated), THERMAL one of isentropic (default:
-/// the adiabat du/dρ = P/ρ²), isothermal, uniform-energy, or entropy (a table's own isentrope);
-/// e.g. `--layer iron:0.3 --layer basalt:0.7` or `--layer ANEOS_iron:0.3 --layer
+/// the adiabat du/dρ = P/ρ²), isothermal, uniform-energy, entropy (a table's own isentrope) or
+/// power=ALPHA (T ∝ ρ^ALPHA from the layer's top, as WoMa's power-law layers); e.g. `--layer iron:0.3 --layer basalt:0.7` or `--layer ANEOS_iron:0.3 --layer
 /// ANEOS_forsterite:0.7`. Masses are in Earth masses (1 M⊕ = 5.972e24 kg). The surface is either
 /// (--surface-pressure, --surface-temperature) or (--surface-density, --surface-energy), the
 /// paper's ρ(R) = ρ0 on a chosen isentrope.
@@ -101,15 +101,12 @@ fn parse_layer(table: &MaterialTable, s: &str) -> anyhow::Result<LayerSpec> {
     let mass_fraction: f64 = parts[1]
         .parse()
         .with_context(|| format!("--layer '{s}': '{}' is not a mass fraction", parts[1]))?;
-    let thermal = match parts.get(2).copied().unwrap_or("isentropic") {
-        "isentropic" => Thermal::Isentropic,
-        "isothermal" => Thermal::Isothermal,
-        "uniform-energy" => Thermal::UniformEnergy,
-        "entropy" => Thermal::Entropy,
-        other => bail!(
-            "--layer '{s}': unknown thermal profile '{other}' (isentropic, isothermal, uniform-energy, entropy)"
-        ),
-    };
+    let thermal: Thermal = parts
+        .get(2)
+        .copied()
+        .unwrap_or("isentropic")
+        .parse()
+        .map_err(|e| anyhow::anyhow!("--layer '{s}': {e}"))?;
     Ok(LayerSpec {
         material,
         mass_fraction,

@@ -67,6 +67,10 @@ impl Eos for IdealGas {
     fn isotherm_slope(&self, _rho_kg_m3: f64, _u_j_kg: f64) -> f64 {
         0.0
     }
+
+    fn heat_capacity_j_kg_k(&self, _rho_kg_m3: f64, _u_j_kg: f64) -> f64 {
+        self.cv_j_kg_k
+    }
 }
 
 #[cfg(test)]

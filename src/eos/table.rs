@@ -119,6 +119,11 @@ impl Eos for TabulatedEos {
             .level_slope()
     }
 
+    /// 1/(∂T/∂u)_ρ of the interpolation: infinite off the grid in u, where T is held.
+    fn heat_capacity_j_kg_k(&self, rho_kg_m3: f64, u_j_kg: f64) -> f64 {
+        1.0 / self.table.gradients(rho_kg_m3, u_j_kg).temperature.d_u
+    }
+
     fn isentrope_slope(&self, rho_kg_m3: f64, u_j_kg: f64) -> Option<f64> {
         Some(
             self.table

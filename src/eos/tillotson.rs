@@ -247,4 +247,8 @@ impl Eos for TillotsonEos {
     fn isotherm_slope(&self, rho_kg_m3: f64, _u_j_kg: f64) -> f64 {
         self.pressure(rho_kg_m3, self.cold_energy(rho_kg_m3)) / (rho_kg_m3 * rho_kg_m3)
     }
+
+    fn heat_capacity_j_kg_k(&self, _rho_kg_m3: f64, _u_j_kg: f64) -> f64 {
+        self.params.cv_j_kg_k
+    }
 }

@@ -29,9 +29,11 @@ pub const EARTH_MASS_KG: f64 = 5.972e24;
 pub const SURFACE_PRESSURE_WARNING_PA: f64 = 1e7;
 
 /// How u varies with ρ inside one layer. Each starts from the state at the layer's top (the
-/// surface, or the interface with the layer above, where P and T are continuous).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
+/// surface, or the interface with the layer above, where P and T are continuous). Written in
+/// scenes and on the command line by [`Thermal::name`] (`power=ALPHA` for the power law, as
+/// WoMa's `T_rho_type` writes it).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "String", into = "String")]
 pub enum Thermal {
     /// Along the adiabat du/dρ = P/ρ² (eq. 13): what adiabatic SPH flow keeps, for any EOS.
     Isentropic,
@@ -42,17 +44,74 @@ pub enum Thermal {
     /// At the specific entropy of the layer's top, as the EOS tabulates it (a table's s, as
     /// WoMa's adiabatic layers): only for an EOS that defines an entropy.
     Entropy,
+    /// T = T_top (ρ/ρ_top)^exponent, WoMa's power-law temperature profile (`power=ALPHA`):
+    /// exponent 0 is isothermal.
+    PowerLaw { exponent: f64 },
 }
 
 impl Thermal {
+    /// The names [`Thermal::from_str`](std::str::FromStr) reads, for messages.
+    pub const NAMES: &'static str = "isentropic, isothermal, uniform_energy, entropy, power=ALPHA";
+
     /// The name used on the command line and in scenes.
-    pub fn name(self) -> &'static str {
+    pub fn name(self) -> String {
         match self {
-            Thermal::Isentropic => "isentropic",
-            Thermal::Isothermal => "isothermal",
-            Thermal::UniformEnergy => "uniform_energy",
-            Thermal::Entropy => "entropy",
+            Thermal::Isentropic => "isentropic".into(),
+            Thermal::Isothermal => "isothermal".into(),
+            Thermal::UniformEnergy => "uniform_energy".into(),
+            Thermal::Entropy => "entropy".into(),
+            Thermal::PowerLaw { exponent } => format!("power={exponent}"),
         }
+    }
+}
+
+impl std::fmt::Display for Thermal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
+impl From<Thermal> for String {
+    fn from(t: Thermal) -> String {
+        t.name()
+    }
+}
+
+impl TryFrom<String> for Thermal {
+    type Error = String;
+
+    fn try_from(s: String) -> Result<Self, String> {
+        s.parse()
+    }
+}
+
+impl std::str::FromStr for Thermal {
+    type Err = String;
+
+    /// A profile by [`Thermal::name`]; `uniform-energy` is read as `uniform_energy`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        Ok(match s {
+            "isentropic" => Thermal::Isentropic,
+            "isothermal" => Thermal::Isothermal,
+            "uniform_energy" | "uniform-energy" => Thermal::UniformEnergy,
+            "entropy" => Thermal::Entropy,
+            _ => match s.strip_prefix("power=") {
+                Some(alpha) => match alpha.parse::<f64>() {
+                    Ok(exponent) if exponent.is_finite() => Thermal::PowerLaw { exponent },
+                    _ => {
+                        return Err(format!(
+                            "thermal profile '{s}': '{alpha}' is not a finite exponent"
+                        ))
+                    }
+                },
+                None => {
+                    return Err(format!(
+                        "unknown thermal profile '{s}' ({})",
+                        Thermal::NAMES
+                    ))
+                }
+            },
+        })
     }
 }
 
@@ -180,6 +239,7 @@ struct Row {
 /// The values at a layer's top that its profile keeps.
 #[derive(Debug, Clone, Copy)]
 struct Top {
+    rho_kg_m3: f64,
     t_k: f64,
     u_j_kg: f64,
 }
@@ -194,6 +254,14 @@ impl Layer {
             Thermal::UniformEnergy => 0.0,
             // Checked in `layers_of`: the EOS defines an entropy.
             Thermal::Entropy => self.eos.isentrope_slope(rho, u).unwrap_or(f64::NAN),
+            // du/dρ = (∂u/∂ρ)_T + (∂u/∂T)_ρ dT/dρ, with dT/dρ = α T/ρ along T ∝ ρ^α.
+            Thermal::PowerLaw { exponent } => {
+                self.eos.isotherm_slope(rho, u)
+                    + self.eos.heat_capacity_j_kg_k(rho, u)
+                        * exponent
+                        * self.eos.temperature(rho, u)
+                        / rho
+            }
         }
     }
 
@@ -232,13 +300,16 @@ impl Layer {
         })
     }
 
-    /// Keeps u on the layer's profile where it is given by the top's values (isotherm,
-    /// uniform u); an isentrope, of either kind, is integrated.
+    /// Keeps u on the layer's profile where it is given by the top's values (isotherm, power
+    /// law, uniform u); an isentrope, of either kind, is integrated.
     fn project(&self, s: State, top: Top) -> State {
         let u = match self.thermal {
             Thermal::Isentropic | Thermal::Entropy => s.u,
             Thermal::Isothermal => self.eos.energy_at_temperature(s.rho, top.t_k),
             Thermal::UniformEnergy => top.u_j_kg,
+            Thermal::PowerLaw { exponent } => self
+                .eos
+                .energy_at_temperature(s.rho, top.t_k * (s.rho / top.rho_kg_m3).powf(exponent)),
         };
         State { u, ..s }
     }
@@ -438,6 +509,7 @@ fn integrate_inwards(
     let mut s = top;
     let mut r = r_surf;
     let mut kept = Top {
+        rho_kg_m3: s.rho,
         t_k: layers[li].eos.temperature(s.rho, s.u),
         u_j_kg: s.u,
     };
@@ -503,6 +575,7 @@ fn integrate_inwards(
                 u: u_of(rho_in),
             };
             kept = Top {
+                rho_kg_m3: rho_in,
                 t_k: t,
                 u_j_kg: next.u,
             };
@@ -581,19 +654,31 @@ pub fn solve(spec: &PlanetSpec) -> Result<Planet, PlanetError> {
         })
     };
     let mut hi = r_uniform * 1.0001;
-    if residual(hi)?.0 > 0.0 {
+    let mut f_hi = residual(hi)?.0;
+    if f_hi > 0.0 {
         return Err(PlanetError::NoSolution(format!(
             "even a radius of {hi:.4e} m leaves mass at the centre"
         )));
     }
-    let mut f_hi = residual(hi)?.0;
-    let mut lo = 0.7 * hi;
-    let mut f_lo = residual(lo)?.0;
+    // A trial radius far below the root can compress a layer into a corner of its table that
+    // no planet reaches (ANEOS forsterite below ~700 K at 5.6 ρ0, where dP/dρ along an
+    // isotherm vanishes): that trial is too small, so it is retried halfway back towards the
+    // radius above it, and its error stands only once the two are 1e-3 apart.
+    let bracket_below = |lo: f64, hi: f64| -> Result<(f64, f64), PlanetError> {
+        let mut lo = lo;
+        loop {
+            match residual(lo) {
+                Ok((f, _)) => return Ok((lo, f)),
+                Err(_) if hi - lo > 1e-3 * hi => lo = 0.5 * (lo + hi),
+                Err(e) => return Err(e),
+            }
+        }
+    };
+    let (mut lo, mut f_lo) = bracket_below(0.7 * hi, hi)?;
     while f_lo <= 0.0 {
         hi = lo;
         f_hi = f_lo;
-        lo *= 0.7;
-        f_lo = residual(lo)?.0;
+        (lo, f_lo) = bracket_below(0.7 * lo, hi)?;
         if lo < 1e-3 * r_uniform {
             return Err(PlanetError::NoSolution(
                 "no radius brings the enclosed mass to zero at the centre (is the mass too small for these layers?)".into(),

@@ -179,9 +179,16 @@ fn body_from_file(
     path: &std::path::Path,
     table: &mut MaterialTable,
 ) -> anyhow::Result<Body> {
-    let snap =
-        Snapshot::read(path).with_context(|| format!("{}: body '{}'", loaded.source, spec.name))?;
+    let context = || format!("{}: body '{}'", loaded.source, spec.name);
+    let snap = Snapshot::read(path).with_context(context)?;
+    let remap = spec
+        .id_remap()
+        .map_err(anyhow::Error::msg)
+        .with_context(context)?;
     for m in snap.materials.materials() {
+        if remap.iter().any(|&(id, _)| id == m.id()) {
+            continue;
+        }
         match table.by_id(m.id()) {
             Ok(known) if known == m => {}
             Ok(_) => anyhow::bail!(
@@ -194,6 +201,21 @@ fn body_from_file(
         }
     }
     let mut particles = snap.particles;
+    for &(from, name) in &remap {
+        let to = table.by_name(name).with_context(context)?.id();
+        let mut found = false;
+        for id in particles.material_ids.iter_mut().filter(|id| **id == from) {
+            *id = to;
+            found = true;
+        }
+        if !found {
+            anyhow::bail!(
+                "{}: read_ids_as: no particle of {} has material ID {from}",
+                context(),
+                path.display()
+            );
+        }
+    }
     centre(&mut particles);
     let radius_m = particles
         .positions_m

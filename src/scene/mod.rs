@@ -16,6 +16,7 @@ use crate::ic::Method;
 use crate::physics::Physics;
 use crate::planet::Thermal;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// A scene, as read (defaults filled in).
@@ -98,6 +99,11 @@ pub struct BodySpec {
     /// planet keys below.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub file: Option<PathBuf>,
+    /// A file body only: read the file's material IDs (keys) as these materials of gi's table
+    /// (values), e.g. `read_ids_as = { 100 = "iron", 101 = "granite" }` runs a SWIFT file's
+    /// Til_iron and Til_granite with the paper's Table A1 constants instead of SWIFT's.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub read_ids_as: BTreeMap<String, String>,
     /// Total mass in Earth masses (5.972e24 kg).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass_earth: Option<f64>,
@@ -136,6 +142,21 @@ pub struct BodySpec {
     /// Centre-of-mass velocity (m/s) when there is no `[impact]`.
     #[serde(default)]
     pub velocity_m_s: [f64; 3],
+}
+
+impl BodySpec {
+    /// `read_ids_as` with its keys read as material IDs.
+    pub fn id_remap(&self) -> Result<Vec<(i32, &str)>, String> {
+        self.read_ids_as
+            .iter()
+            .map(|(id, name)| {
+                id.trim()
+                    .parse::<i32>()
+                    .map(|id| (id, name.as_str()))
+                    .map_err(|_| format!("'{id}' is not a material ID (an integer)"))
+            })
+            .collect()
+    }
 }
 
 fn default_surface_pressure() -> f64 {
@@ -364,7 +385,15 @@ impl LoadedScene {
                     "a body from a file takes no mass_earth, layers, particles, balance_forces, match_density or lattice".into(),
                 ));
             }
-            return Ok(());
+            return self.check_read_ids_as(k, b);
+        }
+        if !b.read_ids_as.is_empty() {
+            return Err(self.value_error(
+                "body",
+                k,
+                "read_ids_as",
+                "read_ids_as belongs to bodies read from a file".into(),
+            ));
         }
         if let Some(l) = &b.lattice {
             if planet_keys {
@@ -447,6 +476,12 @@ impl LoadedScene {
                 format!("body '{}' needs particles ≥ 10, got {other:?}", b.name),
             )),
         }
+    }
+
+    fn check_read_ids_as(&self, k: usize, b: &BodySpec) -> Result<(), SceneError> {
+        b.id_remap()
+            .map(|_| ())
+            .map_err(|message| self.value_error("body", k, "read_ids_as", message))
     }
 
     fn check_lattice(&self, k: usize, b: &BodySpec, l: &LatticeSpec) -> Result<(), SceneError> {
