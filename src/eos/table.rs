@@ -52,10 +52,11 @@ impl TabulatedEos {
 
 impl Eos for TabulatedEos {
     fn state(&self, rho_kg_m3: f64, u_j_kg: f64) -> EosState {
-        let s = self.table.state(rho_kg_m3, u_j_kg);
-        let off_table = s.off_grid.any();
+        let (pressure_pa, sound_speed_m_s, off_grid) =
+            self.table.pressure_sound_speed(rho_kg_m3, u_j_kg);
+        let off_table = off_grid.any();
         // Tension is set to zero, as for Tillotson (the paper's Appendix A).
-        if s.pressure_pa < 0.0 {
+        if pressure_pa < 0.0 {
             return EosState {
                 pressure_pa: 0.0,
                 sound_speed_m_s: self.min_sound_speed_m_s,
@@ -65,11 +66,11 @@ impl Eos for TabulatedEos {
             };
         }
         EosState {
-            pressure_pa: s.pressure_pa,
-            sound_speed_m_s: s.sound_speed_m_s.max(self.min_sound_speed_m_s),
+            pressure_pa,
+            sound_speed_m_s: sound_speed_m_s.max(self.min_sound_speed_m_s),
             pressure_floored: false,
-            sound_speed_floored: s.sound_speed_m_s <= self.min_sound_speed_m_s
-                || s.sound_speed_m_s.is_nan(),
+            sound_speed_floored: sound_speed_m_s <= self.min_sound_speed_m_s
+                || sound_speed_m_s.is_nan(),
             off_table,
         }
     }

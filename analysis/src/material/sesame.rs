@@ -20,9 +20,10 @@
 
 use std::path::Path;
 
-/// A table in memory, on its (ρ, T) grid. Each node's u, P, c and s are stored together, by
-/// density row (index `i_rho * num_t + i_t`), so a lookup reads one or two cache lines per
-/// row; [`EnergyIndex`] finds the node without a binary search over the row.
+/// A table in memory, on its (ρ, T) grid, by density row (node index `i_rho * num_t + i_t`):
+/// each node's u on its own, which a lookup searches (eight nodes a cache line), and its P, c
+/// and s together, which a lookup then reads; [`EnergyIndex`] finds the node without a binary
+/// search over the row.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SesameTable {
     /// The material named in the header's first line (e.g. "ANEOS forsterite").
@@ -33,18 +34,20 @@ pub struct SesameTable {
     ln_rho: Vec<f64>,
     density_index: DensityIndex,
     t: Vec<f64>,
-    /// `[u, P, c, s]` of each node.
-    nodes: Vec<[f64; 4]>,
+    /// u (J/kg) of each node.
+    energies: Vec<f64>,
+    /// `[P, c, s]` of each node.
+    values: Vec<[f64; 3]>,
     index: EnergyIndex,
     /// What reading changed, and how often.
     pub repairs: TableRepairs,
 }
 
 /// For each density row, the nodes that can hold an energy u, by the leading bits of
-/// u − u_min + 1 (J/kg): its exponent and four mantissa bits, sixteen buckets an octave. A
-/// lookup bisects only its bucket's nodes: a row's nodes crowd where u barely changes with T
-/// (ANEOS forsterite has ~190 nodes in one quarter-octave of u), so a bucket is searched, not
-/// scanned.
+/// u − u_min + 1 (J/kg): its exponent and five mantissa bits, 32 buckets an octave, so that a
+/// planet's states (ANEOS forsterite's mantle) find a handful of nodes in their bucket and
+/// compare them all without a branch. A row's nodes crowd where u barely changes with T (ANEOS
+/// forsterite has ~190 nodes in one quarter-octave of u): such a bucket is bisected.
 #[derive(Debug, Clone, PartialEq)]
 struct EnergyIndex {
     /// Per row: its u_min, its first key, and where its buckets start in `start`.
@@ -53,8 +56,9 @@ struct EnergyIndex {
     start: Vec<u32>,
 }
 
-/// The density node at or below a ln ρ, from uniform bins of ln ρ (16 per node on average),
-/// so a lookup does not bisect the density axis.
+/// The density node at or below a ln ρ, from uniform bins of ln ρ narrower than the axis's
+/// narrowest gap (up to [`MAX_DENSITY_BINS`]), so a bin holds at most one node and a lookup
+/// settles its node with two comparisons and no branch.
 #[derive(Debug, Clone, PartialEq)]
 struct DensityIndex {
     ln_min: f64,
@@ -67,7 +71,11 @@ impl DensityIndex {
     fn new(ln_rho: &[f64]) -> Self {
         let n = ln_rho.len();
         let (lo, hi) = (ln_rho[0], ln_rho[n - 1]);
-        let bins = 16 * n;
+        let narrowest = ln_rho
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min);
+        let bins = ((2.0 * (hi - lo) / narrowest).ceil() as usize).clamp(16 * n, MAX_DENSITY_BINS);
         let bins_per_ln = bins as f64 / (hi - lo);
         let mut i = 0;
         let first = (0..bins)
@@ -94,8 +102,12 @@ impl DensityIndex {
             x,
             || {
                 let b = (((x - self.ln_min) * self.bins_per_ln) as usize).min(self.first.len() - 1);
-                // The bin bound is rounded: step back should it lie an ulp above x.
-                let mut i = (self.first[b] as usize).saturating_sub(1);
+                let mut i = self.first[b] as usize;
+                // The bin's bound is rounded, so x may lie an ulp below it; past it, the bin
+                // holds at most one node.
+                i -= usize::from(ln_rho[i] > x);
+                i += usize::from(ln_rho[i + 1] <= x);
+                // Only where the axis's gaps are narrower than MAX_DENSITY_BINS allows.
                 while ln_rho[i + 1] <= x {
                     i += 1;
                 }
@@ -105,8 +117,29 @@ impl DensityIndex {
     }
 }
 
+/// Most bins of a [`DensityIndex`] (256 kB of indices, so that scattered lookups find them in
+/// cache).
+const MAX_DENSITY_BINS: usize = 1 << 16;
+
 /// Mantissa bits below the exponent that a bucket key keeps.
-const BUCKET_SHIFT: u32 = 52 - 4;
+const BUCKET_SHIFT: u32 = 52 - 5;
+
+/// The last j in `first..=last` with `e[j] <= u`, given `e[first] <= u` on a non-decreasing
+/// `e`: a window of up to [`SCAN_WINDOW`] nodes is compared whole, without a branch (the
+/// count of its nodes at or below u is the offset), a longer one bisected.
+fn last_at_or_below(e: &[f64], first: usize, last: usize, u: f64) -> usize {
+    if last - first < SCAN_WINDOW {
+        (1..SCAN_WINDOW).fold(first, |j, k| {
+            let at = (first + k).min(last);
+            j + usize::from((first + k <= last) & (e[at] <= u))
+        })
+    } else {
+        first + e[first + 1..=last].partition_point(|&x| x <= u)
+    }
+}
+
+/// Nodes [`last_at_or_below`] compares without a branch.
+const SCAN_WINDOW: usize = 8;
 
 /// The bucket key of a value ≥ 1: its exponent and four leading mantissa bits.
 fn bucket_key(v: f64) -> u32 {
@@ -114,18 +147,18 @@ fn bucket_key(v: f64) -> u32 {
 }
 
 impl EnergyIndex {
-    fn new(nodes: &[[f64; 4]], nt: usize) -> Self {
-        let mut rows = Vec::with_capacity(nodes.len() / nt);
+    fn new(energies: &[f64], nt: usize) -> Self {
+        let mut rows = Vec::with_capacity(energies.len() / nt);
         let mut start = Vec::new();
-        for row in nodes.chunks(nt) {
-            let (lo, hi) = (row[0][0], row[nt - 1][0]);
+        for row in energies.chunks(nt) {
+            let (lo, hi) = (row[0], row[nt - 1]);
             let (k0, k1) = (bucket_key(1.0), bucket_key(hi - lo + 1.0));
             rows.push((lo, k0, start.len()));
             let mut j = 0usize;
             // One bucket past the last, so every bucket's range ends at the next one's start.
             for k in k0..=k1 + 1 {
                 let bound = f64::from_bits((k as u64) << BUCKET_SHIFT) - 1.0 + lo;
-                while j + 2 < nt && row[j + 1][0] < bound {
+                while j + 2 < nt && row[j + 1] < bound {
                     j += 1;
                 }
                 start.push(j as u32);
@@ -262,15 +295,6 @@ fn locate(
 /// Linear interpolation, exact at both ends (w = 0 gives a, w = 1 gives b).
 fn lerp(a: f64, b: f64, w: f64) -> f64 {
     (1.0 - w) * a + w * b
-}
-
-/// The energy-side result of interpolating one density row.
-struct RowState {
-    p: f64,
-    c: f64,
-    t: f64,
-    s: f64,
-    off: Option<bool>,
 }
 
 impl SesameTable {
@@ -441,8 +465,8 @@ impl SesameTable {
         }
         let ln_rho: Vec<f64> = rho.iter().map(|r| r.ln()).collect();
         let density_index = DensityIndex::new(&ln_rho);
-        let nodes: Vec<[f64; 4]> = (0..u.len()).map(|k| [u[k], p[k], c[k], s[k]]).collect();
-        let index = EnergyIndex::new(&nodes, nt);
+        let values: Vec<[f64; 3]> = (0..u.len()).map(|k| [p[k], c[k], s[k]]).collect();
+        let index = EnergyIndex::new(&u, nt);
         Ok(SesameTable {
             material,
             version_date,
@@ -450,7 +474,8 @@ impl SesameTable {
             ln_rho,
             density_index,
             t,
-            nodes,
+            energies: u,
+            values,
             index,
             repairs,
         })
@@ -473,7 +498,8 @@ impl SesameTable {
 
     /// One node's values (after the reading repairs).
     pub fn node(&self, i_rho: usize, i_t: usize) -> TableNode {
-        let [u, p, c, s] = self.nodes[i_rho * self.t.len() + i_t];
+        let k = i_rho * self.t.len() + i_t;
+        let (u, [p, c, s]) = (self.energies[k], self.values[k]);
         TableNode {
             density_kg_m3: self.rho[i_rho],
             temperature_k: self.t[i_t],
@@ -484,9 +510,15 @@ impl SesameTable {
         }
     }
 
-    fn row(&self, i_rho: usize) -> &[[f64; 4]] {
+    /// The energies of density row `i_rho`, coldest first.
+    fn row_energies(&self, i_rho: usize) -> &[f64] {
         let nt = self.t.len();
-        &self.nodes[i_rho * nt..(i_rho + 1) * nt]
+        &self.energies[i_rho * nt..(i_rho + 1) * nt]
+    }
+
+    /// `[P, c, s]` at node `i_t` of density row `i_rho`.
+    fn values_at(&self, i_rho: usize, i_t: usize) -> [f64; 3] {
+        self.values[i_rho * self.t.len() + i_t]
     }
 
     /// Where density ρ (kg/m³) lies on the density axis, in ln ρ.
@@ -497,54 +529,76 @@ impl SesameTable {
 
     /// Where energy u lies along density row `i`: [`locate`], from the index's bucket.
     fn locate_energy(&self, i: usize, u: f64) -> (usize, f64, Option<bool>) {
-        let row = self.row(i);
+        let row = self.row_energies(i);
         let n = row.len();
         locate(
             n,
-            |j| row[j][0],
+            |j| row[j],
             u,
             || {
                 let (first, last) = self.index.bracket(i, u);
                 // The bucket bounds are rounded: widen by a node should u lie within an ulp of one.
                 let (first, last) = (first.saturating_sub(1), (last + 1).min(n - 2));
-                first + row[first + 1..=last].partition_point(|node| node[0] <= u)
+                last_at_or_below(row, first, last, u)
             },
         )
     }
 
-    /// P, c, T and s along density row `i` at energy u.
-    fn row_state(&self, i: usize, u: f64) -> RowState {
-        let (j, w, off) = self.locate_energy(i, u);
-        let (a, b) = (self.row(i)[j], self.row(i)[j + 1]);
-        RowState {
-            p: lerp(a[1], b[1], w),
-            c: lerp(a[2], b[2], w),
-            t: lerp(self.t[j], self.t[j + 1], w),
-            s: lerp(a[3], b[3], w),
-            off,
-        }
+    /// The `K` values `node(i_rho, i_t)` gives each node, interpolated at (ρ, u): along u on
+    /// the two density rows that bracket ρ, then in ln ρ between them.
+    fn interpolate<const K: usize>(
+        &self,
+        rho_kg_m3: f64,
+        u_j_kg: f64,
+        node: impl Fn(usize, usize) -> [f64; K],
+    ) -> ([f64; K], OffGrid) {
+        let (i, x, density_above) = self.locate_density(rho_kg_m3);
+        let along = |k: usize| {
+            let (j, w, off) = self.locate_energy(k, u_j_kg);
+            let (a, b) = (node(k, j), node(k, j + 1));
+            (
+                std::array::from_fn::<f64, K, _>(|q| lerp(a[q], b[q], w)),
+                off,
+            )
+        };
+        let ((a, off_a), (b, off_b)) = (along(i), along(i + 1));
+        // Off in energy when off both rows on the same side (then the value is an edge value).
+        let energy_above = match (off_a, off_b) {
+            (Some(sa), Some(sb)) if sa == sb => Some(sa),
+            _ => None,
+        };
+        (
+            std::array::from_fn(|q| lerp(a[q], b[q], x)),
+            OffGrid {
+                density_above,
+                energy_above,
+            },
+        )
     }
 
     /// The state at density ρ (kg/m³) and specific energy u (J/kg).
     pub fn state(&self, rho_kg_m3: f64, u_j_kg: f64) -> TableState {
-        let (i, x, density_above) = self.locate_density(rho_kg_m3);
-        let a = self.row_state(i, u_j_kg);
-        let b = self.row_state(i + 1, u_j_kg);
-        // Off in energy when off both rows on the same side (then the value is an edge value).
-        let energy_above = match (a.off, b.off) {
-            (Some(sa), Some(sb)) if sa == sb => Some(sa),
-            _ => None,
-        };
+        let ([p, c, t, s], off_grid) = self.interpolate(rho_kg_m3, u_j_kg, |i, j| {
+            let [p, c, s] = self.values_at(i, j);
+            [p, c, self.t[j], s]
+        });
         TableState {
-            pressure_pa: lerp(a.p, b.p, x),
-            sound_speed_m_s: lerp(a.c, b.c, x),
-            temperature_k: lerp(a.t, b.t, x),
-            entropy_j_kg_k: lerp(a.s, b.s, x),
-            off_grid: OffGrid {
-                density_above,
-                energy_above,
-            },
+            pressure_pa: p,
+            sound_speed_m_s: c,
+            temperature_k: t,
+            entropy_j_kg_k: s,
+            off_grid,
         }
+    }
+
+    /// P (Pa) and c (m/s) at density ρ (kg/m³) and specific energy u (J/kg), and where the
+    /// state was off the grid: [`Self::state`] without T and s, the engine's lookup.
+    pub fn pressure_sound_speed(&self, rho_kg_m3: f64, u_j_kg: f64) -> (f64, f64, OffGrid) {
+        let ([p, c], off_grid) = self.interpolate(rho_kg_m3, u_j_kg, |i, j| {
+            let [p, c, _] = self.values_at(i, j);
+            [p, c]
+        });
+        (p, c, off_grid)
     }
 
     /// P, T and s at (ρ, u) with their partial derivatives along ρ (at constant u) and u (at
@@ -556,9 +610,10 @@ impl SesameTable {
         // Per bracketing row: (P, T, s) at u and their slopes in u.
         let row = |k: usize| {
             let (j, w, off) = self.locate_energy(k, u_j_kg);
-            let (a, b) = (self.row(k)[j], self.row(k)[j + 1]);
+            let (a, b) = (self.values_at(k, j), self.values_at(k, j + 1));
             let (ta, tb) = (self.t[j], self.t[j + 1]);
-            let du = b[0] - a[0];
+            let e = self.row_energies(k);
+            let du = e[j + 1] - e[j];
             let slope = |va: f64, vb: f64| {
                 if off.is_some() || du <= 0.0 {
                     0.0
@@ -567,9 +622,9 @@ impl SesameTable {
                 }
             };
             [
-                (lerp(a[1], b[1], w), slope(a[1], b[1])),
+                (lerp(a[0], b[0], w), slope(a[0], b[0])),
                 (lerp(ta, tb, w), slope(ta, tb)),
-                (lerp(a[3], b[3], w), slope(a[3], b[3])),
+                (lerp(a[2], b[2], w), slope(a[2], b[2])),
             ]
         };
         let (ra, rb) = (row(i), row(i + 1));
@@ -594,11 +649,8 @@ impl SesameTable {
     /// The range of u (J/kg) the two density rows bracketing ρ span.
     pub fn energy_range(&self, rho_kg_m3: f64) -> (f64, f64) {
         let (i, _, _) = self.locate_density(rho_kg_m3);
-        let (a, b) = (self.row(i), self.row(i + 1));
-        (
-            a[0][0].min(b[0][0]),
-            a[a.len() - 1][0].max(b[b.len() - 1][0]),
-        )
+        let (a, b) = (self.row_energies(i), self.row_energies(i + 1));
+        (a[0].min(b[0]), a[a.len() - 1].max(b[b.len() - 1]))
     }
 
     /// The u (J/kg) at which `quantity(state(ρ, u))`, non-decreasing in u, equals `target`,
@@ -667,7 +719,7 @@ impl SesameTable {
         let nt = self.t.len();
         let above = (0..self.rho.len())
             .rev()
-            .take_while(|&i| self.nodes[i * nt + j][1] > 1e5)
+            .take_while(|&i| self.values[i * nt + j][0] > 1e5)
             .last()
             .unwrap_or(self.rho.len() - 1);
         self.rho[above]
@@ -787,6 +839,88 @@ mod tests {
         let (_, off) = table.energy_at_temperature(1.0, 1e9);
         assert_eq!(off.energy_above, Some(true));
         assert!(table.state(f64::NAN, 1e5).off_grid.any());
+    }
+
+    /// A table on uneven axes (density gaps from 1e-4 to 0.5 in ln ρ) whose rows crowd their
+    /// energies (runs of nodes a few ulps apart, then wide gaps), as ANEOS's cold rows do.
+    fn uneven_table() -> SesameTable {
+        let mut next = {
+            let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+            move || {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64
+            }
+        };
+        let (n_rho, n_t) = (40, 300);
+        let mut ln = 0.0;
+        let rho: Vec<f64> = (0..n_rho)
+            .map(|_| {
+                ln += 1e-4 * 5000f64.powf(next());
+                ln.exp()
+            })
+            .collect();
+        let t: Vec<f64> = (0..n_t).map(|j| 10.0 + j as f64).collect();
+        let mut u = Vec::with_capacity(n_rho * n_t);
+        for _ in 0..n_rho {
+            let mut e = -1e5 * next();
+            for j in 0..n_t {
+                u.push(e);
+                e += if (j / 40) % 2 == 0 {
+                    1e-9 * next()
+                } else {
+                    1e4 * next()
+                };
+            }
+        }
+        let p = (0..u.len()).map(|k| k as f64).collect::<Vec<_>>();
+        let (c, s) = (p.clone(), p.clone());
+        SesameTable::from_grid("uneven".into(), 20260101, rho, t, [u, p, c, s]).unwrap()
+    }
+
+    #[test]
+    fn the_indexed_search_finds_the_cell_bisection_finds() {
+        let table = uneven_table();
+        let (n_rho, n_t) = table.dims();
+        // Bisection over the whole axis: the last node at or below x, or the edge cell.
+        let bisect =
+            |axis: &[f64], x: f64| axis.partition_point(|&a| a <= x).clamp(1, axis.len() - 1) - 1;
+        let mut probes = 0;
+        for i in 0..n_rho - 1 {
+            for k in 0..4 * n_t {
+                // Nodes themselves, and points between them, on both bracketing rows' scale.
+                let row = table.row_energies(i);
+                let j = k % (n_t - 1);
+                let x = match k / (n_t - 1) {
+                    0 => row[j],
+                    1 => 0.5 * (row[j] + row[j + 1]),
+                    2 => row[j + 1] - (row[j + 1] - row[j]) * 1e-3,
+                    _ => table.row_energies(i + 1)[j],
+                };
+                for r in [i, i + 1] {
+                    let e = table.row_energies(r);
+                    if x > e[0] && x < e[n_t - 1] {
+                        assert_eq!(
+                            table.locate_energy(r, x).0,
+                            bisect(e, x),
+                            "row {r}, u = {x:e}"
+                        );
+                        probes += 1;
+                    }
+                }
+            }
+            for x in [
+                table.ln_rho[i],
+                0.5 * (table.ln_rho[i] + table.ln_rho[i + 1]),
+            ] {
+                if x > table.ln_rho[0] {
+                    let found = table.density_index.locate(&table.ln_rho, x).0;
+                    assert_eq!(found, bisect(&table.ln_rho, x), "ln ρ = {x}");
+                }
+            }
+        }
+        assert!(probes > 30_000, "{probes} probes");
     }
 
     #[test]
