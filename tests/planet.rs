@@ -116,6 +116,26 @@ fn aneos_earth(thermal: Thermal) -> PlanetSpec {
     }
 }
 
+/// [`aneos_earth`] solved, with the checks every profile passes: no warnings, the mass
+/// closed, and the hydrostatic residual (integral form) below 1e-4.
+fn hydrostatic_aneos_earth(thermal: Thermal) -> Planet {
+    let p = solve(&aneos_earth(thermal)).unwrap();
+    assert!(p.warnings.is_empty(), "{thermal}: {:?}", p.warnings);
+    assert!(
+        p.central_mass_residual.abs() < 1e-10,
+        "{thermal}: mass closure {:e}",
+        p.central_mass_residual
+    );
+    let res = hydrostatic_residual_integral(&p);
+    println!(
+        "ANEOS Earth, {thermal} layers: hydrostatic residual {res:.2e}, R = {:.6e} m, T_c = {:.0} K",
+        p.profile.radius_m(),
+        p.profile.t_k[0]
+    );
+    assert!(res < 1e-4, "{thermal}: hydrostatic residual {res:e}");
+    p
+}
+
 /// The row where the material changes (the interface is listed twice at one radius).
 fn interface_row(p: &Planet) -> usize {
     let pr = &p.profile;
@@ -126,19 +146,7 @@ fn interface_row(p: &Planet) -> usize {
 
 #[test]
 fn a_two_layer_aneos_planet_is_hydrostatic_and_closes_its_mass() {
-    let p = solve(&aneos_earth(Thermal::Isentropic)).unwrap();
-    assert!(p.warnings.is_empty(), "{:?}", p.warnings);
-    assert!(
-        p.central_mass_residual.abs() < 1e-10,
-        "mass closure {:e}",
-        p.central_mass_residual
-    );
-    let res = hydrostatic_residual_integral(&p);
-    println!(
-        "ANEOS Earth: hydrostatic residual {res:.2e}, R = {:.6e} m",
-        p.profile.radius_m()
-    );
-    assert!(res < 1e-4, "hydrostatic residual {res:e}");
+    let p = hydrostatic_aneos_earth(Thermal::Isentropic);
     let pr = &p.profile;
     let i = interface_row(&p);
     assert!((pr.p_pa[i] / pr.p_pa[i - 1] - 1.0).abs() < 1e-10, "P jumps");
@@ -171,15 +179,7 @@ fn a_two_layer_aneos_planet_is_hydrostatic_and_closes_its_mass() {
 
 #[test]
 fn an_entropy_profile_keeps_the_tables_entropy() {
-    let p = solve(&aneos_earth(Thermal::Entropy)).unwrap();
-    assert!(p.warnings.is_empty(), "{:?}", p.warnings);
-    assert!(p.central_mass_residual.abs() < 1e-10);
-    let res = hydrostatic_residual_integral(&p);
-    println!(
-        "ANEOS Earth on the tables' isentropes: hydrostatic residual {res:.2e}, R = {:.6e} m",
-        p.profile.radius_m()
-    );
-    assert!(res < 1e-4, "hydrostatic residual {res:e}");
+    let p = hydrostatic_aneos_earth(Thermal::Entropy);
     let pr = &p.profile;
     let i = interface_row(&p);
     for (layer, rows) in [("ANEOS_iron", 0..i), ("ANEOS_forsterite", i..pr.len())] {
@@ -203,16 +203,7 @@ fn isothermal_and_power_law_aneos_planets_follow_their_temperature_law() {
         (Thermal::Isothermal, 0.0),
         (Thermal::PowerLaw { exponent: 0.5 }, 0.5),
     ] {
-        let p = solve(&aneos_earth(thermal)).unwrap();
-        assert!(p.warnings.is_empty(), "{:?}", p.warnings);
-        assert!(p.central_mass_residual.abs() < 1e-10);
-        let res = hydrostatic_residual_integral(&p);
-        println!(
-            "ANEOS Earth, {thermal}: hydrostatic residual {res:.2e}, R = {:.6e} m, T_c = {:.0} K",
-            p.profile.radius_m(),
-            p.profile.t_k[0]
-        );
-        assert!(res < 1e-4, "{thermal}: hydrostatic residual {res:e}");
+        let p = hydrostatic_aneos_earth(thermal);
         let pr = &p.profile;
         let i = interface_row(&p);
         // Each layer's law starts from its own top: the surface, and the core's side of the
