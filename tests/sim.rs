@@ -100,6 +100,28 @@ fn snapshots_on_cadence_and_a_restart_is_bit_for_bit() {
     );
     let log_b = std::fs::read_to_string(b.join("log.csv")).unwrap();
     assert_eq!(log, log_b, "the logs differ");
+
+    // An --until past the scene's end goes on at the scene's cadence, and stops there.
+    let longer = restart(
+        &b,
+        &RunOptions {
+            until_s: Some(1000.0),
+            ..opts(&b)
+        },
+    )
+    .unwrap();
+    assert!((longer.time_s - 1000.0).abs() < 1e-6);
+    for k in 4..6u32 {
+        let s = Snapshot::read(&RunDir::new(&b).snapshot(k)).unwrap();
+        assert_eq!(s.time_s, 200.0 * k as f64, "snapshot {k} off its time");
+    }
+    assert!(!RunDir::new(&b).snapshot(6).exists());
+    assert!(
+        longer.steps < 3 * full.steps,
+        "{} steps for 400 s after {} for 600 s",
+        longer.steps,
+        full.steps
+    );
 }
 
 #[test]

@@ -189,9 +189,11 @@ impl Driver<'_> {
         self.opts.until_s.unwrap_or(self.scene.run.end_time_s)
     }
 
-    /// Simulated time of snapshot `k` (s): the cadence, and the scene's end.
+    /// Simulated time of snapshot `k` (s): the cadence, and the scene's end, or an --until
+    /// past it (the run goes on at the scene's cadence).
     fn snapshot_time(&self, k: u32) -> f64 {
-        (k as f64 * self.scene.run.snapshot_interval_s).min(self.scene.run.end_time_s)
+        (k as f64 * self.scene.run.snapshot_interval_s)
+            .min(self.scene.run.end_time_s.max(self.end_time()))
     }
 
     /// Times closer than this (s) count as equal: what rounding leaves after a step
@@ -237,6 +239,12 @@ impl Driver<'_> {
                 TimeSteps::Block => self.sim.step_block_within(self.scene.run.max_rungs, room),
             }
             .map_err(|e| self.stopped(e))?;
+            if dt.is_nan() || dt <= 0.0 {
+                return Err(self.stopped(format!(
+                    "a step from t = {} s towards {} s did not advance the time (Δt = {dt:e} s)",
+                    self.sim.time_s, t_next
+                )));
+            }
             self.progress.steps += 1;
             self.log_step(self.progress.steps, dt)?;
             if self.sim.time_s >= t_next - self.tolerance() {
