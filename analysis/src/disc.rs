@@ -148,11 +148,12 @@ pub struct DiscReport {
     /// Salmon & Canup (2012) satellite mass (kg); negative: no satellite.
     pub predicted_satellite_mass_sc12_kg: f64,
     /// Mass fraction of the disc at or above its material's u_s' (vapour), of the disc mass
-    /// whose material is Tillotson (SESAME-style tables carry no phase to test against).
-    pub vapour_fraction: f64,
+    /// whose material is Tillotson; `None` where none is (SESAME-style tables carry no phase
+    /// to test against).
+    pub vapour_fraction: Option<f64>,
     /// Mass fraction of the disc at or above its material's u_s (at least partly vapour), of
     /// the same mass.
-    pub partial_vapour_fraction: f64,
+    pub partial_vapour_fraction: Option<f64>,
     pub profile: Vec<DiscBin>,
     /// What the planet, second remnant, disc, other bound and escaping material are made of.
     pub composition: Composition,
@@ -217,8 +218,12 @@ fn classes(
 }
 
 /// Mass fractions of `members` at or above u_s' and at or above u_s of their materials, of
-/// the members whose material is Tillotson.
-fn vapour_fractions(p: &Particles, members: &[usize], materials: &MaterialTable) -> (f64, f64) {
+/// the members whose material is Tillotson; `None` when none is.
+fn vapour_fractions(
+    p: &Particles,
+    members: &[usize],
+    materials: &MaterialTable,
+) -> Option<(f64, f64)> {
     let (mut total, mut full, mut partial) = (0.0, 0.0, 0.0);
     for &i in members {
         let m = p.masses_kg[i];
@@ -229,11 +234,7 @@ fn vapour_fractions(p: &Particles, members: &[usize], materials: &MaterialTable)
             partial += if u >= mat.us_j_kg { m } else { 0.0 };
         }
     }
-    if total > 0.0 {
-        (full / total, partial / total)
-    } else {
-        (0.0, 0.0)
-    }
+    (total > 0.0).then(|| (full / total, partial / total))
 }
 
 /// The disc of `p`, given its bound analysis.
@@ -316,7 +317,8 @@ pub fn analyse(
     let satellite = |s: SatelliteScaling| {
         s.satellite_mass_kg(disc_l, disc_mass_kg, planet_mass_kg, roche_radius_m)
     };
-    let (vapour_fraction, partial_vapour_fraction) = vapour_fractions(p, &members, materials);
+    let vapour = vapour_fractions(p, &members, materials);
+    let (vapour_fraction, partial_vapour_fraction) = (vapour.map(|v| v.0), vapour.map(|v| v.1));
     DiscReport {
         definition,
         planet_mass_kg,

@@ -59,7 +59,8 @@ pub struct TimelineRow {
     pub disc_specific_angular_momentum_m2_s: f64,
     pub satellite_mass_ida_kg: f64,
     pub satellite_mass_sc12_kg: f64,
-    pub disc_vapour_fraction: f64,
+    /// Of the disc's Tillotson mass; `None` where it has none.
+    pub disc_vapour_fraction: Option<f64>,
     pub disc_impactor_fraction: Option<f64>,
     pub spin_period_s: Option<f64>,
     pub bound_angular_momentum_l_em: f64,

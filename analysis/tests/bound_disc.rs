@@ -206,8 +206,22 @@ fn disc_angular_momentum_is_keplerian() {
             );
         }
         // The ring is cold (u = 1e6 J/kg, below granite's u_s): no vapour.
-        assert_eq!(d.vapour_fraction, 0.0);
+        assert_eq!(d.vapour_fraction, Some(0.0));
     }
+    // A ring of a tabulated material (ANEOS forsterite, 400) has no u_s' to test against: its
+    // vapour fraction is not measured, rather than reported as zero.
+    let mut tabulated = s.p.clone();
+    for &i in &s.ring {
+        tabulated.material_ids[i] = 400;
+    }
+    let d = disc::analyse(&tabulated, &b, &table, &DiscOptions::default());
+    assert!(
+        rel(
+            d.disc_mass_kg,
+            s.p.masses_kg[s.ring[0]] * s.ring.len() as f64
+        ) < 1e-9
+    );
+    assert_eq!((d.vapour_fraction, d.partial_vapour_fraction), (None, None));
 }
 
 #[test]

@@ -489,10 +489,14 @@ fn print_disc(path: &Path, snap: &Snapshot, d: &disc::DiscReport) {
             }
         );
     }
-    println!(
-        "vapour: {:.4} of the disc mass at or above u_s', {:.4} at or above u_s",
-        d.vapour_fraction, d.partial_vapour_fraction
-    );
+    match (d.vapour_fraction, d.partial_vapour_fraction) {
+        (Some(full), Some(partial)) => println!(
+            "vapour: {full:.4} of the disc's Tillotson mass at or above u_s', {partial:.4} at or above u_s"
+        ),
+        _ => println!(
+            "vapour: not measured (no disc mass is a Tillotson material, and SESAME-style tables carry no phase)"
+        ),
+    }
     print_composition(snap, &d.composition);
     println!(
         "{:>12} {:>12} {:>12} {:>14} {:>14} {:>8} {:>12}",
@@ -572,7 +576,7 @@ fn print_timeline(dir: &Path, rows: &[TimelineRow], report: Report) {
                     r.satellite_mass_ida_kg,
                     r.satellite_mass_sc12_kg,
                     r.second_mass_kg,
-                    r.disc_vapour_fraction,
+                    r.disc_vapour_fraction.unwrap_or(f64::NAN),
                     r.disc_impactor_fraction.unwrap_or(f64::NAN)
                 );
             }

@@ -55,9 +55,7 @@ fn panels(rows: &[TimelineRow]) -> Vec<Panel> {
         Panel {
             y_label: "fraction of the disc mass",
             series: vec![
-                curve(rows, "vapour (u ≥ u_s')", |r| {
-                    Some(r.disc_vapour_fraction)
-                }),
+                curve(rows, "vapour (u ≥ u_s')", |r| r.disc_vapour_fraction),
                 curve(rows, "from the impactor", |r| r.disc_impactor_fraction),
             ],
         },
