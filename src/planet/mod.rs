@@ -4,16 +4,20 @@
 //! dP/dr = −G M(r) ρ/r² and dM/dr = 4π r² ρ, closed by each layer's EOS and thermal profile.
 //! Along a layer's profile u = u(ρ), so dP/dr = (dP/dρ)_profile dρ/dr with
 //! (dP/dρ)_profile = ∂P/∂ρ|_u + ∂P/∂u|_ρ (du/dρ)_profile, where (du/dρ)_profile is P/ρ² on an
-//! isentrope (eq. 13), the isotherm's slope (∂u/∂ρ)_T, the slope (∂u/∂ρ)_s of the table's own
-//! isentrope, or 0 for uniform u. A table's partial derivatives are centred differences of its
-//! interpolation, so the profile is hydrostatic in the pressure the engine will evaluate. The system in (M, ρ, u) is
-//! integrated inwards from the surface state with fourth-order Runge–Kutta at fixed dr; the
-//! radius R is found by bisection so that the mass left one step from the centre equals what
-//! a regular core of the local density holds there, M(dr) = 4π/3 ρ(dr) dr³ (shooting on R).
-//! Matching at r = 0 itself would not do: for any R but the root a point mass is left at the
-//! centre and ρ diverges as 1/r² there. Layer interfaces are hit exactly in mass; P and T are
-//! continuous across them and the density jumps. The convergence is second order where the
-//! profile crosses a kink of the EOS (u = u_s, ρ = ρ0), fourth order elsewhere.
+//! isentrope (eq. 13), the isotherm's slope (∂u/∂ρ)_T, (∂u/∂ρ)_T + c_v α T/ρ on a power law
+//! T ∝ ρ^α, the slope (∂u/∂ρ)_s of the table's own isentrope, or 0 for uniform u. A table's
+//! partial derivatives are those of its interpolation, so the profile is hydrostatic in the
+//! pressure the engine will evaluate.
+//!
+//! The system in (M, ρ, u) is integrated inwards from the surface state with fourth-order
+//! Runge–Kutta; a step is halved where it and its two half steps disagree, which is where the
+//! profile crosses a kink of its EOS (every node of a table; Tillotson's ρ0 and u_s), so the
+//! kinks cost no order. The radius R is found by false position (the Illinois variant) so
+//! that the mass left one step from the centre equals what a regular core of the local
+//! density holds there, M(dr) = 4π/3 ρ(dr) dr³ (shooting on R). Matching at r = 0 itself
+//! would not do: for any R but the root a point mass is left at the centre and ρ diverges as
+//! 1/r² there. Layer interfaces are hit exactly in mass; P and T are continuous across them
+//! and the density jumps.
 
 use crate::eos::{Eos, Material, MaterialEos, MaterialError};
 use gi_analysis::profile::RadialProfile;
