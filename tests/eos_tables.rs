@@ -214,24 +214,25 @@ fn a_table_of_tillotson_granite_matches_tillotson_between_its_nodes() {
     assert!(worst < 1.5e-2, "worst {worst:e}");
 }
 
+/// Runs `gi args`, which must succeed, and returns its standard output.
+fn gi(args: &[&str]) -> String {
+    let o = Command::new(env!("CARGO_BIN_EXE_gi"))
+        .args(args)
+        .output()
+        .expect("running gi");
+    assert!(
+        o.status.success(),
+        "gi {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
 #[test]
 fn gi_eos_evaluates_a_table_from_temperature_or_energy() {
     tables::fetch_tables();
-    let gi = |args: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_gi"))
-            .args(args)
-            .output()
-            .expect("running gi")
-    };
-    let run = |args: &[&str]| -> serde_json::Value {
-        let o = gi(args);
-        assert!(
-            o.status.success(),
-            "gi {args:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        serde_json::from_slice(&o.stdout).expect("JSON")
-    };
+    let run =
+        |args: &[&str]| -> serde_json::Value { serde_json::from_str(&gi(args)).expect("JSON") };
     let base = ["eos", "--material", "ANEOS_forsterite", "--density", "3500"];
     let by_t = run(&[&base[..], &["--temperature", "2000", "--json"]].concat());
     let t = by_t["temperature"].as_f64().unwrap();
@@ -251,14 +252,13 @@ fn gi_eos_evaluates_a_table_from_temperature_or_energy() {
     // A table's u–ρ plane is drawn over its grid domain and isotherms.
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("plane.png");
-    let o = gi(&[
+    gi(&[
         "eos",
         "--material",
         "ANEOS_forsterite",
         "--plot",
         png.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let bytes = std::fs::read(&png).unwrap();
     assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 10_000);
 }
@@ -268,18 +268,6 @@ fn gi_planet_builds_an_aneos_planet_and_phase_plot_draws_its_materials() {
     tables::fetch_tables();
     let dir = tempfile::tempdir().unwrap();
     let (snap, png) = (dir.path().join("earth.h5"), dir.path().join("phase.png"));
-    let gi = |args: &[&str]| {
-        let o = Command::new(env!("CARGO_BIN_EXE_gi"))
-            .args(args)
-            .output()
-            .expect("running gi");
-        assert!(
-            o.status.success(),
-            "gi {args:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        String::from_utf8_lossy(&o.stdout).into_owned()
-    };
     gi(&[
         "planet",
         "--layer",
@@ -340,7 +328,8 @@ fn expanding_forsterite_ball(eos: &TabulatedEos) -> gi_analysis::snapshot::Parti
 
 /// The engine on a table: a compressed forsterite ball expanding without viscosity or gravity
 /// conserves energy to a measured tolerance and stays on the table's grid, with classic SPH
-/// and with ISPH, which keeps each particle on the isentrope of the table's own entropy.
+/// and with ISPH, which keeps each particle on its adiabat (and so, above ρ0, on the table's
+/// own isentrope).
 #[test]
 fn the_engine_runs_a_table_material_adiabatically() {
     use gi::physics::{EnergyScheme, Gravity, Physics};

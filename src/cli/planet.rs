@@ -14,7 +14,8 @@ use std::path::PathBuf;
 /// Layers are listed from the centre outwards as MATERIAL:MASS_FRACTION[:THERMAL], MATERIAL
 /// any of the material table's (Tillotson or tabulated), THERMAL one of isentropic (default:
 /// the adiabat du/dρ = P/ρ²), isothermal, uniform-energy, entropy (a table's own isentrope) or
-/// power=ALPHA (T ∝ ρ^ALPHA from the layer's top, as WoMa's power-law layers); e.g. `--layer iron:0.3 --layer basalt:0.7` or `--layer ANEOS_iron:0.3 --layer
+/// power=ALPHA (T ∝ ρ^ALPHA from the layer's top, as WoMa's power-law layers); e.g.
+/// `--layer iron:0.3 --layer basalt:0.7` or `--layer ANEOS_iron:0.3 --layer
 /// ANEOS_forsterite:0.7`. Masses are in Earth masses (1 M⊕ = 5.972e24 kg). The surface is either
 /// (--surface-pressure, --surface-temperature) or (--surface-density, --surface-energy), the
 /// paper's ρ(R) = ρ0 on a chosen isentrope.

@@ -63,13 +63,9 @@ impl Eos for IdealGas {
         }
     }
 
-    /// u = c_v T whatever the density.
-    fn isotherm_slope(&self, _rho_kg_m3: f64, _u_j_kg: f64) -> f64 {
-        0.0
-    }
-
-    fn heat_capacity_j_kg_k(&self, _rho_kg_m3: f64, _u_j_kg: f64) -> f64 {
-        self.cv_j_kg_k
+    /// u = c_v T whatever the density, so du/dρ = c_v α T/ρ = α u/ρ.
+    fn temperature_law_slope(&self, rho_kg_m3: f64, u_j_kg: f64, exponent: f64) -> f64 {
+        exponent * u_j_kg / rho_kg_m3
     }
 }
 

@@ -116,12 +116,8 @@ impl Eos for MaterialEos {
         forward!(self, e => e.pressure_derivatives(rho_kg_m3, u_j_kg))
     }
 
-    fn isotherm_slope(&self, rho_kg_m3: f64, u_j_kg: f64) -> f64 {
-        forward!(self, e => e.isotherm_slope(rho_kg_m3, u_j_kg))
-    }
-
-    fn heat_capacity_j_kg_k(&self, rho_kg_m3: f64, u_j_kg: f64) -> f64 {
-        forward!(self, e => e.heat_capacity_j_kg_k(rho_kg_m3, u_j_kg))
+    fn temperature_law_slope(&self, rho_kg_m3: f64, u_j_kg: f64, exponent: f64) -> f64 {
+        forward!(self, e => e.temperature_law_slope(rho_kg_m3, u_j_kg, exponent))
     }
 
     fn isentrope_slope(&self, rho_kg_m3: f64, u_j_kg: f64) -> Option<f64> {

@@ -88,12 +88,9 @@ pub trait Eos: Send + Sync {
     /// hydrostatic profiles integrate and where they find pressure roots.
     fn pressure_derivatives(&self, rho_kg_m3: f64, u_j_kg: f64) -> PressureDerivatives;
 
-    /// (∂u/∂ρ)_T (J m³ kg⁻²): the slope of the isotherm through (ρ, u) in the u–ρ plane.
-    fn isotherm_slope(&self, rho_kg_m3: f64, u_j_kg: f64) -> f64;
-
-    /// (∂u/∂T)_ρ (J/K/kg): the isochoric heat capacity at (ρ, u), which turns a prescribed
-    /// temperature law T(ρ) into a slope in the u–ρ plane.
-    fn heat_capacity_j_kg_k(&self, rho_kg_m3: f64, u_j_kg: f64) -> f64;
+    /// du/dρ (J m³ kg⁻²) through (ρ, u) along the temperature law T ∝ ρ^exponent:
+    /// (∂u/∂ρ)_T + (∂u/∂T)_ρ · exponent · T/ρ. Exponent 0 gives the isotherm's slope.
+    fn temperature_law_slope(&self, rho_kg_m3: f64, u_j_kg: f64, exponent: f64) -> f64;
 
     /// (∂u/∂ρ)_s (J m³ kg⁻²): the slope through (ρ, u) of the isentrope of the EOS's own
     /// entropy, where it defines one ([`Eos::entropy`]).

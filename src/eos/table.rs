@@ -113,16 +113,11 @@ impl Eos for TabulatedEos {
         }
     }
 
-    fn isotherm_slope(&self, rho_kg_m3: f64, u_j_kg: f64) -> f64 {
-        self.table
-            .gradients(rho_kg_m3, u_j_kg)
-            .temperature
-            .level_slope()
-    }
-
-    /// 1/(∂T/∂u)_ρ of the interpolation: infinite off the grid in u, where T is held.
-    fn heat_capacity_j_kg_k(&self, rho_kg_m3: f64, u_j_kg: f64) -> f64 {
-        1.0 / self.table.gradients(rho_kg_m3, u_j_kg).temperature.d_u
+    /// From one interpolation of T: along T ∝ ρ^α, dT = T_ρ dρ + T_u du = α T/ρ dρ. Off the
+    /// grid in u, where T is held (T_u = 0), the slope is not finite.
+    fn temperature_law_slope(&self, rho_kg_m3: f64, u_j_kg: f64, exponent: f64) -> f64 {
+        let t = self.table.gradients(rho_kg_m3, u_j_kg).temperature;
+        (exponent * t.value / rho_kg_m3 - t.d_rho) / t.d_u
     }
 
     fn isentrope_slope(&self, rho_kg_m3: f64, u_j_kg: f64) -> Option<f64> {

@@ -243,12 +243,10 @@ impl Eos for TillotsonEos {
     }
 
     /// T = (u − u_c(ρ))/c_v, so an isotherm runs parallel to the cold curve, whose slope is
-    /// P(ρ, u_c)/ρ² (eq. 13 along the isentrope through (ρ0, 0)).
-    fn isotherm_slope(&self, rho_kg_m3: f64, _u_j_kg: f64) -> f64 {
-        self.pressure(rho_kg_m3, self.cold_energy(rho_kg_m3)) / (rho_kg_m3 * rho_kg_m3)
-    }
-
-    fn heat_capacity_j_kg_k(&self, _rho_kg_m3: f64, _u_j_kg: f64) -> f64 {
-        self.params.cv_j_kg_k
+    /// P(ρ, u_c)/ρ² (eq. 13 along the isentrope through (ρ0, 0)), and (∂u/∂T)_ρ = c_v.
+    fn temperature_law_slope(&self, rho_kg_m3: f64, u_j_kg: f64, exponent: f64) -> f64 {
+        let u_c = self.cold_energy(rho_kg_m3);
+        let isotherm = self.pressure(rho_kg_m3, u_c) / (rho_kg_m3 * rho_kg_m3);
+        isotherm + exponent * (u_j_kg - u_c) / rho_kg_m3
     }
 }

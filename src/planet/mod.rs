@@ -254,18 +254,11 @@ impl Layer {
         match self.thermal {
             // The work is done by the floored pressure (eq. 13 with the EOS's P).
             Thermal::Isentropic => raw_p_pa.max(self.eos.pressure_floor_pa()) / (rho * rho),
-            Thermal::Isothermal => self.eos.isotherm_slope(rho, u),
+            Thermal::Isothermal => self.eos.temperature_law_slope(rho, u, 0.0),
             Thermal::UniformEnergy => 0.0,
             // Checked in `layers_of`: the EOS defines an entropy.
             Thermal::Entropy => self.eos.isentrope_slope(rho, u).unwrap_or(f64::NAN),
-            // du/dρ = (∂u/∂ρ)_T + (∂u/∂T)_ρ dT/dρ, with dT/dρ = α T/ρ along T ∝ ρ^α.
-            Thermal::PowerLaw { exponent } => {
-                self.eos.isotherm_slope(rho, u)
-                    + self.eos.heat_capacity_j_kg_k(rho, u)
-                        * exponent
-                        * self.eos.temperature(rho, u)
-                        / rho
-            }
+            Thermal::PowerLaw { exponent } => self.eos.temperature_law_slope(rho, u, exponent),
         }
     }
 

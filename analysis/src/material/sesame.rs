@@ -141,7 +141,8 @@ fn last_at_or_below(e: &[f64], first: usize, last: usize, u: f64) -> usize {
 /// Nodes [`last_at_or_below`] compares without a branch.
 const SCAN_WINDOW: usize = 8;
 
-/// The bucket key of a value ≥ 1: its exponent and four leading mantissa bits.
+/// The bucket key of a value ≥ 1: its exponent and leading mantissa bits (above
+/// [`BUCKET_SHIFT`]).
 fn bucket_key(v: f64) -> u32 {
     (v.to_bits() >> BUCKET_SHIFT) as u32
 }

@@ -32,8 +32,8 @@ pub(crate) struct Isph {
 }
 
 impl Isph {
-    /// The isentrope tables of the materials `eos`: Tillotson's labelled by u at ρ0 on their
-    /// isentropes, a table's by u at ρ0 on the isentropes of its own entropy.
+    /// The isentrope tables of the materials `eos`, each labelled by u at ρ0 on its adiabats
+    /// du = P/ρ² dρ (for a table too: [`IsentropeTable::of_table`]).
     pub(crate) fn new(eos: &[MaterialEos], variational: bool) -> Result<Self, RunError> {
         let isentropes = eos
             .iter()
