@@ -120,3 +120,59 @@ fn linear_estimator_falls_back_and_says_so_where_a_line_cannot_fit() {
     let whole = s.linear(rho, 0.02, 1.0, m, h);
     assert!((whole.rho_kg_m3 / rho - 1.0).abs() < 1e-4, "{whole:?}");
 }
+
+/// The core–mantle boundary of an iron/granite planet (a 2.6× density jump) is not a free
+/// surface: eq. 4 weighs neighbours by mass, so the jump moves a kernel's centre of mass as a
+/// cut does, and without the vacuum test the paper's correction fired there (measured at 2e4:
+/// interior std 8.2 % against 7.3 % uncorrected, max 31 % against 18 %). With it the
+/// interior error with the correction is never above the error without, for both estimators.
+#[test]
+fn a_material_interface_is_not_corrected_as_a_free_surface() {
+    use gi::ic::{generate, quality, IcOptions, Method};
+    use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
+    let table = gi::eos::MaterialTable::builtin();
+    let layers = [("iron", 0.3), ("granite", 0.7)]
+        .map(|(m, f)| (table.tillotson(m, "test").unwrap().clone(), f));
+    let profile = solve(&PlanetSpec::isentropic(&layers, EARTH_MASS_KG))
+        .unwrap()
+        .profile;
+    let (particles, _) = generate(&profile, &IcOptions::new(Method::Ballic, 20_000)).unwrap();
+    let mut snap = gi_analysis::snapshot::Snapshot::new(0.0, particles, &table);
+    snap.profile = Some(profile.clone());
+    let q = quality::measure(&snap, Kernel::WendlandC2, 80).unwrap();
+    let boundary = profile.r_m[profile.layer_rows(profile.material_id[0]).end - 1];
+    for (name, corrected) in [
+        ("paper", &q.paper_corrected),
+        ("linear", &q.linear_corrected),
+    ] {
+        let (off, on) = (q.plain.interior, corrected.interior);
+        println!(
+            "{name}: interior std {:.3} % (uncorrected {:.3} %), max {:.2} % ({:.2} %)",
+            100.0 * on.std,
+            100.0 * off.std,
+            100.0 * on.max_abs,
+            100.0 * off.max_abs
+        );
+        assert!(
+            on.std <= off.std * (1.0 + 1e-9),
+            "{name}: {on:?} against {off:?}"
+        );
+        assert!(
+            on.max_abs <= off.max_abs * (1.0 + 1e-9),
+            "{name}: {on:?} against {off:?}"
+        );
+        // The shells on either side of the boundary are left as the plain estimate has them
+        // (or moved towards the model).
+        for (s_on, s_off) in corrected.shells.iter().zip(&q.plain.shells) {
+            if (s_on.r_m / boundary - 1.0).abs() < 0.1 {
+                assert!(
+                    s_on.delta.mean.abs() <= s_off.delta.mean.abs() + 1e-12,
+                    "{name}: shell at {:.0} km: {:+.4} against {:+.4} uncorrected",
+                    s_on.r_m / 1e3,
+                    s_on.delta.mean,
+                    s_off.delta.mean
+                );
+            }
+        }
+    }
+}

@@ -336,9 +336,6 @@ fn density_row<const SUPPORT: bool>(
     let f_len = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
     let f_imb = f_len / (h * rho);
     let (corrected, fell_back) = match surface {
-        Some(s) if s.applies(f_imb) && s.estimator == SurfaceEstimator::Paper => {
-            (s.paper(rho, f_imb), false)
-        }
         Some(s) if s.applies(f_imb) => {
             // f points from the kernel's centre of mass towards the vacuum.
             let n = f.map(|c| c / f_len);
@@ -349,8 +346,13 @@ fn density_row<const SUPPORT: bool>(
                 .map(|(&j, _)| (0..3).map(|c| n[c] * (x[j][c] - x[i][c])).sum::<f64>())
                 .fold(0.0, f64::max)
                 / h;
-            let l = s.linear(rho, f_imb, top, masses_kg[i], h);
-            (l.rho_kg_m3, l.fell_back)
+            match s.estimator {
+                SurfaceEstimator::Paper => (s.paper(rho, f_imb, top, masses_kg[i], h), false),
+                SurfaceEstimator::Linear => {
+                    let l = s.linear(rho, f_imb, top, masses_kg[i], h);
+                    (l.rho_kg_m3, l.fell_back)
+                }
+            }
         }
         _ => (rho, false),
     };

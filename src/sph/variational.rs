@@ -135,7 +135,14 @@ pub(crate) fn support_row(
     let drho_dh = -(3.0 * rho + r_dw) / h;
     let df_dh: [f64; 3] = std::array::from_fn(|c| -(3.0 * nb.f[c] + f_dw[c]) / h);
     let (density_factor, drho_c_dh, imbalance) = match surface {
-        Some(s) if s.estimator == SurfaceEstimator::Paper && s.applies(nb.f_imb) => {
+        // The paper's correction where it acted: its vacuum test (a maximum over neighbours,
+        // like the linear estimator's) is held fixed, so a kernel that reaches no vacuum
+        // keeps ρ_c = ρ.
+        Some(s)
+            if s.estimator == SurfaceEstimator::Paper
+                && s.applies(nb.f_imb)
+                && nb.corrected != rho =>
+        {
             let v = s.fit.v_fac(nb.f_imb);
             // Above f_max v_fac is held at its value there.
             let slope = match nb.f_imb < s.fit.f_max {
