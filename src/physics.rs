@@ -58,6 +58,20 @@ pub enum PressureForce {
     Variational,
 }
 
+/// How each particle's density is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DensityEstimate {
+    /// Eq. 7: the kernel sum over the neighbours, with the free-surface correction when it is
+    /// on.
+    Summation,
+    /// The interface scheme ([`crate::sph::evolved`]): integrated by the continuity equation
+    /// from each particle's initial density, with the pressure force conservative with it.
+    /// Sharp at material interfaces and free surfaces; the free-surface correction does not
+    /// apply.
+    Evolved,
+}
+
 /// Which Courant condition limits each particle's step (with the courant factor C).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -119,6 +133,8 @@ pub struct Physics {
     pub energy: EnergyScheme,
     /// "symmetric" (eqs. 8–10) or, with ISPH, "variational".
     pub pressure_force: PressureForce,
+    /// "summation" (eq. 7) or "evolved" (the interface scheme, `sph::evolved`).
+    pub density: DensityEstimate,
     /// "wendland_c2", "wendland_c4", "wendland_c6" or "cubic_spline".
     pub kernel: Kernel,
     /// Neighbours inside each support radius, the particle included.
@@ -152,6 +168,7 @@ impl Default for Physics {
             surface_estimator: SurfaceEstimator::Paper,
             energy: EnergyScheme::Classic,
             pressure_force: PressureForce::Symmetric,
+            density: DensityEstimate::Summation,
             kernel: Kernel::WendlandC2,
             neighbours: 80,
             courant: 0.3,
@@ -193,9 +210,16 @@ impl Physics {
     }
 
     /// The free-surface estimator that corrects the density the EOS reads, or `None` when
-    /// the EOS reads the plain SPH density (no correction, or no hydro to read it).
+    /// the EOS reads the plain SPH density (no correction, or no hydro to read it) or an
+    /// evolved one (which has no kernel deficit to correct).
     pub fn surface_correction(&self) -> Option<SurfaceEstimator> {
-        (self.hydro && self.surface_correction).then_some(self.surface_estimator)
+        (self.hydro && self.surface_correction && !self.evolved_density())
+            .then_some(self.surface_estimator)
+    }
+
+    /// Whether the density is evolved by the continuity equation (the interface scheme).
+    pub fn evolved_density(&self) -> bool {
+        self.hydro && self.density == DensityEstimate::Evolved
     }
 
     /// The gravitational softening.
@@ -250,6 +274,17 @@ impl Physics {
             return err(
                 "pressure_force",
                 "the variational force is ISPH's (its work is what the isentropes take): set energy = \"isph\"".into(),
+            );
+        }
+        if self.density == DensityEstimate::Evolved && !self.hydro {
+            return err("density", "an evolved density needs hydro = true".into());
+        }
+        if self.density == DensityEstimate::Evolved
+            && self.pressure_force != PressureForce::Symmetric
+        {
+            return err(
+                "pressure_force",
+                "the variational force is the gradient of eq. 7's density; with density = \"evolved\" the force is the interface scheme's own: set pressure_force = \"symmetric\"".into(),
             );
         }
         Ok(())

@@ -1,11 +1,11 @@
 //! Conservation in the engine (release mode, CI-sized): momentum and angular momentum to
-//! round-off with symmetric (direct) gravity, and the energy drift of an isolated planet in
+//! round-off with symmetric (direct) gravity (for eq. 7's density and the interface scheme's), and the energy drift of an isolated planet in
 //! equilibrium with tree gravity.
 
 use gi::engine::Simulation;
 use gi::eos::MaterialTable;
 use gi::ic::{generate, IcOptions, Method};
-use gi::physics::{Gravity, Physics};
+use gi::physics::{DensityEstimate, Gravity, Physics};
 use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use gi_analysis::snapshot::Particles;
 
@@ -30,6 +30,12 @@ fn total_energy(sim: &Simulation) -> f64 {
 
 #[test]
 fn momentum_and_angular_momentum_are_conserved_to_round_off() {
+    for density in [DensityEstimate::Summation, DensityEstimate::Evolved] {
+        momenta_are_conserved_with(density);
+    }
+}
+
+fn momenta_are_conserved_with(density: DensityEstimate) {
     let mut p = granite_planet(2000);
     // Spin the planet and stir it, so both momenta and the viscosity are exercised.
     let omega = 2e-4;
@@ -52,6 +58,7 @@ fn momentum_and_angular_momentum_are_conserved_to_round_off() {
     }
     let physics = Physics {
         gravity: Gravity::Direct,
+        density,
         ..Physics::default()
     };
     let mut sim = Simulation::new(p, &MaterialTable::builtin(), physics).unwrap();
@@ -83,13 +90,13 @@ fn momentum_and_angular_momentum_are_conserved_to_round_off() {
     for k in 0..3 {
         assert!(
             (p1[k] - p0[k]).abs() < 1e-12 * scale_p,
-            "momentum {k}: {} → {}",
+            "{density:?}: momentum {k}: {} → {}",
             p0[k],
             p1[k]
         );
         assert!(
             (l1[k] - l0[k]).abs() < 1e-12 * scale_l,
-            "angular momentum {k}: {} → {}",
+            "{density:?}: angular momentum {k}: {} → {}",
             l0[k],
             l1[k]
         );

@@ -126,14 +126,27 @@ fn snapshots_on_cadence_and_a_restart_is_bit_for_bit() {
 
 #[test]
 fn a_restart_with_the_variational_force_is_bit_for_bit() {
-    // Two small planets meeting head-on, so that the block steps span several rungs: the
-    // support terms (pairs, ∂ρ_c/∂H, α, βf̂) that inactive particles' forces read on the
+    // The support terms (pairs, ∂ρ_c/∂H, α, βf̂) that inactive particles' forces read on the
     // next block step are recomputed at the restart from the stored positions.
+    restart_mid_collision_is_bit_for_bit("energy = \"isph\"\npressure_force = \"variational\"\n");
+}
+
+#[test]
+fn a_restart_with_an_evolved_density_is_bit_for_bit() {
+    // The evolved densities and their rates are the interface scheme's state: the checkpoint
+    // carries them (the run's densities cannot be recomputed from the positions).
+    restart_mid_collision_is_bit_for_bit("density = \"evolved\"\n");
+}
+
+/// Two small planets meeting head-on with the `[physics]` lines `physics`, so that the
+/// block steps span several rungs: a run stopped mid-collision and restarted ends where the
+/// uninterrupted one does, bit for bit.
+fn restart_mid_collision_is_bit_for_bit(physics: &str) {
     let body = |name: &str| {
         format!("[[body]]\nname = \"{name}\"\nmass_earth = 0.01\nparticles = 500\nlayers = [{{ material = \"granite\", mass_fraction = 1.0 }}]\n")
     };
     let text = format!(
-        "name = \"variational-restart\"\n[run]\nend_time_s = 90.0\nsnapshot_interval_s = 45.0\ntime_steps = \"block\"\n[physics]\nenergy = \"isph\"\npressure_force = \"variational\"\n{}{}[impact]\ntarget = \"a\"\nimpactor = \"b\"\nimpact_parameter = 0.0\ncontact_speed_m_s = 15000.0\ntime_before_contact_s = 10.0\n",
+        "name = \"variational-restart\"\n[run]\nend_time_s = 90.0\nsnapshot_interval_s = 45.0\ntime_steps = \"block\"\n[physics]\n{physics}{}{}[impact]\ntarget = \"a\"\nimpactor = \"b\"\nimpact_parameter = 0.0\ncontact_speed_m_s = 15000.0\ntime_before_contact_s = 10.0\n",
         body("a"),
         body("b")
     );

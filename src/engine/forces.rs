@@ -56,6 +56,7 @@ impl ParticleState {
         phases.evaluations += 1;
         phases.active_particles += sel.mask.iter().filter(|&&a| a).count() as u64;
         let started = Instant::now();
+        self.predict_evolved_densities(sel);
         if needs_smoothing_lengths(&self.physics) {
             self.density_pass(tree, sel.mask, active);
         }
@@ -93,10 +94,13 @@ impl ParticleState {
         if let Some(fresh) = d.support.take() {
             self.scheme.take_support(fresh, mask);
         }
+
+        // An evolved density is the interface scheme's own (set in the EOS pass).
+        let summed = ph.hydro && !ph.evolved_density();
         let p = &mut self.particles;
         for i in (0..p.len()).filter(|&i| mask[i]) {
             p.smoothing_lengths_m[i] = d.h_m[i];
-            if ph.hydro {
+            if summed {
                 p.densities_kg_m3[i] = d.rho_corrected_kg_m3[i];
             }
         }
@@ -132,8 +136,20 @@ impl ParticleState {
         }
     }
 
-    /// The scheme's hook, then pressures and sound speeds of the selected particles at the
-    /// u they have at the evaluation's time. Returns the velocities predicted to that time.
+    /// The interface scheme's densities of the selected particles predicted to the
+    /// evaluation's time, as the EOS reads them.
+    fn predict_evolved_densities(&mut self, sel: &Selection) {
+        if let Some(e) = &self.evolved_density {
+            let rho = &mut self.particles.densities_kg_m3;
+            for i in (0..rho.len()).filter(|&i| sel.mask[i]) {
+                rho[i] = e.predicted(i, sel.lead_s[i]);
+            }
+        }
+    }
+
+    /// The energy scheme's hook, then pressures and sound speeds of the selected particles
+    /// at the u they have at the evaluation's time. Returns the velocities predicted to that
+    /// time.
     fn eos_pass(&mut self, sel: &Selection) -> Result<Vec<[f64; 3]>, RunError> {
         let mask = sel.mask;
         self.scheme
@@ -212,12 +228,14 @@ impl ParticleState {
         };
         let out = hydro_forces(&HydroInput {
             limiter: sel.rungs.map(|rungs| Limiter { rungs, wake: &wake }),
-            pressure: factors.as_ref().map_or(PressureForm::Symmetric, |f| {
-                PressureForm::Variational {
+            pressure: match (&factors, ph.evolved_density()) {
+                (Some(f), _) => PressureForm::Variational {
                     own: &f.own,
                     imbalance: &f.imbalance,
-                }
-            }),
+                },
+                (None, true) => PressureForm::Interface,
+                (None, false) => PressureForm::Symmetric,
+            },
             tree,
             velocities_m_s: v_pred,
             masses_kg: &p.masses_kg,
@@ -243,6 +261,11 @@ impl ParticleState {
                 .scheme
                 .du_dt(out.du_dt_pressure[i], out.du_dt_viscous[i]);
             self.courant_signal_m_s[i] = courant_signal(&ph, self.sound_speed_m_s[i], &out, i);
+        }
+        if let (Some(e), Some(rate)) = (self.evolved_density.as_mut(), &out.density_rate_per_s) {
+            for i in (0..rate.len()).filter(|&i| sel.mask[i]) {
+                e.set_rate(i, rate[i]);
+            }
         }
         wake.into_iter().map(AtomicU32::into_inner).collect()
     }

@@ -21,6 +21,7 @@ pub use scheme::ISPH_LABEL_MAX_FACTOR;
 pub use state::{energies_of, ParticleState};
 
 use crate::physics::{Physics, PhysicsError};
+use crate::sph::evolved::EvolvedDensity;
 use gi_analysis::material::{MaterialError, MaterialTable};
 use gi_analysis::snapshot::Particles;
 use stepper::BlockSteps;
@@ -98,6 +99,9 @@ pub struct IntegratorState {
     pub sound_speed_m_s: Vec<f64>,
     /// The signal speed of each particle's Courant condition (m/s).
     pub courant_signal_m_s: Vec<f64>,
+    /// The interface scheme's densities and their rates; `None` with eq. 7's density, and at
+    /// a fresh start (where they start from the particles' densities).
+    pub evolved_density: Option<EvolvedDensity>,
     pub floors: FloorCounts,
 }
 
@@ -110,6 +114,7 @@ impl IntegratorState {
             du_dt: vec![0.0; n],
             sound_speed_m_s: vec![0.0; n],
             courant_signal_m_s: vec![0.0; n],
+            evolved_density: None,
             floors: FloorCounts::default(),
         }
     }
@@ -165,6 +170,7 @@ impl Simulation {
             du_dt: st.du_dt.clone(),
             sound_speed_m_s: st.sound_speed_m_s.clone(),
             courant_signal_m_s: st.courant_signal_m_s.clone(),
+            evolved_density: st.evolved_density.clone(),
             floors: st.floors,
         }
     }
@@ -184,11 +190,21 @@ impl Simulation {
             state.du_dt.len(),
             state.sound_speed_m_s.len(),
             state.courant_signal_m_s.len(),
+            state.evolved_density.as_ref().map_or(n, |e| e.len()),
+            state
+                .evolved_density
+                .as_ref()
+                .map_or(n, |e| e.rate_per_s.len()),
         ];
         if lengths.iter().any(|&l| l != n) {
             return Err(RunError::Checkpoint(format!(
                 "integrator state has {lengths:?} entries for {n} particles"
             )));
+        }
+        if physics.evolved_density() && state.evolved_density.is_none() {
+            return Err(RunError::Checkpoint(
+                "density = \"evolved\" but the checkpoint has no /Checkpoint/EvolvedDensities (written with density = \"summation\")".into(),
+            ));
         }
         let mut sim = Self::assemble(particles, table, physics, state)?;
         sim.state.scheme.check_resumable(&sim.state.particles)?;

@@ -7,6 +7,7 @@ use super::scheme::{scheme_for, Scheme};
 use super::{FloorCounts, IntegratorState, RunError};
 use crate::eos::{Eos, MaterialEos};
 use crate::physics::Physics;
+use crate::sph::evolved::EvolvedDensity;
 use crate::sph::surface::SurfaceCorrection;
 use crate::tree::{permute, Tree};
 use gi_analysis::material::MaterialTable;
@@ -32,6 +33,8 @@ pub struct ParticleState {
     /// The signal speed (m/s) each particle's Courant condition divides by, from its last
     /// evaluation.
     pub(crate) courant_signal_m_s: Vec<f64>,
+    /// The interface scheme's evolved densities (`None` with eq. 7's).
+    pub(crate) evolved_density: Option<EvolvedDensity>,
     pub floors: FloorCounts,
 }
 
@@ -93,6 +96,19 @@ impl ParticleState {
         physics.check()?;
         let (eos, eos_index) = eos_of(&particles, table)?;
         let scheme = scheme_for(&physics, &eos)?;
+        let evolved_density = match (physics.evolved_density(), state.evolved_density) {
+            (false, _) => None,
+            (true, Some(e)) => Some(e),
+            (true, None) => Some(
+                EvolvedDensity::starting_from(&particles.densities_kg_m3).map_err(|i| {
+                    RunError::bad_state(
+                        &particles,
+                        i,
+                        "no positive initial density (density = \"evolved\" integrates each particle's density from the one it starts with)",
+                    )
+                })?,
+            ),
+        };
         Ok(ParticleState {
             particles,
             physics,
@@ -104,6 +120,7 @@ impl ParticleState {
             du_dt: state.du_dt,
             sound_speed_m_s: state.sound_speed_m_s,
             courant_signal_m_s: state.courant_signal_m_s,
+            evolved_density,
             floors: state.floors,
         })
     }
@@ -121,6 +138,9 @@ impl ParticleState {
         self.du_dt = permute(&self.du_dt, order);
         self.sound_speed_m_s = permute(&self.sound_speed_m_s, order);
         self.courant_signal_m_s = permute(&self.courant_signal_m_s, order);
+        if let Some(e) = self.evolved_density.as_mut() {
+            e.permute(order);
+        }
         self.scheme.permute(order);
     }
 
@@ -148,9 +168,14 @@ impl ParticleState {
                 .chain(&self.acc_m_s2[i])
                 .all(|v| v.is_finite())
                 && p.internal_energies_j_kg[i].is_finite()
-                && self.du_dt[i].is_finite();
+                && self.du_dt[i].is_finite()
+                && self.evolved_density.as_ref().is_none_or(|e| {
+                    e.rho_kg_m3[i].is_finite()
+                        && e.rho_kg_m3[i] > 0.0
+                        && e.rate_per_s[i].is_finite()
+                });
             let what = if !finite {
-                Some("a non-finite position, velocity, acceleration or energy")
+                Some("a non-finite position, velocity, acceleration, energy or density")
             } else if p.internal_energies_j_kg[i] < 0.0 {
                 Some("a negative internal energy")
             } else {

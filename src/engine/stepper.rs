@@ -164,8 +164,8 @@ impl Simulation {
             .reduce(|| f64::INFINITY, f64::min)
     }
 
-    /// Kicks particle i by `dt(i)` (s; 0 leaves it alone), then lets the energy scheme
-    /// follow the change of u.
+    /// Kicks particle i by `dt(i)` (s; 0 leaves it alone), with its evolved density where
+    /// the interface scheme runs, then lets the energy scheme follow the change of u.
     fn kick(&mut self, dt: impl Fn(usize) -> f64 + Sync) -> Result<(), RunError> {
         let st = &mut self.state;
         let tau = st.physics.damping_timescale_s;
@@ -186,6 +186,9 @@ impl Simulation {
                 }
                 *u += du_dt[i] * dt;
             });
+        if let Some(e) = st.evolved_density.as_mut() {
+            e.kick(&dt);
+        }
         let started = Instant::now();
         let moved = |i: usize| dt(i) != 0.0 && du_dt[i] != 0.0;
         if st.scheme.after_kick(p, &st.eos_index, &moved)? {

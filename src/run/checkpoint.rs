@@ -3,6 +3,7 @@
 //! continues bit for bit.
 
 use crate::engine::{FloorCounts, IntegratorState, Simulation};
+use crate::sph::evolved::EvolvedDensity;
 use anyhow::Context;
 use gi_analysis::material::MaterialTable;
 use gi_analysis::profile::RadialProfile;
@@ -10,6 +11,10 @@ use gi_analysis::snapshot::{Particles, Snapshot, WriteOptions};
 use hdf5::Group;
 use ndarray::{Array1, Array2};
 use std::path::Path;
+
+/// The interface scheme's evolved densities (kg/m³) and their rates d ln ρ/dt (1/s).
+const EVOLVED_DENSITIES: &str = "EvolvedDensities";
+const DENSITY_RATES: &str = "DensityRates";
 
 /// Where the loop stands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,6 +67,16 @@ pub fn write(
                 .with_data(&Array1::from(v.clone()))
                 .create(name)?;
         }
+        if let Some(e) = &state.evolved_density {
+            for (name, v) in [
+                (EVOLVED_DENSITIES, &e.rho_kg_m3),
+                (DENSITY_RATES, &e.rate_per_s),
+            ] {
+                g.new_dataset_builder()
+                    .with_data(&Array1::from(v.clone()))
+                    .create(name)?;
+            }
+        }
         let scalar = |name: &str, v: u64| -> hdf5::Result<()> {
             g.new_attr::<u64>().create(name)?.write_scalar(&v)
         };
@@ -102,6 +117,14 @@ fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> 
             du_dt: vec("DuDt")?,
             sound_speed_m_s: vec("SoundSpeeds")?,
             courant_signal_m_s: vec("CourantSignals")?,
+            // Only runs of the interface scheme have them.
+            evolved_density: match g.link_exists(EVOLVED_DENSITIES) {
+                true => Some(EvolvedDensity::new(
+                    vec(EVOLVED_DENSITIES)?,
+                    vec(DENSITY_RATES)?,
+                )),
+                false => None,
+            },
             floors: FloorCounts {
                 pressure_floor: scalar("PressureFloorEvents")?,
                 min_sound_speed: scalar("MinSoundSpeedEvents")?,

@@ -9,7 +9,9 @@
 //!
 //! With [`PressureForm::Variational`] the pressure terms are instead those of
 //! [`super::variational`] (each particle's own kernel, weighted by the given factors g), the
-//! form ISPH needs; the viscosity is the same in both.
+//! form ISPH needs; with [`PressureForm::Interface`] they are those of [`super::evolved`]
+//! ((P_i + P_j)/(ρ_i ρ_j), and the volume-weighted density rate). The viscosity is the same
+//! in all three.
 
 use super::{dot, gather_within, per_group, sub, Candidates, Scratch};
 use crate::kernel::{Kernel, ScaledKernel};
@@ -52,7 +54,15 @@ pub enum PressureForm<'a> {
         own: &'a [f64],
         imbalance: &'a [[f64; 3]],
     },
+    /// The interface scheme's ([`super::evolved`]): (P_i + P_j)/(ρ_i ρ_j) ∇W̄_ij, with the
+    /// pressure work (P_i/ρ_i) Σ_j V_j v_ij·∇W̄_ij and the density rate d ln ρ/dt.
+    Interface,
 }
+
+/// The pressure forms as the pair loop's const parameter.
+const SYMMETRIC: u8 = 0;
+const VARIATIONAL: u8 = 1;
+const INTERFACE: u8 = 2;
 
 /// A neighbour may step at most 2^LIMITER_RUNGS = 4 times longer than an active particle
 /// (Saitoh & Makino 2009): a particle on a long step that a shock reaches mid-step is woken.
@@ -101,6 +111,8 @@ pub struct HydroOutput {
     /// The largest signal velocity max_j (c_i + c_j − 3 min(0, v_ij·r̂_ij)) (m/s), at least
     /// 2 c_i, for the signal-velocity Courant condition (Monaghan 1997).
     pub max_signal_m_s: Vec<f64>,
+    /// d ln ρ/dt = Σ_j V_j v_ij·∇W̄_ij (1/s), with [`PressureForm::Interface`] only.
+    pub density_rate_per_s: Option<Vec<f64>>,
 }
 
 /// Balsara factors f_i = |∇·v| / (|∇·v| + |∇×v| + 1e-4 c_i/h_i), with the SPH divergence and
@@ -149,8 +161,10 @@ struct Partner {
     v: [f64; 3],
     /// Mass (kg).
     m: f64,
-    /// P/ρ², or the variational factor g (m⁵ kg⁻¹ s⁻²).
+    /// P/ρ², P/ρ (the interface form) or the variational factor g (m⁵ kg⁻¹ s⁻²).
     p_rho2: f64,
+    /// 1/ρ (m³/kg), which the interface form weighs each neighbour by.
+    inv_rho: f64,
     /// Sound speed (m/s).
     c: f64,
     /// Density (kg/m³).
@@ -171,7 +185,9 @@ fn partners(inp: &HydroInput) -> Vec<Partner> {
                 p_rho2: match inp.pressure {
                     PressureForm::Symmetric => inp.p_pa[i] / (rho * rho),
                     PressureForm::Variational { own, .. } => own[i],
+                    PressureForm::Interface => inp.p_pa[i] / rho,
                 },
+                inv_rho: 1.0 / rho,
                 c: inp.c_m_s[i],
                 rho,
                 h: inp.h_m[i],
@@ -181,8 +197,9 @@ fn partners(inp: &HydroInput) -> Vec<Partner> {
 }
 
 /// One particle's acceleration (m/s²), pressure work, viscous heating (J/kg/s), largest
-/// viscous signal and largest signal velocity (m/s).
-type Row = ([f64; 3], f64, f64, f64, f64);
+/// viscous signal and largest signal velocity (m/s), and (the interface form) d ln ρ/dt
+/// (1/s).
+type Row = ([f64; 3], f64, f64, f64, f64, f64);
 
 /// What every pair of one evaluation reads.
 struct PairContext<'a> {
@@ -192,12 +209,13 @@ struct PairContext<'a> {
     imbalance: Option<&'a [[f64; 3]]>,
 }
 
-/// The pair sums of particle `i` over its neighbour candidates, with the variational
-/// pressure terms or the symmetric ones, and with or without the time-step limiter. Compiled
+/// The pair sums of particle `i` over its neighbour candidates, with the pressure terms of
+/// `FORM` (one of [`SYMMETRIC`], [`VARIATIONAL`], [`INTERFACE`]), and with or without the
+/// time-step limiter. Compiled
 /// once more for AVX2, chosen at run time (the same results: see [`crate::gravity`]'s
 /// `group_fields`).
 #[multiversion(targets("x86_64+avx2+fma"))]
-fn pair_sums<const VARIATIONAL: bool, const LIMITER: bool>(
+fn pair_sums<const FORM: u8, const LIMITER: bool>(
     ctx: &PairContext,
     i: usize,
     cands: &Candidates,
@@ -206,7 +224,11 @@ fn pair_sums<const VARIATIONAL: bool, const LIMITER: bool>(
     let (inp, partners, x) = (ctx.inp, &ctx.partners, &ctx.inp.tree.positions);
     // Constant `None` in the monomorphised loops without these terms, so they vanish there.
     let limiter = if LIMITER { inp.limiter.as_ref() } else { None };
-    let imbalance = if VARIATIONAL { ctx.imbalance } else { None };
+    let imbalance = if FORM == VARIATIONAL {
+        ctx.imbalance
+    } else {
+        None
+    };
     let me = &partners[i];
     let (hi, pi_rho2) = (me.h, me.p_rho2);
     let (mut a, mut du_p, mut du_v, mut max_mu) = ([0.0; 3], 0.0, 0.0, 0.0f64);
@@ -271,6 +293,14 @@ fn pair_sums<const VARIATIONAL: bool, const LIMITER: bool>(
                 }
             }
             du_p += mj * dwi / r * vr;
+        } else if FORM == INTERFACE {
+            // (P_i + P_j)/(ρ_i ρ_j) = (P_i/ρ_i)/ρ_j + (P_j/ρ_j)/ρ_i; du_p sums
+            // V_j v_ij·∇W̄_ij, which is d ln ρ_i/dt.
+            let s = mj * (pi_rho2 * other.inv_rho + pj_rho2 * me.inv_rho + pi_ij);
+            for k in 0..3 {
+                a[k] -= s * grad[k];
+            }
+            du_p += mj * other.inv_rho * vg;
         } else {
             let s = mj * (pi_rho2 + pj_rho2 + pi_ij);
             for k in 0..3 {
@@ -280,7 +310,8 @@ fn pair_sums<const VARIATIONAL: bool, const LIMITER: bool>(
         }
         du_v += 0.5 * mj * pi_ij * vg;
     }
-    (a, pi_rho2 * du_p, du_v, max_mu, max_signal)
+    let rate = if FORM == INTERFACE { du_p } else { 0.0 };
+    (a, pi_rho2 * du_p, du_v, max_mu, max_signal, rate)
 }
 
 /// Every active particle's row by `sums`, a monomorphised [`pair_sums`].
@@ -312,16 +343,22 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
         balsara,
         imbalance: match inp.pressure {
             PressureForm::Variational { imbalance, .. } => Some(imbalance),
-            PressureForm::Symmetric => None,
+            PressureForm::Symmetric | PressureForm::Interface => None,
         },
     };
     // One pair loop for each combination of terms (fn items, statically dispatched), so
     // that the classic loop carries no test for terms it does not have.
-    let rows = match (ctx.imbalance.is_some(), inp.limiter.is_some()) {
-        (false, false) => evaluate(&ctx, &node_h, pair_sums::<false, false>),
-        (false, true) => evaluate(&ctx, &node_h, pair_sums::<false, true>),
-        (true, false) => evaluate(&ctx, &node_h, pair_sums::<true, false>),
-        (true, true) => evaluate(&ctx, &node_h, pair_sums::<true, true>),
+    let rows = match (inp.pressure, inp.limiter.is_some()) {
+        (PressureForm::Symmetric, false) => evaluate(&ctx, &node_h, pair_sums::<SYMMETRIC, false>),
+        (PressureForm::Symmetric, true) => evaluate(&ctx, &node_h, pair_sums::<SYMMETRIC, true>),
+        (PressureForm::Variational { .. }, false) => {
+            evaluate(&ctx, &node_h, pair_sums::<VARIATIONAL, false>)
+        }
+        (PressureForm::Variational { .. }, true) => {
+            evaluate(&ctx, &node_h, pair_sums::<VARIATIONAL, true>)
+        }
+        (PressureForm::Interface, false) => evaluate(&ctx, &node_h, pair_sums::<INTERFACE, false>),
+        (PressureForm::Interface, true) => evaluate(&ctx, &node_h, pair_sums::<INTERFACE, true>),
     };
     // Released before the rows are split into the output's arrays: the peak is the larger
     // of the two pairs, not all three.
@@ -332,5 +369,7 @@ pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
         du_dt_viscous: rows.iter().map(|r| r.2).collect(),
         max_mu_m_s: rows.iter().map(|r| r.3).collect(),
         max_signal_m_s: rows.iter().map(|r| r.4).collect(),
+        density_rate_per_s: matches!(inp.pressure, PressureForm::Interface)
+            .then(|| rows.iter().map(|r| r.5).collect()),
     }
 }

@@ -2,6 +2,7 @@
 //! the density of eq. 7 with the free-surface correction of eqs. 3–6, and (in [`forces`]) the
 //! symmetric momentum and energy equations.
 
+pub mod evolved;
 pub mod forces;
 pub mod surface;
 pub mod variational;
