@@ -163,6 +163,7 @@ fn work_and_isentropic_rate(estimator: Option<SurfaceEstimator>, variational: bo
             surface: surface.as_ref(),
             active: None,
             support_terms: true,
+            material_ids: None,
         },
     );
     let rho = &d.rho_corrected_kg_m3;
@@ -210,7 +211,7 @@ fn work_and_isentropic_rate(estimator: Option<SurfaceEstimator>, variational: bo
         let x: Vec<[f64; 3]> = (0..m.len())
             .map(|i| std::array::from_fn(|k| tree.positions[i][k] + sign * eps * v[i][k]))
             .collect();
-        gather_density(&x, &m, kernel, 80, estimator).rho_corrected_kg_m3
+        gather_density(&x, &m, None, kernel, 80, estimator).rho_corrected_kg_m3
     };
     let (ahead, behind) = (moved(1.0), moved(-1.0));
     let isentropic: f64 = (0..m.len())

@@ -29,7 +29,7 @@ fn surface_errors(
     estimator: SurfaceEstimator,
     expected: f64,
 ) -> (f64, f64, bool) {
-    let est = gather_density(x, m, kernel, 80, Some(estimator));
+    let est = gather_density(x, m, None, kernel, 80, Some(estimator));
     let at = |p: [f64; 3]| x.iter().position(|q| *q == p).unwrap();
     let (top, deep) = (at([0.0, 0.0, 0.0]), at([0.0, 0.0, -6.0]));
     (
@@ -46,8 +46,8 @@ fn flat_free_surface_density_is_recovered_by_both_estimators() {
     let m = vec![1.0; x.len()];
     for (kernel, tolerance) in [(Kernel::WendlandC2, 0.02), (Kernel::CubicSpline, 0.04)] {
         // The bulk density the same estimator gives deep inside (the kernel's own bias).
-        let bulk = gather_density(&x, &m, kernel, 80, Some(SurfaceEstimator::Paper)).rho_kg_m3
-            [x.iter().position(|q| *q == [0.0, 0.0, -6.0]).unwrap()];
+        let bulk = gather_density(&x, &m, None, kernel, 80, Some(SurfaceEstimator::Paper))
+            .rho_kg_m3[x.iter().position(|q| *q == [0.0, 0.0, -6.0]).unwrap()];
         for estimator in [SurfaceEstimator::Paper, SurfaceEstimator::Linear] {
             let (plain, corrected, deep_untouched) =
                 surface_errors(&x, &m, kernel, estimator, bulk);
@@ -78,7 +78,8 @@ fn linear_estimator_follows_a_density_falling_towards_the_surface() {
     // Against 1 kg/m³ times the estimator's own bias 6 m down (where ρ = 1.6 kg/m³), as the
     // uniform test compares with the bulk.
     let deep = x.iter().position(|q| *q == [0.0, 0.0, -6.0]).unwrap();
-    let bias = gather_density(&x, &m, kernel, 80, Some(SurfaceEstimator::Paper)).rho_kg_m3[deep]
+    let bias = gather_density(&x, &m, None, kernel, 80, Some(SurfaceEstimator::Paper)).rho_kg_m3
+        [deep]
         / (1.0 + 6.0 * g);
     let (plain, paper, _) = surface_errors(&x, &m, kernel, SurfaceEstimator::Paper, bias);
     let (_, linear, deep_untouched) =
@@ -124,8 +125,9 @@ fn linear_estimator_falls_back_and_says_so_where_a_line_cannot_fit() {
 /// The core–mantle boundary of an iron/granite planet (a 2.6× density jump) is not a free
 /// surface: eq. 4 weighs neighbours by mass, so the jump moves a kernel's centre of mass as a
 /// cut does, and without the vacuum test the paper's correction fired there (measured at 2e4:
-/// interior std 8.2 % against 7.3 % uncorrected, max 31 % against 18 %). With it the
-/// interior error with the correction is never above the error without, for both estimators.
+/// interior std 9.2 % against 7.3 % uncorrected, max 31 % against 18 %; with it 7.2 %, 18 %).
+/// The interior error with the correction is never above the error without, for both
+/// estimators.
 #[test]
 fn a_material_interface_is_not_corrected_as_a_free_surface() {
     use gi::ic::{generate, quality, IcOptions, Method};

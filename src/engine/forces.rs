@@ -121,6 +121,7 @@ impl ParticleState {
                 surface: ph.surface_correction().map(|_| &self.surface),
                 active,
                 support_terms: self.scheme.support_terms(),
+                material_ids: (self.eos.len() > 1).then_some(&self.particles.material_ids[..]),
             },
         )
     }

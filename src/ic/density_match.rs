@@ -117,6 +117,7 @@ fn evaluate(
     let d = gather_density(
         x,
         &p.masses_kg,
+        Some(&p.material_ids),
         Kernel::WendlandC2,
         INITIAL_NEIGHBOURS as usize,
         None,

@@ -227,7 +227,16 @@ pub fn measure(
             p.len()
         ));
     }
-    let estimate = |e| gather_density(&p.positions_m, &p.masses_kg, kernel, neighbours, Some(e));
+    let estimate = |e| {
+        gather_density(
+            &p.positions_m,
+            &p.masses_kg,
+            Some(&p.material_ids),
+            kernel,
+            neighbours,
+            Some(e),
+        )
+    };
     let (paper, linear) = (
         estimate(SurfaceEstimator::Paper),
         estimate(SurfaceEstimator::Linear),
@@ -272,6 +281,20 @@ pub fn measure(
             })
             .collect(),
     })
+}
+
+/// δ of the densities `snap` carries (an evolved-density run's own, `sph::evolved`) over its
+/// interior particles (r_i + H_i < R, H_i the stored support radius), against its profile.
+pub fn stored_density_error(snap: &Snapshot) -> Result<Stats, String> {
+    let profile = stored_profile(snap)?;
+    let p = &snap.particles;
+    let radius = radii_of(&p.positions_m);
+    let big_r = profile.radius_m();
+    let interior = (0..p.len()).filter(|&i| radius[i] + p.smoothing_lengths_m[i] < big_r);
+    Ok(stats(interior.map(|i| {
+        let model = profile.state_in_layer(radius[i], p.material_ids[i]);
+        p.densities_kg_m3[i] / model.rho_kg_m3 - 1.0
+    })))
 }
 
 /// The net radial acceleration of each shell at t = 0 (`gi ic-quality --forces`): what a

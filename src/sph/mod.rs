@@ -278,6 +278,7 @@ struct DensityContext<'a> {
     masses_kg: &'a [f64],
     kernel: Kernel,
     surface: Option<&'a SurfaceCorrection>,
+    material_ids: Option<&'a [i32]>,
 }
 
 /// Particle `i`'s support radius, densities and imbalance, and with `SUPPORT` its support
@@ -340,15 +341,20 @@ fn density_row<const SUPPORT: bool>(
         Some(s) if s.applies(f_imb) => {
             // f points from the kernel's centre of mass towards the vacuum.
             let n = f.map(|c| c / f_len);
-            let top = near
-                .iter()
-                .zip(d2.iter())
-                .filter(|&(_, &q2)| q2 < h * h)
+            let within = || near.iter().zip(d2.iter()).filter(|&(_, &q2)| q2 < h * h);
+            let top = within()
                 .map(|(&j, _)| (0..3).map(|c| n[c] * (x[j][c] - x[i][c])).sum::<f64>())
                 .fold(0.0, f64::max)
                 / h;
             match s.estimator {
-                SurfaceEstimator::Paper => (s.paper(rho, f_imb, top, masses_kg[i], h), false),
+                SurfaceEstimator::Paper => {
+                    let mixed = ctx
+                        .material_ids
+                        .is_some_and(|m| within().any(|(&j, _)| m[j] != m[i]));
+                    let free =
+                        !mixed || SurfaceCorrection::reaches_vacuum(top, masses_kg[i], rho, h);
+                    (if free { s.paper(rho, f_imb) } else { rho }, false)
+                }
                 SurfaceEstimator::Linear => {
                     let l = s.linear(rho, f_imb, top, masses_kg[i], h);
                     (l.rho_kg_m3, l.fell_back)
@@ -420,6 +426,7 @@ pub fn smoothing_lengths_and_densities(
         surface,
         active,
         support_terms,
+        material_ids,
     } = options;
     let x = &tree.positions;
     assert!(
@@ -433,6 +440,7 @@ pub fn smoothing_lengths_and_densities(
         masses_kg,
         kernel,
         surface,
+        material_ids,
     };
     let reach =
         |range: std::ops::Range<usize>| 1.1 * guess_m[range].iter().copied().fold(0.0, f64::max);
@@ -472,6 +480,10 @@ pub struct DensityOptions<'a> {
     pub active: Option<&'a [bool]>,
     /// The support terms of the variational pressure force ([`variational`]).
     pub support_terms: bool,
+    /// Each particle's material (tree order), so that the paper's correction is not applied
+    /// at an interface between two ([`SurfaceCorrection::reaches_vacuum`]); `None`: one
+    /// material.
+    pub material_ids: Option<&'a [i32]>,
 }
 
 /// One particle's results of the density pass.
@@ -486,16 +498,19 @@ struct DensityRow {
 
 /// Gather densities with `neighbours` particles (the particle itself included) inside each
 /// support radius, corrected at free surfaces by `estimator` (with `None` no correction runs
-/// and the corrected density is the plain one): the estimator `gi ic-quality` uses.
+/// and the corrected density is the plain one) and aware of the interfaces between the
+/// particles' `material_ids` (`None`: one material): the estimator `gi ic-quality` uses.
 pub fn gather_density(
     positions_m: &[[f64; 3]],
     masses_kg: &[f64],
+    material_ids: Option<&[i32]>,
     kernel: Kernel,
     neighbours: usize,
     estimator: Option<SurfaceEstimator>,
 ) -> DensityEstimate {
     let mut tree = Tree::build(positions_m);
     let masses = permute(masses_kg, &tree.order);
+    let materials = material_ids.map(|m| permute(m, &tree.order));
     let order = tree.order.clone();
     // From here on every index is a tree index (positions and masses in tree order).
     tree.adopt_order();
@@ -521,6 +536,7 @@ pub fn gather_density(
             surface: estimator
                 .map(|e| SurfaceCorrection::new(kernel, e))
                 .as_ref(),
+            material_ids: materials.as_deref(),
             ..DensityOptions::default()
         },
     );

@@ -68,25 +68,22 @@ impl SurfaceCorrection {
         f_imb > self.fit.f_min
     }
 
-    /// The paper's corrected density (eq. 6) from the plain one `rho_kg_m3` and the
-    /// imbalance `f_imb`, applied only where the kernel reaches vacuum
-    /// ([`SurfaceCorrection::reaches_vacuum`]; `top`, `mass_kg` and `h_m` as for
-    /// [`SurfaceCorrection::linear`]).
-    pub fn paper(&self, rho_kg_m3: f64, f_imb: f64, top: f64, mass_kg: f64, h_m: f64) -> f64 {
-        match Self::reaches_vacuum(top, mass_kg, rho_kg_m3, h_m) {
-            true => rho_kg_m3 / self.fit.v_fac(f_imb),
-            false => rho_kg_m3,
-        }
+    /// The paper's corrected density (eq. 6) from the plain one (kg/m³).
+    pub fn paper(&self, rho_kg_m3: f64, f_imb: f64) -> f64 {
+        rho_kg_m3 / self.fit.v_fac(f_imb)
     }
 
-    /// Whether a kernel reaches vacuum: the gap between its highest neighbour along the
-    /// imbalance, `top` (units of H), and its edge exceeds one particle spacing
-    /// s = (m/ρ)^(1/3). A filled kernel, of one material or two, has a neighbour within a
-    /// spacing of its edge in every direction. Eq. 4 weighs neighbours by mass, so a density
-    /// jump between two materials moves the kernel's centre of mass as a cut does: without
-    /// this test a core–mantle boundary is corrected as if it were a free surface (measured:
-    /// the mantle's first shell of an iron/granite planet at 2e4 went from +17.7 % to +21.0 %,
-    /// `gi ic-quality`).
+    /// Whether a kernel that holds another material besides the particle's own reaches
+    /// vacuum, so that its imbalance may be a free surface's: the gap between its highest
+    /// neighbour along the imbalance, `top` (units of H), and its edge exceeds one particle
+    /// spacing s = (m/ρ)^(1/3). Eq. 4 weighs neighbours by mass, so the density jump between
+    /// two materials moves the kernel's centre of mass as a cut does; a filled kernel has a
+    /// neighbour within a spacing of its edge in every direction. Without this test the
+    /// paper's correction read a core–mantle boundary as a free surface (measured: the
+    /// mantle's first shell of an iron/granite planet at 2e4 went from +17.7 % to +21.0 %,
+    /// `gi ic-quality`). A kernel of one material is corrected as the paper does, by f_imb
+    /// alone, so that ρ_c stays a differentiable function of the positions there (the
+    /// variational force is its exact gradient).
     pub fn reaches_vacuum(top: f64, mass_kg: f64, rho_kg_m3: f64, h_m: f64) -> bool {
         top + (mass_kg / rho_kg_m3).cbrt() / h_m < 1.0
     }
