@@ -59,7 +59,7 @@ pub enum PressureForce {
 }
 
 /// How each particle's density is found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum DensityEstimate {
     /// Eq. 7: the kernel sum over the neighbours, with the free-surface correction when it is

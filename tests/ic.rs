@@ -229,7 +229,14 @@ fn balanced_shell_forces_give_a_quieter_start() {
     let table = MaterialTable::builtin();
     let (plain, _) = generate(&prof, &opts(Method::Ballic, 10_000)).unwrap();
     let (mut balanced, mut report) = generate(&prof, &opts(Method::Ballic, 10_000)).unwrap();
-    let b = gi::ic::balance_forces(&prof, &mut balanced, &mut report, &table).unwrap();
+    let b = gi::ic::balance_forces(
+        &prof,
+        &mut balanced,
+        &mut report,
+        &table,
+        gi::physics::Physics::default(),
+    )
+    .unwrap();
     println!("{b:?}");
     assert!(b.rms_after < 0.2 * b.rms_before, "{b:?}");
     assert!(b.max_after < 0.5 * b.max_before, "{b:?}");

@@ -4,19 +4,23 @@
 
 use gi::engine::Simulation;
 use gi::eos::MaterialTable;
-use gi::ic::{generate, IcOptions, Method};
+use gi::ic::{generate, realise, IcOptions, Method, Refinement};
 use gi::physics::{DensityEstimate, Gravity, Physics, PressureForce};
 use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use gi_analysis::profile::RadialProfile;
 use gi_analysis::snapshot::Particles;
 
-fn iron_granite_planet(n: usize) -> (Particles, RadialProfile) {
+fn iron_granite_profile() -> RadialProfile {
     let table = MaterialTable::builtin();
     let layers = [("iron", 0.3), ("granite", 0.7)]
         .map(|(m, f)| (table.tillotson(m, "test").unwrap().clone(), f));
-    let profile = solve(&PlanetSpec::isentropic(&layers, EARTH_MASS_KG))
+    solve(&PlanetSpec::isentropic(&layers, EARTH_MASS_KG))
         .unwrap()
-        .profile;
+        .profile
+}
+
+fn iron_granite_planet(n: usize) -> (Particles, RadialProfile) {
+    let profile = iron_granite_profile();
     let (p, _) = generate(&profile, &IcOptions::new(Method::Ballic, n)).unwrap();
     (p, profile)
 }
@@ -25,113 +29,187 @@ fn radius(x: [f64; 3]) -> f64 {
     (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
 }
 
-/// Mean ρ/ρ_model − 1 of the particles `pick` selects, ρ_model in each particle's own layer
-/// at its present radius.
-fn mean_error(p: &Particles, profile: &RadialProfile, pick: &[bool]) -> f64 {
-    let idx: Vec<usize> = (0..p.len()).filter(|&i| pick[i]).collect();
-    idx.iter()
-        .map(|&i| {
-            let model = profile
-                .state_in_layer(radius(p.positions_m[i]), p.material_ids[i])
-                .rho_kg_m3;
-            p.densities_kg_m3[i] / model - 1.0
+/// Each particle's ρ/ρ_model − 1, ρ_model in its own layer at its present radius.
+fn errors(p: &Particles, profile: &RadialProfile) -> Vec<f64> {
+    (0..p.len())
+        .map(|i| {
+            let model = profile.state_in_layer(radius(p.positions_m[i]), p.material_ids[i]);
+            p.densities_kg_m3[i] / model.rho_kg_m3 - 1.0
         })
-        .sum::<f64>()
-        / idx.len() as f64
+        .collect()
 }
 
-/// The core's outermost and the mantle's innermost shell of BALLIC particles, by ID.
-fn boundary_shells(p: &Particles, profile: &RadialProfile) -> [Vec<u64>; 2] {
-    let core = profile.material_id[0];
+/// A BALLIC shell: its particles' IDs, radius (m) and material at the start.
+struct Shell {
+    ids: Vec<u64>,
+    r_m: f64,
+    material_id: i32,
+}
+
+/// The BALLIC shells of `p` (particles sharing one radius), innermost first.
+fn shells(p: &Particles) -> Vec<Shell> {
+    let mut order: Vec<usize> = (0..p.len()).collect();
     let r: Vec<f64> = p.positions_m.iter().map(|&x| radius(x)).collect();
-    let outer_core = (0..p.len())
-        .filter(|&i| p.material_ids[i] == core)
-        .map(|i| r[i])
-        .fold(0.0, f64::max);
-    let inner_mantle = (0..p.len())
-        .filter(|&i| p.material_ids[i] != core)
-        .map(|i| r[i])
-        .fold(f64::INFINITY, f64::min);
-    let shell = |at: f64| {
-        (0..p.len())
-            .filter(|&i| (r[i] / at - 1.0).abs() < 1e-9)
-            .map(|i| p.ids[i])
-            .collect()
-    };
-    [shell(outer_core), shell(inner_mantle)]
+    order.sort_by(|&a, &b| r[a].total_cmp(&r[b]));
+    let mut out: Vec<Shell> = Vec::new();
+    for i in order {
+        match out.last_mut() {
+            Some(s) if (r[i] / s.r_m - 1.0).abs() < 1e-9 => s.ids.push(p.ids[i]),
+            _ => out.push(Shell {
+                ids: vec![p.ids[i]],
+                r_m: r[i],
+                material_id: p.material_ids[i],
+            }),
+        }
+    }
+    out
 }
 
-/// The two boundary shells' mean density errors and the planet's v_RMS (m/s) after
-/// `seconds` of block steps with `density`, and the run's relative energy change.
-fn settle(n: usize, density: DensityEstimate, seconds: f64) -> ([f64; 2], [f64; 2], f64, f64) {
-    let (p, profile) = iron_granite_planet(n);
-    let shells = boundary_shells(&p, &profile);
+/// The innermost shells of a 1e4 planet (12, 48 and 192 particles), whose kernels reach the
+/// centre: HEALPix's coarsest shells cannot fill a ball, and both densities err by 3–7 %
+/// there (measured at 600 s: summation −3.4, −4.0, +0.5 %; evolved +3.9, +7.0, −3.7 %).
+const CENTRAL_BALL_SHELLS: usize = 3;
+
+/// What a two-layer planet did in its first minutes.
+struct Settled {
+    /// Mean ρ/ρ_model − 1 of the core's outermost and the mantle's innermost shell, at the
+    /// start and at the end.
+    boundary_start: [f64; 2],
+    boundary_end: [f64; 2],
+    /// The largest |mean ρ/ρ_model − 1| at the end over the shells inside 0.9 R outside the
+    /// central ball, and that shell's radius (m).
+    worst_shell: (f64, f64),
+    v_rms_m_s: f64,
+    energy_change: f64,
+}
+
+/// The planet at 1e4 with its shells balanced under `density`'s own forces, after `seconds`
+/// of block steps with it.
+fn settle(n: usize, density: DensityEstimate, seconds: f64) -> Settled {
+    let profile = iron_granite_profile();
+    let table = MaterialTable::builtin();
     let physics = Physics {
         density,
         ..Physics::default()
     };
-    let mut sim = Simulation::new(p, &MaterialTable::builtin(), physics).unwrap();
+    let refine = Refinement {
+        balance_forces: Some(physics),
+        match_density: false,
+    };
+    let p = realise(
+        &profile,
+        &IcOptions::new(Method::Ballic, n),
+        refine,
+        &table,
+        |_| (),
+    )
+    .unwrap()
+    .particles;
+    let shells = shells(&p);
+    let core = profile.material_id[0];
+    let boundary = shells
+        .windows(2)
+        .position(|w| w[0].material_id == core && w[1].material_id != core)
+        .expect("a core and a mantle");
+    let mut sim = Simulation::new(p, &table, physics).unwrap();
     let energy = |s: &Simulation| {
         let (k, i, p) = s.state.energies();
         k + i + p
     };
     let e0 = energy(&sim);
-    let errors = |s: &Simulation| {
+    let shell_means = |s: &Simulation| -> Vec<f64> {
         let p = &s.state.particles;
-        shells.clone().map(|ids| {
-            let pick: Vec<bool> = p.ids.iter().map(|id| ids.contains(id)).collect();
-            mean_error(p, &profile, &pick)
-        })
+        let delta = errors(p, &profile);
+        let index: std::collections::HashMap<u64, usize> =
+            p.ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
+        shells
+            .iter()
+            .map(|s| s.ids.iter().map(|id| delta[index[id]]).sum::<f64>() / s.ids.len() as f64)
+            .collect()
     };
-    let start = errors(&sim);
+    let start = shell_means(&sim);
     while sim.time_s < seconds {
         sim.step_block_within(4, seconds - sim.time_s).unwrap();
     }
+    let end = shell_means(&sim);
     let (k, _, _) = sim.state.energies();
     let m: f64 = sim.state.particles.masses_kg.iter().sum();
-    let e1 = energy(&sim);
-    (
-        start,
-        errors(&sim),
-        (2.0 * k / m).sqrt(),
-        (e1 - e0) / e0.abs(),
-    )
+    let worst_shell = shells
+        .iter()
+        .zip(&end)
+        .skip(CENTRAL_BALL_SHELLS)
+        .filter(|(s, _)| s.r_m < 0.9 * profile.radius_m())
+        .map(|(s, e)| (e.abs(), s.r_m))
+        .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+    Settled {
+        boundary_start: [start[boundary], start[boundary + 1]],
+        boundary_end: [end[boundary], end[boundary + 1]],
+        worst_shell,
+        v_rms_m_s: (2.0 * k / m).sqrt(),
+        energy_change: (energy(&sim) - e0) / e0.abs(),
+    }
 }
 
 #[test]
 fn the_core_mantle_boundary_keeps_its_density_with_the_evolved_scheme() {
-    let (n, t) = (10_000, 600.0);
-    let (sum0, sum1, sum_v, sum_e) = settle(n, DensityEstimate::Summation, t);
-    let (evo0, evo1, evo_v, evo_e) = settle(n, DensityEstimate::Evolved, t);
+    let t = 600.0;
+    let summed = settle(10_000, DensityEstimate::Summation, t);
+    let evolved = settle(10_000, DensityEstimate::Evolved, t);
     let pc = |e: [f64; 2]| format!("core {:+.2} %, mantle {:+.2} %", 100.0 * e[0], 100.0 * e[1]);
-    println!(
-        "summation: at 0 s {}, at {t} s {}; v_RMS {sum_v:.1} m/s, energy {sum_e:+.2e}",
-        pc(sum0),
-        pc(sum1)
-    );
-    println!(
-        "evolved:   at 0 s {}, at {t} s {}; v_RMS {evo_v:.1} m/s, energy {evo_e:+.2e}",
-        pc(evo0),
-        pc(evo1)
-    );
+    for (name, s) in [("summation", &summed), ("evolved", &evolved)] {
+        println!(
+            "{name}: boundary shells at 0 s {}, at {t} s {}; worst shell {:.2} % at {:.0} km; v_RMS {:.1} m/s, energy {:+.2e}",
+            pc(s.boundary_start),
+            pc(s.boundary_end),
+            100.0 * s.worst_shell.0,
+            s.worst_shell.1 / 1e3,
+            s.v_rms_m_s,
+            s.energy_change
+        );
+    }
     let worst = |e: [f64; 2]| e[0].abs().max(e[1].abs());
     assert!(
-        worst(evo0) < 1e-12,
+        worst(evolved.boundary_start) < 1e-12,
         "the evolved density starts on the profile"
     );
-    // Eq. 7 smooths the 2.6× jump over a kernel (measured: −7.5 % and +16.9 % at 1e4).
-    assert!(worst(sum0) > 0.05, "summation {}", pc(sum0));
-    // Measured at 600 s: 2.9 % evolved (the core's shell compressed), 16.0 % summation.
-    assert!(worst(evo1) < 0.06, "evolved {}", pc(evo1));
+    // Eq. 7 smooths the 2.6× jump over a kernel (measured: +2.5 % and +14.4 % after the
+    // balancing).
     assert!(
-        worst(evo1) < 0.4 * worst(sum1),
-        "{} against {}",
-        pc(evo1),
-        pc(sum1)
+        worst(summed.boundary_start) > 0.05,
+        "{}",
+        pc(summed.boundary_start)
     );
-    assert!(evo_v < 1.2 * sum_v, "v_RMS {evo_v} against {sum_v}");
-    // Measured: −3.1e-6 (summation −2.1e-6).
-    assert!(evo_e.abs() < 1e-5, "energy {evo_e:e}");
+    // 2 % in every shell outside the central ball; measured at 600 s: boundary 0.43 %, worst
+    // shell 0.89 %, against 15 % (the boundary) with eq. 7.
+    assert!(
+        worst(evolved.boundary_end) < 0.02,
+        "evolved {}",
+        pc(evolved.boundary_end)
+    );
+    assert!(
+        evolved.worst_shell.0 < 0.02,
+        "evolved: worst shell {:?}",
+        evolved.worst_shell
+    );
+    assert!(
+        worst(evolved.boundary_end) < 0.1 * worst(summed.boundary_end),
+        "{} against {}",
+        pc(evolved.boundary_end),
+        pc(summed.boundary_end)
+    );
+    // Measured: 70.2 m/s against 68.7 m/s.
+    assert!(
+        evolved.v_rms_m_s < 1.2 * summed.v_rms_m_s,
+        "v_RMS {} against {}",
+        evolved.v_rms_m_s,
+        summed.v_rms_m_s
+    );
+    // Measured: −1.3e-7 (summation −1.3e-7).
+    assert!(
+        evolved.energy_change.abs() < 1e-5,
+        "energy {:e}",
+        evolved.energy_change
+    );
 }
 
 /// The specific energy (J/kg) at which `eos` has pressure `p_pa` at density `rho` (bisection;

@@ -9,13 +9,16 @@ use std::path::PathBuf;
 ///
 /// Gather density with the given kernel and neighbour number (the particle itself counted),
 /// plain (eq. 7), with the paper's free-surface correction (eqs. 3–6) and with gi's linear
-/// one (a geometric surface, a density linear across it). δ = ρ_SPH/ρ_model − 1.
+/// one (a geometric surface, a density linear across it), and the densities the file
+/// carries (a run's snapshot: what its EOS read). δ = ρ/ρ_model − 1. The two shells on
+/// either side of each layer interface are reported.
 /// Interior: kernel support inside the planet. Outermost shell: particles within half a
 /// spacing of the outermost radius. Radial scatter: standard deviation of the interior shells'
 /// mean δ; angular scatter: mean standard deviation within a shell.
 #[derive(Debug, clap::Args)]
 pub struct IcQualityArgs {
-    /// Initial conditions written by `gi planet` (they carry /Profile).
+    /// Initial conditions written by `gi planet`, or a snapshot of a run of them (both carry
+    /// /Profile).
     file: PathBuf,
     /// Kernel of the density estimate.
     #[arg(long, value_enum, default_value_t = Kernel::WendlandC2)]
@@ -70,6 +73,18 @@ fn print_estimator(name: &str, q: &EstimatorQuality) {
         100.0 * q.outer_mass_below_model,
         100.0 * q.outer_mass_below_rho0
     );
+    for (inner, outer) in &q.boundary_shells {
+        println!(
+            "  interface at {:.0} km: inner shell (material {}) mean {:+.4} %, max |δ| {:.4} %; outer shell (material {}) mean {:+.4} %, max |δ| {:.4} %",
+            0.5e-3 * (inner.r_m + outer.r_m),
+            inner.material_id,
+            100.0 * inner.delta.mean,
+            100.0 * inner.delta.max_abs,
+            outer.material_id,
+            100.0 * outer.delta.mean,
+            100.0 * outer.delta.max_abs
+        );
+    }
 }
 
 pub fn run(args: IcQualityArgs) -> anyhow::Result<()> {
@@ -115,6 +130,10 @@ pub fn run(args: IcQualityArgs) -> anyhow::Result<()> {
     print_estimator(
         "free-surface corrected, linear (gi)",
         &report.linear_corrected,
+    );
+    print_estimator(
+        "densities the file carries (a run's own: an evolved density's)",
+        &report.stored,
     );
     if report.linear_fallbacks > 0 {
         println!(

@@ -5,6 +5,7 @@ use crate::ic::{
     realise, write_initial_conditions, Format, IcOptions, Method, Realisation, Refinement, Stage,
     MATCH_ITERATIONS,
 };
+use crate::physics::{DensityEstimate, Physics};
 use crate::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
 use anyhow::{bail, Context};
 use std::path::PathBuf;
@@ -61,10 +62,20 @@ pub struct PlanetArgs {
     #[arg(long, conflicts_with = "balance_forces")]
     tune_radii: bool,
     /// BALLIC only: move each shell below the outermost three radially until the engine's
-    /// net radial force on it (tree gravity, SPH pressure with the free-surface correction)
-    /// vanishes: a quieter start for an equilibrium run. Up to 30 force evaluations.
+    /// net radial force on it (tree gravity, SPH pressure with the free-surface correction,
+    /// or the interface scheme's with --density evolved) vanishes: a quieter start for an
+    /// equilibrium run. Up to 30 force evaluations.
     #[arg(long)]
     balance_forces: bool,
+    /// The density the run will use, whose forces --balance-forces balances: summation
+    /// (eq. 7) or evolved (the interface scheme).
+    #[arg(
+        long,
+        value_enum,
+        default_value = "summation",
+        requires = "balance_forces"
+    )]
+    density: DensityEstimate,
     /// Move every particle (those at the surface only along it, none out of its layer) until
     /// the interior's SPH density (Wendland C2, 80 neighbours) matches the model: the
     /// quietest density, at one density evaluation an iteration, up to 40. Any --method.
@@ -200,7 +211,10 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
         first_id: 0,
     };
     let refine = Refinement {
-        balance_forces: args.balance_forces,
+        balance_forces: args.balance_forces.then_some(Physics {
+            density: args.density,
+            ..Physics::default()
+        }),
         match_density: args.match_density,
     };
     let Realisation {

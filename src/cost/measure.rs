@@ -158,26 +158,20 @@ pub(super) fn measure_run(
         }
         _ => None,
     };
-    let density_error = match physics.evolved_density() {
-        // The run's own densities: a summation estimate would not be what the EOS read.
-        true => crate::ic::quality::stored_density_error(&snap)
-            .ok()
-            .map(|s| s.rms),
-        false => snap
-            .profile
-            .as_ref()
-            .and_then(|_| {
-                crate::ic::quality::measure(&snap, physics.kernel, physics.neighbours).ok()
-            })
-            .map(|q| {
-                let used = match physics.surface_correction() {
-                    None => q.plain,
-                    Some(SurfaceEstimator::Paper) => q.paper_corrected,
-                    Some(SurfaceEstimator::Linear) => q.linear_corrected,
-                };
-                used.interior.rms
-            }),
-    };
+    let density_error = snap
+        .profile
+        .as_ref()
+        .and_then(|_| crate::ic::quality::measure(&snap, physics.kernel, physics.neighbours).ok())
+        .map(|q| {
+            // The densities the run's EOS read: an evolved run's own, or the SPH estimate.
+            let used = match (physics.evolved_density(), physics.surface_correction()) {
+                (true, _) => q.stored,
+                (false, None) => q.plain,
+                (false, Some(SurfaceEstimator::Paper)) => q.paper_corrected,
+                (false, Some(SurfaceEstimator::Linear)) => q.linear_corrected,
+            };
+            used.interior.rms
+        });
     let cost = Cost {
         setting: name.to_string(),
         particles: snap.particles.len(),

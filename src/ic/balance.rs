@@ -6,9 +6,9 @@
 //! and shells moved to match the density (`radii`) feel more, in a strict alternation
 //! (`gi ic-quality --forces` measures it).
 //!
-//! So the engine itself (tree gravity, hydro with the paper's free-surface correction,
-//! Wendland C2, 80 neighbours: the defaults a scene starts from) computes every particle's
-//! acceleration, and each shell below the outermost [`SURFACE_SHELLS`] is moved radially as a
+//! So the engine itself, with the physics the planet will run with (a scene's `[physics]`;
+//! for `gi planet` the defaults, tree gravity and hydro with the paper's free-surface
+//! correction, or its `--density`), computes every particle's acceleration, and each shell below the outermost [`SURFACE_SHELLS`] is moved radially as a
 //! whole, towards where its mean radial acceleration vanishes. The step divides ⟨a_r⟩ by the
 //! shell's stiffness: the secant from its previous move where that is positive, otherwise the
 //! sound-crossing estimate 2c²/gap², and it is limited to [`MAX_STEP`] of the gap. The
@@ -70,9 +70,10 @@ fn shell_forces(
     first_id: u64,
     profile: &RadialProfile,
     table: &MaterialTable,
+    physics: Physics,
     radii: &[f64],
 ) -> Result<ShellForces, IcError> {
-    let sim = forces_at_rest(particles.clone(), table, Physics::default())
+    let sim = forces_at_rest(particles.clone(), table, physics)
         .map_err(|e| IcError::Invalid(format!("balancing forces: {e}")))?;
     let n = radii.len();
     let (mut a_r, mut c2, mut count) = (vec![0.0; n], vec![0.0; n], vec![0usize; n]);
@@ -97,12 +98,13 @@ fn shell_forces(
 }
 
 /// Moves the shells of `particles` (as `generate` made them, with `report`) until their net
-/// radial forces vanish; updates `report.shells`' radii.
+/// radial forces under `physics` vanish; updates `report.shells`' radii.
 pub fn balance_forces(
     profile: &RadialProfile,
     particles: &mut Particles,
     report: &mut IcReport,
     table: &MaterialTable,
+    physics: Physics,
 ) -> Result<ForceBalance, IcError> {
     let shells = &mut report.shells;
     let n = shells.len();
@@ -144,7 +146,9 @@ pub fn balance_forces(
     let mut last = (f64::NAN, f64::NAN);
     let mut iterations = 0;
     for _ in 0..=ITERATIONS {
-        let f = shell_forces(particles, &shell_of, first_id, profile, table, &radii)?;
+        let f = shell_forces(
+            particles, &shell_of, first_id, profile, table, physics, &radii,
+        )?;
         last = stats(&f);
         before.get_or_insert(last);
         if last.0 < TOLERANCE || iterations == ITERATIONS {

@@ -6,16 +6,18 @@ use super::{
     balance_forces, generate, match_density, DensityMatch, ForceBalance, IcError, IcOptions,
     IcReport,
 };
+use crate::physics::Physics;
 use gi_analysis::material::MaterialTable;
 use gi_analysis::profile::RadialProfile;
 use gi_analysis::snapshot::{write_swift_ics, Particles, Snapshot, SnapshotError, WriteOptions};
 use std::path::Path;
 
 /// What to do after the particles are placed.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Refinement {
-    /// Move BALLIC shells until the engine's net radial force on each vanishes.
-    pub balance_forces: bool,
+    /// Move BALLIC shells until the engine's net radial force on each, under this physics
+    /// (the run's), vanishes; `None`: not balanced.
+    pub balance_forces: Option<Physics>,
     /// Move every particle until the interior's SPH density matches the model.
     pub match_density: bool,
 }
@@ -54,11 +56,18 @@ pub fn realise(
 ) -> Result<Realisation, IcError> {
     on_stage(Stage::Placing);
     let (mut particles, mut report) = generate(profile, opts)?;
-    let balance = if refine.balance_forces {
-        on_stage(Stage::Balancing);
-        Some(balance_forces(profile, &mut particles, &mut report, table)?)
-    } else {
-        None
+    let balance = match refine.balance_forces {
+        Some(physics) => {
+            on_stage(Stage::Balancing);
+            Some(balance_forces(
+                profile,
+                &mut particles,
+                &mut report,
+                table,
+                physics,
+            )?)
+        }
+        None => None,
     };
     let matched = if refine.match_density {
         on_stage(Stage::Matching {

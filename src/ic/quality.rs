@@ -41,6 +41,8 @@ pub struct ShellStats {
     pub r_m: f64,
     /// Whether every particle of the shell is interior (counted in the scatters).
     pub interior: bool,
+    /// The material of its first particle (a BALLIC shell holds one).
+    pub material_id: i32,
     pub delta: Stats,
 }
 
@@ -53,6 +55,8 @@ pub struct EstimatorQuality {
     pub angular_scatter: f64,
     /// Every shell, innermost first.
     pub shells: Vec<ShellStats>,
+    /// The shells on either side of each layer interface, innermost first: (inner, outer).
+    pub boundary_shells: Vec<(ShellStats, ShellStats)>,
     /// Fraction of outer-shell mass with ρ_SPH < ρ_model.
     pub outer_mass_below_model: f64,
     /// Fraction of outer-shell mass with ρ_SPH < ρ0 of its material.
@@ -70,6 +74,9 @@ pub struct QualityReport {
     pub paper_corrected: EstimatorQuality,
     /// With gi's linear free-surface estimator (`sph::surface`).
     pub linear_corrected: EstimatorQuality,
+    /// The densities the file carries: the profile's own in `gi planet`'s initial
+    /// conditions, the run's in a snapshot (an evolved-density run's, `sph::evolved`).
+    pub stored: EstimatorQuality,
     /// Particles whose linear estimate fell back to the uniform one.
     pub linear_fallbacks: usize,
     /// (r in m, ρ_SPH plain, paper-corrected, linear-corrected; kg/m³) per particle, for
@@ -149,6 +156,7 @@ fn estimator_quality(
         .map(|g| ShellStats {
             r_m: g.iter().map(|&i| radius(i)).sum::<f64>() / g.len() as f64,
             interior: g.iter().all(|&i| interior[i]),
+            material_id: p.material_ids[g[0]],
             delta: stats(g.iter().map(|&i| delta[i])),
         })
         .collect();
@@ -194,6 +202,11 @@ fn estimator_quality(
         },
         outer_mass_below_model: frac(&|i| delta[i] < 0.0),
         outer_mass_below_rho0: frac(&|i| rho[i] < rho0(i)),
+        boundary_shells: shells
+            .windows(2)
+            .filter(|w| w[0].material_id != w[1].material_id)
+            .map(|w| (w[0], w[1]))
+            .collect(),
         shells,
     }
 }
@@ -269,6 +282,7 @@ pub fn measure(
         plain: quality(&paper.rho_kg_m3),
         paper_corrected: quality(&paper.rho_corrected_kg_m3),
         linear_corrected: quality(&linear.rho_corrected_kg_m3),
+        stored: quality(&p.densities_kg_m3),
         linear_fallbacks: linear.surface_fallbacks,
         points: (0..p.len())
             .map(|i| {
@@ -281,20 +295,6 @@ pub fn measure(
             })
             .collect(),
     })
-}
-
-/// δ of the densities `snap` carries (an evolved-density run's own, `sph::evolved`) over its
-/// interior particles (r_i + H_i < R, H_i the stored support radius), against its profile.
-pub fn stored_density_error(snap: &Snapshot) -> Result<Stats, String> {
-    let profile = stored_profile(snap)?;
-    let p = &snap.particles;
-    let radius = radii_of(&p.positions_m);
-    let big_r = profile.radius_m();
-    let interior = (0..p.len()).filter(|&i| radius[i] + p.smoothing_lengths_m[i] < big_r);
-    Ok(stats(interior.map(|i| {
-        let model = profile.state_in_layer(radius[i], p.material_ids[i]);
-        p.densities_kg_m3[i] / model.rho_kg_m3 - 1.0
-    })))
 }
 
 /// The net radial acceleration of each shell at t = 0 (`gi ic-quality --forces`): what a

@@ -156,7 +156,8 @@ fn body_from_planet(
         )
     };
     let refine = Refinement {
-        balance_forces: spec.balance_forces,
+        // Balanced under the forces the run will use.
+        balance_forces: spec.balance_forces.then_some(loaded.scene.physics),
         match_density: spec.match_density,
     };
     let particles = realise(&planet.profile, &opts, refine, table, |_| ())
