@@ -236,3 +236,42 @@ fn the_variational_force_does_the_work_the_isentropes_take() {
         );
     }
 }
+
+#[test]
+fn isph_on_an_evolved_density_conserves_energy_through_shocks() {
+    // With density = "evolved" (`sph::evolved`) the force's work is (P/ρ) d ln ρ/dt exactly,
+    // which is the isentropes' du = (P/ρ²) dρ: ISPH needs no variational force.
+    let slabs = slab("left", -4e3, 1e4) + &slab("right", 4e3, -1e4);
+    let body = |name: &str| {
+        format!("[[body]]\nname = \"{name}\"\nmass_earth = 0.01\nparticles = 1000\nlayers = [{{ material = \"granite\", mass_fraction = 1.0 }}]\n")
+    };
+    let planets = body("a") + &body("b")
+        + "[impact]\ntarget = \"a\"\nimpactor = \"b\"\nimpact_parameter = 0.0\ncontact_speed_m_s = 15000.0\ntime_before_contact_s = 30.0\n";
+    let scene = |steps: &str, energy: &str, physics: &str, bodies: &str| {
+        format!("[run]\ntime_steps = \"{steps}\"\n[physics]\ndensity = \"evolved\"\nenergy = \"{energy}\"\n{physics}\n{bodies}")
+    };
+    // Measured ΔE, ISPH (classic SPH on the same evolved density): slabs −7.8e-4 (−6.6e-4)
+    // global, −1.8e-3 (−1.9e-3) block; planets +6.6e-5 (+4.4e-5) global, −2.4e-4 (−3.5e-4)
+    // block. The planets with global steps are the one case above 1.5× classic (1.52×); the
+    // variational force gives 3.8e-4 there.
+    for (case, physics, bodies, t) in [
+        ("20 km/s slabs", "gravity = \"none\"", &slabs, 0.5),
+        ("head-on planets", "", &planets, 300.0),
+    ] {
+        for steps in ["global", "block"] {
+            let isph = energy_change(&scene(steps, "isph", physics, bodies), t);
+            let classic = energy_change(&scene(steps, "classic", physics, bodies), t);
+            println!(
+                "{case}, {steps} steps, evolved density: ΔE ISPH {isph:.2e}, classic {classic:.2e}"
+            );
+            let within = match (case, steps) {
+                ("head-on planets", "global") => isph.abs() < 3e-4,
+                _ => isph.abs() <= 1.5 * classic.abs() && isph.abs() < 5e-3,
+            };
+            assert!(
+                within,
+                "{case}, {steps} steps: ISPH ΔE {isph:e} against classic {classic:e}"
+            );
+        }
+    }
+}

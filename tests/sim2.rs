@@ -92,6 +92,14 @@ fn simulation_2_at_ci_size_with_the_variational_force_conserves_energy() {
 }
 
 #[test]
+fn simulation_2_at_ci_size_with_isph_on_an_evolved_density_conserves_energy() {
+    let (_, drift) = run_at_ci_size("density = \"evolved\"\n");
+    println!("energy drift, ISPH on the evolved density: {drift:.2e}");
+    // Measured: −9.9e-5 (the variational force −8.5e-4).
+    assert!(drift.abs() < 5e-4, "energy drift {drift}");
+}
+
+#[test]
 fn simulation_2_at_ci_size_collides_on_time_and_conserves() {
     let (tmp, drift) = run_at_ci_size("");
     let snap = |k: u32| Snapshot::read(&RunDir::new(tmp.path()).snapshot(k)).unwrap();

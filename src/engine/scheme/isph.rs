@@ -26,6 +26,9 @@ pub(crate) struct Isph {
     isentropes: Vec<IsentropeTable>,
     /// The pressure force is the variational one.
     variational: bool,
+    /// The force's work is what the isentropes take: the variational force, or the
+    /// interface scheme's force on its evolved density (`sph::evolved`).
+    consistent_force: bool,
     /// Each particle's ∂ρ/∂H, imbalance gradient and support pair from its last
     /// evaluation (variational force only; `None` before the first one).
     support: Option<SupportTerms>,
@@ -34,7 +37,13 @@ pub(crate) struct Isph {
 impl Isph {
     /// The isentrope tables of the materials `eos`, each labelled by u at ρ0 on its adiabats
     /// du = P/ρ² dρ (for a table too: [`IsentropeTable::of_table`]).
-    pub(crate) fn new(eos: &[MaterialEos], variational: bool) -> Result<Self, RunError> {
+    /// `variational`: the pressure force is the variational one; `consistent_force`: its
+    /// work is what the isentropes take (the variational force, or the interface scheme's).
+    pub(crate) fn new(
+        eos: &[MaterialEos],
+        variational: bool,
+        consistent_force: bool,
+    ) -> Result<Self, RunError> {
         let isentropes = eos
             .iter()
             .map(|e| IsentropeTable::for_material(e, ISPH_LABEL_MAX_FACTOR))
@@ -42,6 +51,7 @@ impl Isph {
         Ok(Isph {
             isentropes,
             variational,
+            consistent_force,
             support: None,
         })
     }
@@ -119,14 +129,16 @@ impl Scheme for Isph {
     }
 
     /// ISPH's du/dt is the heating alone (u is on the isentrope at the new density
-    /// already). With the variational force the pressure then includes the entropy gained
-    /// by the evaluation's time, so the trapezoid of the force's work over a drift uses the
+    /// already). With a force whose work is what the isentropes take (the variational one,
+    /// or the interface scheme's) the pressure then includes the entropy gained by the
+    /// evaluation's time, so the trapezoid of the force's work over a drift uses the
     /// entropy of the drift's isentrope (without it ISPH's energy error on 20 km/s slabs is
-    /// first order in Δt, +4.9e-3 at C = 0.3). With the symmetric force, whose work is not
+    /// first order in Δt, +4.9e-3 at C = 0.3 with the variational force, +3.8e-3 with the
+    /// evolved density). With the symmetric force on eq. 7's density, whose work is not
     /// what the isentropes take, the same prediction makes the loss larger (−1.2e-2 against
     /// −8.2e-3 there), so u is kept as it is.
     fn predicts_energy(&self) -> bool {
-        self.variational
+        self.consistent_force
     }
 
     fn force_factors(&self, p: &Particles) -> Option<ForceFactors> {

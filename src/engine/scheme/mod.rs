@@ -97,10 +97,14 @@ pub(crate) fn scheme_for(
 ) -> Result<Box<dyn Scheme>, RunError> {
     Ok(match physics.energy {
         EnergyScheme::Classic => Box::new(classic::Classic),
-        EnergyScheme::Isph => Box::new(isph::Isph::new(
-            eos,
-            physics.hydro && physics.pressure_force == PressureForce::Variational,
-        )?),
+        EnergyScheme::Isph => {
+            let variational = physics.hydro && physics.pressure_force == PressureForce::Variational;
+            Box::new(isph::Isph::new(
+                eos,
+                variational,
+                variational || physics.evolved_density(),
+            )?)
+        }
     })
 }
 
