@@ -4,11 +4,13 @@
 
 use gi::engine::Simulation;
 use gi::eos::MaterialTable;
+use gi::ic::quality::{self, EstimatorQuality};
 use gi::ic::{generate, realise, IcOptions, Method, Refinement};
+use gi::kernel::Kernel;
 use gi::physics::{DensityEstimate, Gravity, Physics, PressureForce};
 use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use gi_analysis::profile::RadialProfile;
-use gi_analysis::snapshot::Particles;
+use gi_analysis::snapshot::{Particles, Snapshot};
 
 fn iron_granite_profile() -> RadialProfile {
     let table = MaterialTable::builtin();
@@ -23,46 +25,6 @@ fn iron_granite_planet(n: usize) -> (Particles, RadialProfile) {
     let profile = iron_granite_profile();
     let (p, _) = generate(&profile, &IcOptions::new(Method::Ballic, n)).unwrap();
     (p, profile)
-}
-
-fn radius(x: [f64; 3]) -> f64 {
-    (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
-}
-
-/// Each particle's ρ/ρ_model − 1, ρ_model in its own layer at its present radius.
-fn errors(p: &Particles, profile: &RadialProfile) -> Vec<f64> {
-    (0..p.len())
-        .map(|i| {
-            let model = profile.state_in_layer(radius(p.positions_m[i]), p.material_ids[i]);
-            p.densities_kg_m3[i] / model.rho_kg_m3 - 1.0
-        })
-        .collect()
-}
-
-/// A BALLIC shell: its particles' IDs, radius (m) and material at the start.
-struct Shell {
-    ids: Vec<u64>,
-    r_m: f64,
-    material_id: i32,
-}
-
-/// The BALLIC shells of `p` (particles sharing one radius), innermost first.
-fn shells(p: &Particles) -> Vec<Shell> {
-    let mut order: Vec<usize> = (0..p.len()).collect();
-    let r: Vec<f64> = p.positions_m.iter().map(|&x| radius(x)).collect();
-    order.sort_by(|&a, &b| r[a].total_cmp(&r[b]));
-    let mut out: Vec<Shell> = Vec::new();
-    for i in order {
-        match out.last_mut() {
-            Some(s) if (r[i] / s.r_m - 1.0).abs() < 1e-9 => s.ids.push(p.ids[i]),
-            _ => out.push(Shell {
-                ids: vec![p.ids[i]],
-                r_m: r[i],
-                material_id: p.material_ids[i],
-            }),
-        }
-    }
-    out
 }
 
 /// The innermost shells of a 1e4 planet (12, 48 and 192 particles), whose kernels reach the
@@ -84,7 +46,8 @@ struct Settled {
 }
 
 /// The planet at 1e4 with its shells balanced under `density`'s own forces, after `seconds`
-/// of block steps with it.
+/// of block steps with it; the densities the run's EOS read, by the initial shells
+/// (`gi ic-quality --shells-of`).
 fn settle(n: usize, density: DensityEstimate, seconds: f64) -> Settled {
     let profile = iron_granite_profile();
     let table = MaterialTable::builtin();
@@ -105,45 +68,45 @@ fn settle(n: usize, density: DensityEstimate, seconds: f64) -> Settled {
     )
     .unwrap()
     .particles;
-    let shells = shells(&p);
-    let core = profile.material_id[0];
-    let boundary = shells
-        .windows(2)
-        .position(|w| w[0].material_id == core && w[1].material_id != core)
-        .expect("a core and a mantle");
+    let snapshot = |t: f64, p: &Particles| {
+        let mut snap = Snapshot::new(t, p.clone(), &table);
+        snap.profile = Some(profile.clone());
+        snap
+    };
+    let first = snapshot(0.0, &p);
     let mut sim = Simulation::new(p, &table, physics).unwrap();
     let energy = |s: &Simulation| {
         let (k, i, p) = s.state.energies();
         k + i + p
     };
     let e0 = energy(&sim);
-    let shell_means = |s: &Simulation| -> Vec<f64> {
-        let p = &s.state.particles;
-        let delta = errors(p, &profile);
-        let index: std::collections::HashMap<u64, usize> =
-            p.ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
-        shells
-            .iter()
-            .map(|s| s.ids.iter().map(|id| delta[index[id]]).sum::<f64>() / s.ids.len() as f64)
-            .collect()
+    let shells = |s: &Simulation| {
+        let snap = snapshot(s.time_s, &s.state.particles);
+        quality::measure(&snap, Kernel::WendlandC2, 80, Some(&first))
+            .unwrap()
+            .stored
     };
-    let start = shell_means(&sim);
+    let boundary = |q: &EstimatorQuality| {
+        let (inner, outer) = q.boundary_shells[0];
+        [inner.delta.mean, outer.delta.mean]
+    };
+    let start = shells(&sim);
     while sim.time_s < seconds {
         sim.step_block_within(4, seconds - sim.time_s).unwrap();
     }
-    let end = shell_means(&sim);
+    let end = shells(&sim);
     let (k, _, _) = sim.state.energies();
     let m: f64 = sim.state.particles.masses_kg.iter().sum();
-    let worst_shell = shells
+    let worst_shell = end
+        .shells
         .iter()
-        .zip(&end)
         .skip(CENTRAL_BALL_SHELLS)
-        .filter(|(s, _)| s.r_m < 0.9 * profile.radius_m())
-        .map(|(s, e)| (e.abs(), s.r_m))
+        .filter(|s| s.r_m < 0.9 * profile.radius_m())
+        .map(|s| (s.delta.mean.abs(), s.r_m))
         .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
     Settled {
-        boundary_start: [start[boundary], start[boundary + 1]],
-        boundary_end: [end[boundary], end[boundary + 1]],
+        boundary_start: boundary(&start),
+        boundary_end: boundary(&end),
         worst_shell,
         v_rms_m_s: (2.0 * k / m).sqrt(),
         energy_change: (energy(&sim) - e0) / e0.abs(),

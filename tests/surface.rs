@@ -141,7 +141,7 @@ fn a_material_interface_is_not_corrected_as_a_free_surface() {
     let (particles, _) = generate(&profile, &IcOptions::new(Method::Ballic, 20_000)).unwrap();
     let mut snap = gi_analysis::snapshot::Snapshot::new(0.0, particles, &table);
     snap.profile = Some(profile.clone());
-    let q = quality::measure(&snap, Kernel::WendlandC2, 80).unwrap();
+    let q = quality::measure(&snap, Kernel::WendlandC2, 80, None).unwrap();
     let boundary = profile.r_m[profile.layer_rows(profile.material_id[0]).end - 1];
     for (name, corrected) in [
         ("paper", &q.paper_corrected),

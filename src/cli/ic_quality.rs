@@ -26,6 +26,10 @@ pub struct IcQualityArgs {
     /// Neighbours inside each kernel support, the particle itself included.
     #[arg(long, default_value_t = 80)]
     neighbours: usize,
+    /// For a snapshot of a run: group the particles by the shells of these initial
+    /// conditions (the run's snap_0000.h5), followed by particle ID.
+    #[arg(long, value_name = "IC.h5")]
+    shells_of: Option<PathBuf>,
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
@@ -90,7 +94,12 @@ fn print_estimator(name: &str, q: &EstimatorQuality) {
 pub fn run(args: IcQualityArgs) -> anyhow::Result<()> {
     let snap = Snapshot::read(&args.file)?;
     let pb = super::spinner("measuring SPH densities");
-    let report = measure(&snap, args.kernel, args.neighbours)
+    let first = args
+        .shells_of
+        .as_ref()
+        .map(|f| Snapshot::read(f))
+        .transpose()?;
+    let report = measure(&snap, args.kernel, args.neighbours, first.as_ref())
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?;
     let forces = if args.forces {
         pb.set_message("computing the accelerations");

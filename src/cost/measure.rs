@@ -161,7 +161,9 @@ pub(super) fn measure_run(
     let density_error = snap
         .profile
         .as_ref()
-        .and_then(|_| crate::ic::quality::measure(&snap, physics.kernel, physics.neighbours).ok())
+        .and_then(|_| {
+            crate::ic::quality::measure(&snap, physics.kernel, physics.neighbours, None).ok()
+        })
         .map(|q| {
             // The densities the run's EOS read: an evolved run's own, or the SPH estimate.
             let used = match (physics.evolved_density(), physics.surface_correction()) {

@@ -8,7 +8,8 @@
 //! - outermost shell: particles with r_i > r_max − s/2, s = (m/ρ_model)^(1/3) the local
 //!   spacing at the outermost particle;
 //! - shells: particles sharing one radius (to 1e-9 relative) when the generator made shells,
-//!   otherwise radial bins one spacing wide; radial scatter = standard deviation of the
+//!   otherwise radial bins one spacing wide; for a snapshot of a run, the shells of its
+//!   initial conditions followed by particle ID (`shells_of`); radial scatter = standard deviation of the
 //!   interior shells' mean δ (shell-to-shell oscillation), angular scatter = mass-weighted
 //!   mean of the standard deviation of δ within each interior shell.
 
@@ -226,11 +227,45 @@ fn stored_profile(snap: &Snapshot) -> Result<&RadialProfile, String> {
         .ok_or_else(|| "the snapshot has no /Profile to compare with (made by `gi planet`?)".into())
 }
 
-/// Measures the particles of `snap` against its profile.
+/// The shells of `first` (see the module notes) as indices into `snap`, whose particles are
+/// found by ID.
+fn shells_by_id(first: &Snapshot, snap: &Snapshot) -> Result<Vec<Vec<usize>>, String> {
+    let f = &first.particles;
+    let index: std::collections::HashMap<u64, usize> = snap
+        .particles
+        .ids
+        .iter()
+        .enumerate()
+        .map(|(i, &id)| (id, i))
+        .collect();
+    let radius = radii_of(&f.positions_m);
+    let r_max = radius.iter().copied().fold(0.0, f64::max);
+    let i_max = radius.iter().position(|&r| r == r_max).unwrap_or(0);
+    let spacing = (f.masses_kg[i_max] / f.densities_kg_m3[i_max].max(f64::MIN_POSITIVE)).cbrt();
+    shells(&radius, spacing)
+        .into_iter()
+        .map(|g| {
+            g.into_iter()
+                .map(|i| {
+                    index.get(&f.ids[i]).copied().ok_or_else(|| {
+                        format!(
+                            "particle ID {} of the initial conditions is not in the snapshot",
+                            f.ids[i]
+                        )
+                    })
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Measures the particles of `snap` against its profile, by the shells of `shells_of` (its
+/// initial conditions, particles followed by ID) when given.
 pub fn measure(
     snap: &Snapshot,
     kernel: Kernel,
     neighbours: usize,
+    shells_of: Option<&Snapshot>,
 ) -> Result<QualityReport, String> {
     let profile = stored_profile(snap)?;
     let p = &snap.particles;
@@ -270,7 +305,10 @@ pub fn measure(
         .map(|i| radius[i] + paper.h_m[i] < big_r)
         .collect();
     let outer: Vec<bool> = radius.iter().map(|&r| r > r_max - 0.5 * spacing).collect();
-    let groups = shells(&radius, spacing);
+    let groups = match shells_of {
+        Some(first) => shells_by_id(first, snap)?,
+        None => shells(&radius, spacing),
+    };
     let delta =
         |rho: &[f64]| -> Vec<f64> { (0..p.len()).map(|i| rho[i] / model[i] - 1.0).collect() };
     let quality =
