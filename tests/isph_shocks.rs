@@ -97,7 +97,7 @@ fn isph_conserves_energy_in_a_head_on_collision_of_two_planets() {
     );
     let (isph, classic) = isph_and_classic("global", "", &bodies, 300.0);
     println!("head-on planets, global steps: ΔE ISPH {isph:.2e}, classic {classic:.2e}");
-    // Measured: ISPH 3.8e-4, classic 5.1e-5 (the symmetric force gave ISPH −1.0e-2). With
+    // Measured: ISPH 3.4e-4, classic 5.3e-5 (the symmetric force gave ISPH −1.0e-2). With
     // global steps ISPH's remaining error is above classic SPH's; it falls with the step
     // (8.4e-5 at C = 0.15 without the correction, classic 6.9e-6).
     assert!(

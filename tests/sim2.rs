@@ -87,7 +87,7 @@ fn run_at_ci_size(physics: &str) -> (tempfile::TempDir, f64) {
 fn simulation_2_at_ci_size_with_the_variational_force_conserves_energy() {
     let (_, drift) = run_at_ci_size("pressure_force = \"variational\"\n");
     println!("energy drift, variational force: {drift:.2e}");
-    // Measured: −8.8e-4 (the symmetric force: +4.1e-3).
+    // Measured: −8.5e-4 (the symmetric force: +4.1e-3).
     assert!(drift.abs() < 3e-3, "energy drift {drift}");
 }
 

@@ -94,8 +94,7 @@ impl ParticleState {
         if let Some(fresh) = d.support.take() {
             self.scheme.take_support(fresh, mask);
         }
-
-        // An evolved density is the interface scheme's own (set in the EOS pass).
+        // An evolved density is the interface scheme's own, predicted before this pass.
         let summed = ph.hydro && !ph.evolved_density();
         let p = &mut self.particles;
         for i in (0..p.len()).filter(|&i| mask[i]) {
