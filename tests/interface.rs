@@ -1,6 +1,7 @@
 //! The interface scheme (`density = "evolved"`, `sph::evolved`) at a core–mantle boundary:
 //! the density on either side of an iron/granite boundary against the planet's profile,
-//! against eq. 7's summation density, and a contact discontinuity in pressure equilibrium.
+//! against eq. 7's summation density; and a contact discontinuity in pressure equilibrium,
+//! at rest and run on (the square test).
 
 use gi::engine::Simulation;
 use gi::eos::MaterialTable;
@@ -190,11 +191,12 @@ fn energy_at_pressure(eos: &gi::eos::MaterialEos, rho: f64, p_pa: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
-/// A cube of granite at ρ0 inside a cube of granite at ρ0/4, at one pressure (1 GPa), on one
-/// lattice (so the masses differ 4×; Saitoh & Makino's square test in 3D), gravity off: the
-/// accelerations at t = 0 of the particles within two kernel radii of the inner cube's faces
-/// and more than two from the outer faces. Returns (mean |a| there, P/(ρ0 d) as the scale).
-fn contact_accelerations(density: DensityEstimate) -> (f64, f64) {
+/// A cube of granite at ρ0 (half-width `inner` spacings d = 1 m) inside a cube of granite
+/// at ρ0/4 (half-width `half` spacings), at one pressure (1 GPa), on one lattice (so the
+/// masses differ 4×; Saitoh & Makino's square test in 3D), gravity off, evaluated at t = 0.
+/// Particle IDs are their indices. Returns the run and P/(ρ0 d) (m/s², the scale of a
+/// pressure force across one spacing).
+fn square(half: i64, inner: f64, density: DensityEstimate, viscosity: bool) -> (Simulation, f64) {
     let table = MaterialTable::builtin();
     let granite = table.by_name("granite").unwrap();
     let eos = gi::eos::MaterialEos::new(granite).unwrap();
@@ -203,7 +205,6 @@ fn contact_accelerations(density: DensityEstimate) -> (f64, f64) {
         energy_at_pressure(&eos, rho0, p_pa),
         energy_at_pressure(&eos, 0.25 * rho0, p_pa),
     );
-    let (half, inner) = (14i64, 6.0);
     let mut p = Particles::default();
     for i in -half..half {
         for j in -half..half {
@@ -228,11 +229,21 @@ fn contact_accelerations(density: DensityEstimate) -> (f64, f64) {
     let physics = Physics {
         gravity: Gravity::None,
         density,
-        viscosity: false,
+        viscosity,
         surface_correction: false,
         ..Physics::default()
     };
-    let sim = Simulation::new(p, &table, physics).unwrap();
+    (
+        Simulation::new(p, &table, physics).unwrap(),
+        p_pa / (rho0 * d),
+    )
+}
+
+/// The mean |a| at t = 0 of the particles within two kernel radii of the inner cube's faces
+/// and more than two from the outer faces, with the scale P/(ρ0 d).
+fn contact_accelerations(density: DensityEstimate) -> (f64, f64) {
+    let (half, inner) = (14i64, 6.0);
+    let (sim, scale) = square(half, inner, density, false);
     let s = &sim.state;
     // The support radius of the interior (a corner particle's is larger).
     let h = s
@@ -244,26 +255,23 @@ fn contact_accelerations(density: DensityEstimate) -> (f64, f64) {
     let near_contact = |x: [f64; 3]| {
         let to_face = x
             .iter()
-            .map(|c| (c.abs() - inner * d).abs())
+            .map(|c| (c.abs() - inner).abs())
             .fold(f64::INFINITY, f64::min);
-        let inside = x.iter().all(|c| c.abs() < inner * d + 2.0 * h);
+        let inside = x.iter().all(|c| c.abs() < inner + 2.0 * h);
         let to_outer = x
             .iter()
-            .map(|c| half as f64 * d - c.abs())
+            .map(|c| half as f64 - c.abs())
             .fold(f64::INFINITY, f64::min);
         (to_face < 2.0 * h || inside) && to_outer > 2.0 * h
     };
-    let picked: Vec<f64> = (0..n)
+    let picked: Vec<f64> = (0..s.particles.len())
         .filter(|&i| near_contact(s.particles.positions_m[i]))
         .map(|i| {
             let a = s.acc_m_s2[i];
             (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
         })
         .collect();
-    (
-        picked.iter().sum::<f64>() / picked.len() as f64,
-        p_pa / (rho0 * d),
-    )
+    (picked.iter().sum::<f64>() / picked.len() as f64, scale)
 }
 
 #[test]
@@ -317,4 +325,72 @@ fn the_interface_scheme_refuses_what_it_cannot_run() {
         text.contains(&format!("particle ID {}", p.ids[7])) && text.contains("initial density"),
         "{text}"
     );
+}
+
+/// The square test run on: the ratio of the dense cube's corner particles' mean distance from
+/// the centre to its face-centre particles' (√3 for a cube, 1 for a ball), after `crossings`
+/// sound-crossing times of the dense cube, with viscosity on, global steps.
+fn square_corners(density: DensityEstimate, crossings: f64) -> (f64, f64) {
+    let (half, inner) = (16i64, 5.0);
+    let (mut sim, _) = square(half, inner, density, true);
+    let (x0, ids0) = (&sim.state.particles.positions_m, &sim.state.particles.ids);
+    let on_surface = |c: f64| (c.abs() - (inner - 0.5)).abs() < 1e-9;
+    let corner: Vec<u64> = (0..x0.len())
+        .filter(|&i| x0[i].iter().all(|&c| on_surface(c)))
+        .map(|i| ids0[i])
+        .collect();
+    let face: Vec<u64> = (0..x0.len())
+        .filter(|&i| {
+            let x = x0[i];
+            let on = x.iter().filter(|&&c| on_surface(c)).count();
+            let centred = x.iter().filter(|c| c.abs() < 1.0).count();
+            on == 1 && centred == 2
+        })
+        .map(|i| ids0[i])
+        .collect();
+    assert_eq!((corner.len(), face.len()), (8, 24));
+    let ratio = |sim: &Simulation| {
+        let p = &sim.state.particles;
+        let index: std::collections::HashMap<u64, usize> =
+            p.ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
+        let mean = |ids: &[u64]| {
+            ids.iter()
+                .map(|id| {
+                    let x = p.positions_m[index[id]];
+                    (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
+                })
+                .sum::<f64>()
+                / ids.len() as f64
+        };
+        mean(&corner) / mean(&face)
+    };
+    let start = ratio(&sim);
+    // The dense cube's sound speed is the largest at t = 0.
+    let c = sim
+        .state
+        .sound_speed_m_s
+        .iter()
+        .copied()
+        .fold(0.0, f64::max);
+    let t_end = crossings * 2.0 * inner / c;
+    while sim.time_s < t_end {
+        let dt = sim.time_step().min(t_end - sim.time_s);
+        sim.step(dt).unwrap();
+    }
+    (start, ratio(&sim))
+}
+
+#[test]
+fn the_square_keeps_its_corners_with_the_evolved_density() {
+    // Two sound-crossing times of the dense cube: the rarefaction from the light medium's
+    // outer faces (11 spacings away at its lower sound speed) has not reached it yet.
+    let (start, summed) = square_corners(DensityEstimate::Summation, 2.0);
+    let (_, evolved) = square_corners(DensityEstimate::Evolved, 2.0);
+    println!(
+        "corner/face distance ratio: at 0 {start:.4}; after two crossings summation {summed:.4}, evolved {evolved:.4}"
+    );
+    // Measured: 1.711 at the start (√3 less the lattice's half spacing); after two crossings
+    // 1.285 with eq. 7 (the corners round) and 1.681 with the evolved density.
+    assert!(start - summed > 0.2, "summation kept its corners: {summed}");
+    assert!(start - evolved < 0.06, "evolved: {evolved} from {start}");
 }
