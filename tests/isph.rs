@@ -8,7 +8,7 @@ mod ball;
 
 use gi::engine::Simulation;
 use gi::eos::{integrate_isentrope, Eos, MaterialTable, TillotsonEos};
-use gi::physics::{EnergyScheme, Gravity, Physics};
+use gi::physics::{DensityEstimate, EnergyScheme, Gravity, Physics};
 use gi_analysis::snapshot::Particles;
 use std::collections::HashMap;
 
@@ -21,13 +21,14 @@ fn expanding_granite_ball(eos: &TillotsonEos) -> Particles {
 
 /// Largest |u − u_isentrope(ρ)| / u over particles at `t_end_s`, with u_isentrope through
 /// each particle's initial (ρ, u); and whether any u fell below the cold curve.
-fn run(energy: EnergyScheme, t_end_s: f64) -> (f64, bool) {
+fn run(energy: EnergyScheme, density: DensityEstimate, t_end_s: f64) -> (f64, bool) {
     let table = MaterialTable::builtin();
     let eos = TillotsonEos::new(table.tillotson("granite", "test").unwrap().clone());
     let physics = Physics {
         gravity: Gravity::None,
         viscosity: false,
         energy,
+        density,
         ..Physics::default()
     };
     let mut sim = Simulation::new(expanding_granite_ball(&eos), &table, physics).unwrap();
@@ -65,8 +66,8 @@ fn run(energy: EnergyScheme, t_end_s: f64) -> (f64, bool) {
 
 #[test]
 fn isph_keeps_u_on_the_isentrope_and_classic_sph_does_not() {
-    let (isph, isph_below) = run(EnergyScheme::Isph, 100.0);
-    let (classic, _) = run(EnergyScheme::Classic, 100.0);
+    let (isph, isph_below) = run(EnergyScheme::Isph, DensityEstimate::Summation, 100.0);
+    let (classic, _) = run(EnergyScheme::Classic, DensityEstimate::Summation, 100.0);
     println!("largest departure from the isentrope: ISPH {isph:.2e}, classic SPH {classic:.2e}");
     assert!(!isph_below, "ISPH put a particle below the cold curve");
     // The table's error is largest where an isentrope has a kink (the tension floor switching
@@ -75,5 +76,23 @@ fn isph_keeps_u_on_the_isentrope_and_classic_sph_does_not() {
     assert!(
         classic > 10.0 * isph,
         "classic {classic:e} vs ISPH {isph:e}"
+    );
+}
+
+#[test]
+fn on_an_evolved_density_both_energy_equations_follow_the_isentrope() {
+    // With density = "evolved" classic SPH's du/dt = (P/ρ) d ln ρ/dt is the isentrope's
+    // du = (P/ρ²) dρ to the time step's error, since ρ is integrated from the same rate.
+    let (isph, isph_below) = run(EnergyScheme::Isph, DensityEstimate::Evolved, 100.0);
+    let (classic, _) = run(EnergyScheme::Classic, DensityEstimate::Evolved, 100.0);
+    println!(
+        "largest departure from the isentrope on the evolved density: ISPH {isph:.2e}, classic SPH {classic:.2e}"
+    );
+    assert!(!isph_below, "ISPH put a particle below the cold curve");
+    assert!(isph < 1e-3, "ISPH departs from the isentrope by {isph:e}");
+    // Measured: ISPH 3.5e-5, classic SPH 2.0e-3 (on eq. 7's density: 8.7e-5 and 0.63).
+    assert!(
+        classic < 6e-3,
+        "classic SPH departs from the isentrope by {classic:e}"
     );
 }
