@@ -26,7 +26,9 @@
 //!   isentrope as the evolved density changes. Since du = (P/ρ²) dρ along an isentrope and
 //!   the force's work is exactly (P_i/ρ_i) d ln ρ_i/dt, ISPH's pressure work and its
 //!   isentropes agree here without the variational force (which is derived from eq. 7 and
-//!   is refused with this scheme).
+//!   is refused with this scheme); as with that force, ISPH then predicts u by its heating to
+//!   each evaluation's time. Classic SPH too follows an isentrope in adiabatic flow to its
+//!   time step's error, since ρ and u integrate one rate (`tests/isph.rs`).
 //! - **Time integration**: ln ρ is kicked like u, ρ ← ρ exp(Δt d ln ρ/dt), so ρ stays
 //!   positive under any expansion, and predicted to each evaluation's time as u is.
 //! - **Initial densities** come with the particles: `gi planet` and scenes give each
@@ -40,9 +42,11 @@
 //! volume element; Ruiz-Bonilla et al. (2022) is replaced in SWIFT by REMIX (Sandnes et
 //! al. 2025), whose first ingredient is this evolved density. REMIX's further terms (a
 //! kernel-normalising relaxation of the evolved density, linear-order reproducing kernels,
-//! its viscosity and diffusion) are not part of this module. Without the normalising term an
-//! evolved density does not follow particles that clump or separate with no relative
-//! velocity across a kernel; the free-surface correction (of eq. 7's deficit) does not apply.
+//! its viscosity and diffusion) are not part of this module. Without the normalising term
+//! the rate's discretisation errors accumulate rather than relax towards the particles'
+//! arrangement (a first try of one, ln Σ_j V_j W_ij over a kernel's sound-crossing time, pulled
+//! a BALLIC boundary shell towards its arrangement's own error and was left out). The
+//! free-surface correction (of eq. 7's deficit) does not apply.
 //!
 //! The volume-weighted rate is the pressure-work sum the pair loop already forms
 //! ([`super::forces::PressureForm::Interface`]), so the scheme costs one more field per

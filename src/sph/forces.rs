@@ -163,8 +163,6 @@ struct Partner {
     m: f64,
     /// P/ρ², P/ρ (the interface form) or the variational factor g (m⁵ kg⁻¹ s⁻²).
     p_rho2: f64,
-    /// 1/ρ (m³/kg), which the interface form weighs each neighbour by.
-    inv_rho: f64,
     /// Sound speed (m/s).
     c: f64,
     /// Density (kg/m³).
@@ -187,7 +185,6 @@ fn partners(inp: &HydroInput) -> Vec<Partner> {
                     PressureForm::Variational { own, .. } => own[i],
                     PressureForm::Interface => inp.p_pa[i] / rho,
                 },
-                inv_rho: 1.0 / rho,
                 c: inp.c_m_s[i],
                 rho,
                 h: inp.h_m[i],
@@ -211,9 +208,8 @@ struct PairContext<'a> {
 
 /// The pair sums of particle `i` over its neighbour candidates, with the pressure terms of
 /// `FORM` (one of [`SYMMETRIC`], [`VARIATIONAL`], [`INTERFACE`]), and with or without the
-/// time-step limiter. Compiled
-/// once more for AVX2, chosen at run time (the same results: see [`crate::gravity`]'s
-/// `group_fields`).
+/// time-step limiter. Compiled once more for AVX2, chosen at run time (the same results:
+/// see [`crate::gravity`]'s `group_fields`).
 #[multiversion(targets("x86_64+avx2+fma"))]
 fn pair_sums<const FORM: u8, const LIMITER: bool>(
     ctx: &PairContext,
@@ -231,6 +227,7 @@ fn pair_sums<const FORM: u8, const LIMITER: bool>(
     };
     let me = &partners[i];
     let (hi, pi_rho2) = (me.h, me.p_rho2);
+    let inv_rho_i = if FORM == INTERFACE { 1.0 / me.rho } else { 0.0 };
     let (mut a, mut du_p, mut du_v, mut max_mu) = ([0.0; 3], 0.0, 0.0, 0.0f64);
     // The pair of a particle with itself: v_sig = 2 c_i (Monaghan 1997).
     let mut max_signal = 2.0 * me.c;
@@ -295,12 +292,15 @@ fn pair_sums<const FORM: u8, const LIMITER: bool>(
             du_p += mj * dwi / r * vr;
         } else if FORM == INTERFACE {
             // (P_i + P_j)/(ρ_i ρ_j) = (P_i/ρ_i)/ρ_j + (P_j/ρ_j)/ρ_i; du_p sums
-            // V_j v_ij·∇W̄_ij, which is d ln ρ_i/dt.
-            let s = mj * (pi_rho2 * other.inv_rho + pj_rho2 * me.inv_rho + pi_ij);
+            // V_j v_ij·∇W̄_ij, which is d ln ρ_i/dt. 1/ρ_j is divided here rather than
+            // kept in `Partner`, whose size the classic loop's loads pay for (+5 % of its
+            // time with the field, `gi sim examples/cost/planet.toml` classic, perf).
+            let inv_rho_j = 1.0 / other.rho;
+            let s = mj * (pi_rho2 * inv_rho_j + pj_rho2 * inv_rho_i + pi_ij);
             for k in 0..3 {
                 a[k] -= s * grad[k];
             }
-            du_p += mj * other.inv_rho * vg;
+            du_p += mj * inv_rho_j * vg;
         } else {
             let s = mj * (pi_rho2 + pj_rho2 + pi_ij);
             for k in 0..3 {

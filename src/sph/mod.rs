@@ -342,21 +342,24 @@ fn density_row<const SUPPORT: bool>(
             // f points from the kernel's centre of mass towards the vacuum.
             let n = f.map(|c| c / f_len);
             let within = || near.iter().zip(d2.iter()).filter(|&(_, &q2)| q2 < h * h);
-            let top = within()
-                .map(|(&j, _)| (0..3).map(|c| n[c] * (x[j][c] - x[i][c])).sum::<f64>())
-                .fold(0.0, f64::max)
-                / h;
+            // Another pass over the neighbours, made only where it is read.
+            let top = || {
+                within()
+                    .map(|(&j, _)| (0..3).map(|c| n[c] * (x[j][c] - x[i][c])).sum::<f64>())
+                    .fold(0.0, f64::max)
+                    / h
+            };
             match s.estimator {
                 SurfaceEstimator::Paper => {
                     let mixed = ctx
                         .material_ids
                         .is_some_and(|m| within().any(|(&j, _)| m[j] != m[i]));
                     let free =
-                        !mixed || SurfaceCorrection::reaches_vacuum(top, masses_kg[i], rho, h);
+                        !mixed || SurfaceCorrection::reaches_vacuum(top(), masses_kg[i], rho, h);
                     (if free { s.paper(rho, f_imb) } else { rho }, false)
                 }
                 SurfaceEstimator::Linear => {
-                    let l = s.linear(rho, f_imb, top, masses_kg[i], h);
+                    let l = s.linear(rho, f_imb, top(), masses_kg[i], h);
                     (l.rho_kg_m3, l.fell_back)
                 }
             }
