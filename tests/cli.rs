@@ -1309,3 +1309,41 @@ fn a_run_that_cannot_write_stops_clearly_and_keeps_its_last_snapshot_and_checkpo
     let out = gi_stdout(&["sim", "--restart", run_s]);
     assert!(out.contains("done: t = 600.0 s"), "{out}");
 }
+
+#[test]
+fn planet_balances_its_shells_under_the_density_the_run_will_use() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ic.h5");
+    let args = |extra: &[&str]| {
+        let mut a = vec![
+            "planet",
+            "--layer",
+            "iron:0.3",
+            "--layer",
+            "granite:0.7",
+            "--mass",
+            "1.0",
+            "--particles",
+            "3000",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        a.extend_from_slice(extra);
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let run = |extra: &[&str]| {
+        let a = args(extra);
+        gi(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let o = run(&["--balance-forces", "--density", "evolved"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("balanced on the net radial force"),
+        "{}",
+        stdout(&o)
+    );
+    // The density names whose forces are balanced: without the balancing it means nothing.
+    let o = run(&["--density", "evolved"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
+    assert!(stderr(&o).contains("--balance-forces"), "{}", stderr(&o));
+}
