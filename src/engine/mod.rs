@@ -1,6 +1,6 @@
 //! The engine: particles evolved under the physics a run names, in three parts.
-//! - [`state`]: the particle state (particles, their EOS, the last evaluation's results and
-//!   the energy scheme's own data);
+//! - [`state`]: the particle state (particles, their EOS, the last evaluation's results, the
+//!   energy scheme's own data and, with `density = "evolved"`, the evolved densities);
 //! - [`forces`]: the force passes of one evaluation (densities, EOS, hydro, gravity, each
 //!   run only where its effect is on);
 //! - [`stepper`]: kick–drift–kick leapfrog with a global time step or hierarchical block

@@ -1,6 +1,7 @@
 //! The particle state the force passes read and write: the particles, each one's material
 //! EOS, the last evaluation's accelerations, heating rates and signal speeds, the energy
-//! scheme's own per-particle data, and the counts of floors that acted. It knows nothing of
+//! scheme's own per-particle data, the interface scheme's evolved densities
+//! ([`crate::sph::evolved`]), and the counts of floors that acted. It knows nothing of
 //! time steps; the stepper ([`super::stepper`]) drives it.
 
 use super::scheme::{scheme_for, Scheme};
