@@ -1,6 +1,6 @@
 //! Conservation in the engine (release mode, CI-sized): momentum and angular momentum to
-//! round-off with symmetric (direct) gravity (for eq. 7's density and the interface scheme's), and the energy drift of an isolated planet in
-//! equilibrium with tree gravity.
+//! round-off with symmetric (direct) gravity (for eq. 7's density and the interface
+//! scheme's), and the energy drift of an isolated planet in equilibrium with tree gravity.
 
 use gi::engine::Simulation;
 use gi::eos::MaterialTable;

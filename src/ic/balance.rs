@@ -8,8 +8,9 @@
 //!
 //! So the engine itself, with the physics the planet will run with (a scene's `[physics]`;
 //! for `gi planet` the defaults, tree gravity and hydro with the paper's free-surface
-//! correction, or its `--density`), computes every particle's acceleration, and each shell below the outermost [`SURFACE_SHELLS`] is moved radially as a
-//! whole, towards where its mean radial acceleration vanishes. The step divides ⟨a_r⟩ by the
+//! correction, or its `--density`), computes every particle's acceleration, and each shell
+//! below the outermost [`SURFACE_SHELLS`] is moved radially as a whole, towards where its
+//! mean radial acceleration vanishes. The step divides ⟨a_r⟩ by the
 //! shell's stiffness: the secant from its previous move where that is positive, otherwise the
 //! sound-crossing estimate 2c²/gap², and it is limited to [`MAX_STEP`] of the gap. The
 //! outermost shells are left to the free-surface correction. Masses, particle numbers and

@@ -9,9 +9,9 @@
 //!   spacing at the outermost particle;
 //! - shells: particles sharing one radius (to 1e-9 relative) when the generator made shells,
 //!   otherwise radial bins one spacing wide; for a snapshot of a run, the shells of its
-//!   initial conditions followed by particle ID (`shells_of`); radial scatter = standard deviation of the
-//!   interior shells' mean δ (shell-to-shell oscillation), angular scatter = mass-weighted
-//!   mean of the standard deviation of δ within each interior shell.
+//!   initial conditions followed by particle ID (`shells_of`); radial scatter = standard
+//!   deviation of the interior shells' mean δ (shell-to-shell oscillation), angular scatter =
+//!   mass-weighted mean of the standard deviation of δ within each interior shell.
 
 use crate::engine::forces_at_rest;
 use crate::kernel::Kernel;
@@ -220,6 +220,12 @@ fn radii_of(positions_m: &[[f64; 3]]) -> Vec<f64> {
         .collect()
 }
 
+/// The largest of the radii `radius` (m) and the first particle at it.
+fn outermost(radius: &[f64]) -> (f64, usize) {
+    let r_max = radius.iter().copied().fold(0.0, f64::max);
+    (r_max, radius.iter().position(|&r| r == r_max).unwrap_or(0))
+}
+
 /// The profile `snap` records.
 fn stored_profile(snap: &Snapshot) -> Result<&RadialProfile, String> {
     snap.profile
@@ -239,8 +245,7 @@ fn shells_by_id(first: &Snapshot, snap: &Snapshot) -> Result<Vec<Vec<usize>>, St
         .map(|(i, &id)| (id, i))
         .collect();
     let radius = radii_of(&f.positions_m);
-    let r_max = radius.iter().copied().fold(0.0, f64::max);
-    let i_max = radius.iter().position(|&r| r == r_max).unwrap_or(0);
+    let (_, i_max) = outermost(&radius);
     let spacing = (f.masses_kg[i_max] / f.densities_kg_m3[i_max].max(f64::MIN_POSITIVE)).cbrt();
     shells(&radius, spacing)
         .into_iter()
@@ -298,8 +303,7 @@ pub fn measure(
         })
         .collect();
     let big_r = profile.radius_m();
-    let r_max = radius.iter().copied().fold(0.0, f64::max);
-    let i_max = radius.iter().position(|&r| r == r_max).unwrap_or(0);
+    let (r_max, i_max) = outermost(&radius);
     let spacing = (p.masses_kg[i_max] / model[i_max]).cbrt();
     let interior: Vec<bool> = (0..p.len())
         .map(|i| radius[i] + paper.h_m[i] < big_r)
@@ -372,8 +376,7 @@ pub fn radial_forces(
         })
         .collect();
     let big_r = profile.radius_m();
-    let r_max = radius.iter().copied().fold(0.0, f64::max);
-    let i_max = radius.iter().position(|&r| r == r_max).unwrap_or(0);
+    let (r_max, i_max) = outermost(&radius);
     let model = |r: f64| profile.state_in_layer(r, profile.material_at(r));
     let spacing = (p.masses_kg[i_max] / model(r_max).rho_kg_m3).cbrt();
     let groups = shells(&radius, spacing);
