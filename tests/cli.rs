@@ -132,20 +132,35 @@ fn eos_csv_table_covers_the_grid_and_every_region() {
 #[test]
 fn eos_plot_writes_a_png() {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("regions.png");
-    let o = gi(&[
-        "eos",
-        "--material",
-        "granite",
-        "--plot",
-        path.to_str().unwrap(),
-    ]);
+    let plot = |name: &str, extra: &[&str]| {
+        let path = dir.path().join(name);
+        let args = [
+            &[
+                "eos",
+                "--material",
+                "granite",
+                "--plot",
+                path.to_str().unwrap(),
+            ],
+            extra,
+        ];
+        (gi(&args.concat()), path)
+    };
+    let (o, path) = plot("regions.png", &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let bytes = std::fs::read(&path).unwrap();
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
     let width = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
     let height = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
     assert_eq!((width, height), (1000, 750));
+    let range = ["--temperature-range", "300,1e5"];
+    let (o, t_plane) = plot("t.png", &[&["--plane", "t-rho"][..], &range].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read(&t_plane).unwrap().starts_with(b"\x89PNG"));
+    // A temperature range without the T–ρ plane would be ignored: it is refused instead.
+    let (o, _) = plot("refused.png", &range);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--plane t-rho"), "{}", stderr(&o));
 }
 
 #[test]
@@ -783,6 +798,12 @@ fn phase_plot_and_render_write_pictures_or_say_why_not() {
         &out("phase.png"),
     ]);
     assert!(text.contains("below the cold curve"), "{text}");
+    let text = gi_stdout(&["phase-plot", s, "--plane", "t-rho", "--out", &out("t.png")]);
+    assert!(text.contains("T–ρ plane"), "{text}");
+    for material in ["Til_iron", "Til_granite"] {
+        let png = std::fs::metadata(out(&format!("t_{material}.png"))).unwrap();
+        assert!(png.len() > 1000, "{text}");
+    }
     for field in ["density", "u", "material"] {
         gi_stdout(&[
             "render",

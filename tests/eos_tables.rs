@@ -297,6 +297,53 @@ fn gi_planet_builds_an_aneos_planet_and_phase_plot_draws_its_materials() {
             "{out}"
         );
     }
+    let t_png = dir.path().join("t.png");
+    let out = gi(&[
+        "phase-plot",
+        snap.to_str().unwrap(),
+        "--plane",
+        "t-rho",
+        "--out",
+        t_png.to_str().unwrap(),
+    ]);
+    for material in ["ANEOS_iron", "ANEOS_forsterite"] {
+        assert!(
+            dir.path().join(format!("t_{material}.png")).exists(),
+            "{out}"
+        );
+    }
+    assert!(out.contains("T–ρ plane"), "{out}");
+    // The T–ρ plane places each particle at the temperature of the profile it was drawn from:
+    // the same table's T(ρ, u) at the profile's own (ρ, u), so interpolation error only.
+    let worst = temperature_against_profile(&snap);
+    println!("T–ρ plane against the profile: largest |T/T_profile − 1| = {worst:.2e}");
+    assert!(
+        worst < 1e-7,
+        "particles off their profile's temperature by {worst:e}"
+    );
+}
+
+/// The largest relative difference between a planet's particles' temperatures on the T–ρ
+/// plane and its stored profile's temperature at their radii.
+fn temperature_against_profile(path: &std::path::Path) -> f64 {
+    use gi_analysis::plot::phase::Plane;
+    let snap = gi_analysis::snapshot::Snapshot::read(path).unwrap();
+    let p = &snap.particles;
+    let profile = snap.profile.as_ref().expect("gi planet stores its profile");
+    let mut worst = 0.0f64;
+    for id in [401, 400] {
+        let eos = MaterialEos::new(snap.materials.by_id(id).unwrap()).unwrap();
+        let members: Vec<usize> = (0..p.len()).filter(|&i| p.material_ids[i] == id).collect();
+        let placed = gi::reports::phase::points(p, &members, &eos, Plane::TemperatureDensity);
+        assert_eq!(placed.len(), members.len(), "every particle has T > 0");
+        for (&i, &(rho, t)) in members.iter().zip(&placed) {
+            assert_eq!(rho, p.densities_kg_m3[i]);
+            let r = p.positions_m[i].iter().map(|x| x * x).sum::<f64>().sqrt();
+            let t_profile = profile.state_in_layer(r, id).t_k;
+            worst = worst.max((t / t_profile - 1.0).abs());
+        }
+    }
+    worst
 }
 
 #[test]

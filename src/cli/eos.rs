@@ -1,16 +1,18 @@
-//! `gi eos`: evaluate a material's EOS at one state or on a grid, or draw its Tillotson regions.
+//! `gi eos`: evaluate a material's EOS at one state or on a grid, or draw its u–ρ or T–ρ plane.
 
+use super::phase_plot::PlaneArg;
 use crate::eos::{Eos, MaterialEos, DEFAULT_MIN_SOUND_SPEED_M_S};
 use crate::reports::phase::logspace;
 use anyhow::{bail, Context};
-use gi_analysis::plot::phase::PhaseRanges;
+use gi_analysis::plot::phase::{PhaseRanges, Plane};
 use std::path::PathBuf;
 
 /// Evaluate a material's equation of state (Tillotson or tabulated).
 ///
 /// One state: `--density` with `--energy` or `--temperature`. A grid: `--csv` with
-/// `--density-range`, `--energy-range` and `--points` (log-spaced). A u–ρ plot of the four
-/// Tillotson regions and the cold curve: `--plot FILE.png` (Tillotson materials).
+/// `--density-range`, `--energy-range` and `--points` (log-spaced). A plot of the material's
+/// u–ρ plane (Tillotson regions and cold curve, or a table's domain and isotherms), or with
+/// `--plane t-rho` its T–ρ plane: `--plot FILE.png`.
 #[derive(Debug, clap::Args)]
 pub struct EosArgs {
     /// Material name: the paper's granite, basalt, iron, ice, olivine, water; SWIFT's
@@ -46,15 +48,21 @@ pub struct EosArgs {
     /// Density range "MIN,MAX" (kg/m³) of the table or plot.
     #[arg(long, value_name = "MIN,MAX", value_parser = parse_range)]
     density_range: Option<(f64, f64)>,
-    /// Energy range "MIN,MAX" (J/kg) of the table or plot.
+    /// Energy range "MIN,MAX" (J/kg) of the table or of the u–ρ plot.
     #[arg(long, value_name = "MIN,MAX", value_parser = parse_range)]
     energy_range: Option<(f64, f64)>,
+    /// Temperature range "MIN,MAX" (K) of the T–ρ plot.
+    #[arg(long, value_name = "MIN,MAX", value_parser = parse_range)]
+    temperature_range: Option<(f64, f64)>,
     /// Log-spaced points per axis of the table.
     #[arg(long, default_value_t = 50)]
     points: usize,
-    /// Draw the u–ρ plane with the four regions and the cold curve to this PNG file.
+    /// Draw the material's phase plane to this PNG file.
     #[arg(long, value_name = "FILE.png")]
     plot: Option<PathBuf>,
+    /// The plane --plot draws.
+    #[arg(long, value_enum, default_value_t = PlaneArg::URho, requires = "plot")]
+    plane: PlaneArg,
     /// Minimum sound speed (m/s) used where the pressure is floored or c² ≤ 0.
     #[arg(long, value_name = "M_S", default_value_t = DEFAULT_MIN_SOUND_SPEED_M_S)]
     min_sound_speed: f64,
@@ -123,15 +131,37 @@ pub fn run(args: EosArgs) -> anyhow::Result<()> {
         );
     }
     let eos = MaterialEos::new(material)?.with_min_sound_speed(args.min_sound_speed);
-    let window = PhaseRanges::around_material(material);
+    if args.temperature_range.is_some() && args.plane != PlaneArg::TRho {
+        bail!("--temperature-range (K) sets the T–ρ plot: give it with --plot and --plane t-rho");
+    }
+    let density_range = |w: PhaseRanges| args.density_range.unwrap_or(w.density_kg_m3);
+    let window = PhaseRanges::around_material(material, Plane::EnergyDensity);
     let ranges = PhaseRanges {
-        density_kg_m3: args.density_range.unwrap_or(window.density_kg_m3),
-        energy_j_kg: args.energy_range.unwrap_or(window.energy_j_kg),
+        density_kg_m3: density_range(window),
+        vertical: args.energy_range.unwrap_or(window.vertical),
+        ..window
     };
     let mut did_something = false;
     if let Some(path) = &args.plot {
-        crate::reports::phase::draw(path, &eos, ranges, &[])
-            .with_context(|| format!("drawing the u–ρ plane of {}", material.name()))?;
+        let plane = Plane::from(args.plane);
+        let plot_ranges = match plane {
+            Plane::EnergyDensity => ranges,
+            Plane::TemperatureDensity => {
+                let window = PhaseRanges::around_material(material, plane);
+                PhaseRanges {
+                    density_kg_m3: density_range(window),
+                    vertical: args.temperature_range.unwrap_or(window.vertical),
+                    ..window
+                }
+            }
+        };
+        crate::reports::phase::draw(path, &eos, plot_ranges, &[]).with_context(|| {
+            format!(
+                "drawing the {} plane of {}",
+                plane.as_str(),
+                material.name()
+            )
+        })?;
         eprintln!("wrote {}", path.display());
         did_something = true;
     }
@@ -225,7 +255,7 @@ fn print_table(eos: &MaterialEos, ranges: PhaseRanges, n: usize) -> std::io::Res
         "density_kg_m3,energy_j_kg,pressure_pa,sound_speed_m_s,temperature_k,region,pressure_floored"
     )?;
     for rho in logspace(ranges.density_kg_m3, n) {
-        for u in logspace(ranges.energy_j_kg, n) {
+        for u in logspace(ranges.vertical, n) {
             let r = evaluate(eos, rho, u);
             writeln!(
                 out,

@@ -1,11 +1,12 @@
-//! `gi phase-plot`: u–ρ scatter of chosen particles over the Tillotson regions and the cold
-//! curve of their material (the paper's Figs. 5 and 10), drawn by [`crate::reports::phase`].
+//! `gi phase-plot`: u–ρ or T–ρ scatter of chosen particles over their material's map of the
+//! plane (the paper's Figs. 5 and 10), drawn by [`crate::reports::phase`].
 
 use super::read_snapshot;
 use crate::reports::phase::{draw_region, ColourBy as Colouring, PhasePlot};
 use anyhow::Context;
 use gi_analysis::bound::{BoundOptions, OriginRule};
 use gi_analysis::clumps::DEFAULT_LINKING;
+use gi_analysis::plot::phase::Plane;
 use gi_analysis::regions::Region;
 use std::path::PathBuf;
 
@@ -23,6 +24,25 @@ enum RegionArg {
     All,
 }
 
+/// The plane of a phase diagram.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum PlaneArg {
+    /// Specific internal energy u (J/kg) against density ρ (kg/m³).
+    URho,
+    /// Temperature T (K) against density ρ (kg/m³); a Tillotson material's T is
+    /// (u − u_c(ρ))/c_v, a table's its own.
+    TRho,
+}
+
+impl From<PlaneArg> for Plane {
+    fn from(p: PlaneArg) -> Plane {
+        match p {
+            PlaneArg::URho => Plane::EnergyDensity,
+            PlaneArg::TRho => Plane::TemperatureDensity,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum ColourBy {
     Material,
@@ -30,8 +50,10 @@ enum ColourBy {
     Origin,
 }
 
-/// u–ρ phase diagram of a snapshot's particles over the four Tillotson regions and the cold
-/// curve.
+/// Phase diagram (u–ρ, or T–ρ with --plane t-rho) of a snapshot's particles over their
+/// material's map of the plane: a Tillotson material's four regions (and on the u–ρ plane its
+/// cold curve), a tabulated material's grid domain with isotherms (u–ρ) or isentropes of its
+/// own entropy (T–ρ).
 ///
 /// Regions of the snapshot: the planet and the impactor remnant are the two most massive
 /// self-bound clumps (friends-of-friends with linking length --linking × H, then particles
@@ -47,6 +69,9 @@ pub struct PhasePlotArgs {
     /// Which particles to show.
     #[arg(long, value_enum, default_value_t = RegionArg::All)]
     region: RegionArg,
+    /// Which plane to draw.
+    #[arg(long, value_enum, default_value_t = PlaneArg::URho)]
+    plane: PlaneArg,
     /// Colour the particles by material or by body of origin.
     #[arg(long = "colour-by", alias = "color-by", value_enum, default_value_t = ColourBy::Origin)]
     colour_by: ColourBy,
@@ -73,6 +98,7 @@ pub fn run(args: PhasePlotArgs) -> anyhow::Result<()> {
             RegionArg::Planet => Region::Planet,
             RegionArg::All => Region::All,
         },
+        plane: args.plane.into(),
         colour_by: match args.colour_by {
             ColourBy::Material => Colouring::Material,
             ColourBy::Origin => Colouring::Origin,
@@ -87,14 +113,19 @@ pub fn run(args: PhasePlotArgs) -> anyhow::Result<()> {
     let figures = draw_region(&snap, &plot).with_context(|| args.snapshot.display().to_string())?;
     for f in figures {
         println!(
-            "{}: {:?} region, {} {} particles; {} below the cold curve{}; wrote {}",
+            "{}: {:?} region, {} plane, {} {} particles; {} below the cold curve{}; wrote {}",
             args.snapshot.display(),
             args.region,
+            Plane::from(args.plane).as_str(),
             f.particles,
             f.material,
             f.below_cold_curve,
             if f.not_drawn > 0 {
-                format!(", {} with u ≤ 0 not drawn (log axis)", f.not_drawn)
+                format!(
+                    ", {} with {} ≤ 0 not drawn (log axis)",
+                    f.not_drawn,
+                    ["u", "T"][(args.plane == PlaneArg::TRho) as usize]
+                )
             } else {
                 String::new()
             },

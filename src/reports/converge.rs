@@ -7,7 +7,7 @@ use anyhow::Context;
 use gi_analysis::bound::BoundOptions;
 use gi_analysis::converge::{compare, markdown, TimeReport};
 use gi_analysis::plot::converge::draw_convergence;
-use gi_analysis::plot::phase::{PhaseRanges, PointSet};
+use gi_analysis::plot::phase::{PhaseRanges, Plane, PointSet};
 use gi_analysis::run_dir::RunDir;
 use gi_analysis::snapshot::Snapshot;
 use plotters::style::{Color, Palette, Palette99};
@@ -96,7 +96,7 @@ fn arm_phase(out: &Path, r: &TimeReport, any_run: &Path) -> anyhow::Result<Optio
     super::phase::draw(
         &out.join(&name),
         &eos,
-        PhaseRanges::around_material(m),
+        PhaseRanges::around_material(m, Plane::EnergyDensity),
         &sets,
     )?;
     Ok(Some(name))

@@ -1,11 +1,15 @@
-//! u–ρ phase diagrams (the paper's Figs. 5 and 10): chosen particles over their material's
-//! map of the plane, one figure per material: a Tillotson material's four regions and cold
-//! curve, or a tabulated material's grid domain and isotherms.
+//! Phase diagrams (the paper's Figs. 5 and 10), on the u–ρ or the T–ρ plane: chosen particles
+//! over their material's map of the plane, one figure per material. A Tillotson material shows
+//! its four regions (and on the u–ρ plane its cold curve); a tabulated material its grid
+//! domain with isotherms on the u–ρ plane, and level sets of the table's own entropy on the
+//! T–ρ plane (which below ρ0, where a table's pressure is clipped at zero, are not the
+//! adiabats du = P/ρ² dρ that ISPH follows, `src/eos/isentrope.rs`).
 
+use crate::eos::TabulatedEos;
 use crate::eos::{Eos, MaterialEos};
 use anyhow::bail;
 use gi_analysis::bound::{BoundOptions, OriginRule};
-use gi_analysis::plot::phase::{self, Backdrop, PhaseRanges, PointSet};
+use gi_analysis::plot::phase::{self, Backdrop, PhaseRanges, Plane, PointSet};
 use gi_analysis::regions::{self, Region};
 use gi_analysis::snapshot::{Particles, Snapshot};
 use plotters::style::RGBColor;
@@ -14,7 +18,8 @@ use std::path::{Path, PathBuf};
 /// Densities at which the cold curve, a table's domain and its isotherms are drawn across a
 /// diagram's window.
 const CURVE_POINTS: usize = 400;
-/// The isotherms drawn over a tabulated material (K): from a planet's surface to vapour.
+/// The isotherms drawn over a tabulated material's u–ρ plane (K), from a planet's surface to
+/// vapour; on its T–ρ plane, the isentropes through these temperatures at ρ0.
 const ISOTHERMS_K: [f64; 6] = [1e3, 2e3, 5e3, 1e4, 2e4, 5e4];
 
 /// How particles are coloured.
@@ -29,6 +34,7 @@ pub enum ColourBy {
 #[derive(Debug, Clone)]
 pub struct PhasePlot {
     pub region: Region,
+    pub plane: Plane,
     pub colour_by: ColourBy,
     /// How clumps, the disc and the bodies of origin are found.
     pub bound: BoundOptions,
@@ -44,7 +50,8 @@ pub struct PhaseFigure {
     pub particles: usize,
     /// Of them, below the cold curve.
     pub below_cold_curve: usize,
-    /// Of them, with u ≤ 0 (not drawn on the log axis; counted, not hidden).
+    /// Of them, with u ≤ 0 (or T ≤ 0 on the T–ρ plane): not drawn on the log axis; counted,
+    /// not hidden.
     pub not_drawn: usize,
     pub path: PathBuf,
 }
@@ -72,51 +79,129 @@ pub fn logspace((lo, hi): (f64, f64), n: usize) -> impl Iterator<Item = f64> {
     (0..n).map(move |i| lo * (step * i as f64).exp())
 }
 
-/// Draws `sets` of one material (its EOS `eos`) over its map of the u–ρ plane to `path`.
+/// Draws `sets` of one material (its EOS `eos`) over its map of the plane `ranges` names
+/// to `path`.
 pub fn draw(
     path: &Path,
     eos: &MaterialEos,
     ranges: PhaseRanges,
     sets: &[PointSet],
 ) -> anyhow::Result<()> {
+    let (r0, r1) = ranges.density_kg_m3;
+    let densities: Vec<f64> = logspace(ranges.density_kg_m3, CURVE_POINTS).collect();
     match eos {
         MaterialEos::Tillotson(t) => {
-            let cold = cold_curve_points(t, ranges.density_kg_m3, CURVE_POINTS);
+            let m = t.params();
+            // The vaporisation boundaries u = u_s and u = u_s' below ρ0: straight on the
+            // u–ρ plane, T(ρ, u_s) on the T–ρ plane.
+            let below_rho0: Vec<f64> =
+                logspace((r0, m.rho0_kg_m3.clamp(r0, r1)), CURVE_POINTS).collect();
+            let boundary = |u: f64| -> Vec<(f64, f64)> {
+                below_rho0
+                    .iter()
+                    .map(|&rho| (rho, vertical(eos, ranges.plane, rho, u)))
+                    .collect()
+            };
+            let (incipient, complete) = (boundary(m.us_j_kg), boundary(m.us2_j_kg));
+            let cold = (ranges.plane == Plane::EnergyDensity)
+                .then(|| cold_curve_points(t, ranges.density_kg_m3, CURVE_POINTS));
             let backdrop = Backdrop::Tillotson {
-                material: t.params(),
-                cold: &cold,
+                material: m,
+                incipient: &incipient,
+                complete: &complete,
+                cold: cold.as_deref(),
             };
             phase::draw(path, &backdrop, ranges, sets)?;
         }
         MaterialEos::Table(t) => {
-            let densities: Vec<f64> = logspace(ranges.density_kg_m3, CURVE_POINTS).collect();
-            let domain: Vec<(f64, f64, f64)> = densities
-                .iter()
-                .map(|&rho| {
-                    let (lo, hi) = t.table().energy_range(rho);
-                    (rho, lo, hi)
-                })
-                .collect();
-            let isotherms: Vec<(f64, Vec<(f64, f64)>)> = ISOTHERMS_K
-                .iter()
-                .map(|&t_k| {
-                    let points = densities
-                        .iter()
-                        .map(|&rho| (rho, t.energy_at_temperature(rho, t_k)))
-                        .collect();
-                    (t_k, points)
-                })
-                .collect();
+            let (domain, curves) = match ranges.plane {
+                Plane::EnergyDensity => (energy_domain(t, &densities), isotherms(t, &densities)),
+                Plane::TemperatureDensity => {
+                    (temperature_domain(t, &densities), isentropes(t, &densities))
+                }
+            };
             let backdrop = Backdrop::Table {
                 name: &t.material().name,
                 id: t.material().id,
                 domain: &domain,
-                isotherms: &isotherms,
+                curves: &curves,
             };
             phase::draw(path, &backdrop, ranges, sets)?;
         }
     }
     Ok(())
+}
+
+/// A state's value on the plane's vertical axis: u (J/kg) or T (K).
+fn vertical(eos: &MaterialEos, plane: Plane, rho_kg_m3: f64, u_j_kg: f64) -> f64 {
+    match plane {
+        Plane::EnergyDensity => u_j_kg,
+        Plane::TemperatureDensity => eos.temperature(rho_kg_m3, u_j_kg),
+    }
+}
+
+/// The lowest and highest u the table's grid holds at each density.
+fn energy_domain(t: &TabulatedEos, densities: &[f64]) -> Vec<(f64, f64, f64)> {
+    densities
+        .iter()
+        .map(|&rho| {
+            let (lo, hi) = t.table().energy_range(rho);
+            (rho, lo, hi)
+        })
+        .collect()
+}
+
+/// The table's temperature axis at each of the densities its density axis spans.
+fn temperature_domain(t: &TabulatedEos, densities: &[f64]) -> Vec<(f64, f64, f64)> {
+    let table = t.table();
+    let (rho, temps) = (table.densities_kg_m3(), table.temperatures_k());
+    let (Some(&t_lo), Some(&t_hi)) = (temps.first(), temps.last()) else {
+        return Vec::new();
+    };
+    let (rho_lo, rho_hi) = (rho[0], rho[rho.len() - 1]);
+    densities
+        .iter()
+        .filter(|&&r| r >= rho_lo && r <= rho_hi)
+        .map(|&r| (r, t_lo, t_hi))
+        .collect()
+}
+
+/// The isotherms of [`ISOTHERMS_K`] on the u–ρ plane.
+fn isotherms(t: &TabulatedEos, densities: &[f64]) -> Vec<(String, Vec<(f64, f64)>)> {
+    ISOTHERMS_K
+        .iter()
+        .map(|&t_k| {
+            let points = densities
+                .iter()
+                .map(|&rho| (rho, t.energy_at_temperature(rho, t_k)))
+                .collect();
+            (format!("T = {t_k:.0} K"), points)
+        })
+        .collect()
+}
+
+/// The isentropes of the table's entropy through (ρ0, T) for T in [`ISOTHERMS_K`], on the
+/// T–ρ plane. Densities where the isentrope leaves the grid are left out, not drawn along its
+/// edge.
+fn isentropes(t: &TabulatedEos, densities: &[f64]) -> Vec<(String, Vec<(f64, f64)>)> {
+    let table = t.table();
+    let rho0 = t.material().rho0_kg_m3;
+    ISOTHERMS_K
+        .iter()
+        .map(|&t_k| {
+            let u0 = t.energy_at_temperature(rho0, t_k);
+            let s = table.state(rho0, u0).entropy_j_kg_k;
+            let points = densities
+                .iter()
+                .filter_map(|&rho| {
+                    let (u, off) = table.energy_at_entropy(rho, s);
+                    let state = table.state(rho, u);
+                    (!off.any() && !state.off_grid.any()).then_some((rho, state.temperature_k))
+                })
+                .collect();
+            (format!("s = {s:.0} J/K/kg ({t_k:.0} K at ρ0)"), points)
+        })
+        .collect()
 }
 
 /// The region's particles of every material in `snap`, one figure each.
@@ -138,9 +223,10 @@ pub fn draw_region(snap: &Snapshot, plot: &PhasePlot) -> anyhow::Result<Vec<Phas
             .copied()
             .filter(|&i| p.material_ids[i] == id)
             .collect();
-        let groups = groups_of(plot, m.name(), p, &of_material);
+        let on_plane = |members: &[usize]| points(p, members, &eos, plot.plane);
+        let groups = groups_of(plot, m.name(), p, &of_material, on_plane);
         let ranges = ranges_holding(
-            PhaseRanges::around_material(m),
+            PhaseRanges::around_material(m, plot.plane),
             groups.iter().flat_map(|g| g.points.iter()),
         );
         let sets: Vec<PointSet> = groups
@@ -160,10 +246,7 @@ pub fn draw_region(snap: &Snapshot, plot: &PhasePlot) -> anyhow::Result<Vec<Phas
                 .iter()
                 .filter(|&&i| p.internal_energies_j_kg[i] < eos.cold_energy(p.densities_kg_m3[i]))
                 .count(),
-            not_drawn: of_material
-                .iter()
-                .filter(|&&i| p.internal_energies_j_kg[i] <= 0.0)
-                .count(),
+            not_drawn: of_material.len() - on_plane(&of_material).len(),
             path: out,
         });
     }
@@ -184,16 +267,23 @@ fn path_for(out: &Path, material: &str, several: bool) -> PathBuf {
 struct Group {
     label: String,
     colour: RGBColor,
-    /// (ρ kg/m³, u J/kg)
+    /// (ρ kg/m³, u J/kg or T K)
     points: Vec<(f64, f64)>,
 }
 
-fn groups_of(plot: &PhasePlot, name: &str, p: &Particles, of_material: &[usize]) -> Vec<Group> {
+/// The particles `of_material` in colour groups, placed on the plane by `on_plane`.
+fn groups_of(
+    plot: &PhasePlot,
+    name: &str,
+    p: &Particles,
+    of_material: &[usize],
+    on_plane: impl Fn(&[usize]) -> Vec<(f64, f64)>,
+) -> Vec<Group> {
     match plot.colour_by {
         ColourBy::Material => vec![Group {
             label: name.to_string(),
             colour: ORIGIN_COLOURS[0],
-            points: points(p, of_material),
+            points: on_plane(of_material),
         }],
         ColourBy::Origin => {
             let rule: &OriginRule = &plot.bound.origin;
@@ -207,7 +297,7 @@ fn groups_of(plot: &PhasePlot, name: &str, p: &Particles, of_material: &[usize])
                     Group {
                         label: ["target", "impactor", "other bodies"][body as usize].into(),
                         colour: ORIGIN_COLOURS[body as usize],
-                        points: points(p, &members),
+                        points: on_plane(&members),
                     }
                 })
                 .filter(|g| !g.points.is_empty())
@@ -216,23 +306,35 @@ fn groups_of(plot: &PhasePlot, name: &str, p: &Particles, of_material: &[usize])
     }
 }
 
-fn points(p: &Particles, members: &[usize]) -> Vec<(f64, f64)> {
+/// The members' places on the plane, (ρ, u) or (ρ, T), leaving out those a log axis cannot
+/// show (u ≤ 0, or T ≤ 0 below a Tillotson cold curve).
+pub fn points(
+    p: &Particles,
+    members: &[usize],
+    eos: &MaterialEos,
+    plane: Plane,
+) -> Vec<(f64, f64)> {
     members
         .iter()
-        .filter(|&&i| p.internal_energies_j_kg[i] > 0.0)
-        .map(|&i| (p.densities_kg_m3[i], p.internal_energies_j_kg[i]))
+        .map(|&i| {
+            let (rho, u) = (p.densities_kg_m3[i], p.internal_energies_j_kg[i]);
+            (rho, u, vertical(eos, plane, rho, u))
+        })
+        .filter(|&(_, u, v)| u > 0.0 && v > 0.0)
+        .map(|(rho, _, v)| (rho, v))
         .collect()
 }
 
 /// The material's default window widened to hold every point.
 fn ranges_holding<'a>(base: PhaseRanges, pts: impl Iterator<Item = &'a (f64, f64)>) -> PhaseRanges {
-    let (mut r, mut u) = (base.density_kg_m3, base.energy_j_kg);
+    let (mut r, mut v) = (base.density_kg_m3, base.vertical);
     for &(rho, e) in pts {
         r = (r.0.min(rho / 1.2), r.1.max(rho * 1.2));
-        u = (u.0.min(e / 1.2), u.1.max(e * 1.2));
+        v = (v.0.min(e / 1.2), v.1.max(e * 1.2));
     }
     PhaseRanges {
         density_kg_m3: r,
-        energy_j_kg: u,
+        vertical: v,
+        ..base
     }
 }
