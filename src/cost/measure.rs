@@ -34,6 +34,15 @@ fn cpu_seconds() -> f64 {
     (ticks(11) + ticks(12)) / 100.0
 }
 
+/// Returns the allocator's free pages to the system (glibc's `malloc_trim`; elsewhere nothing).
+fn release_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only releases free memory; it has no preconditions.
+    unsafe {
+        libc::malloc_trim(0);
+    }
+}
+
 /// Peak resident memory (MB) since the last reset.
 fn peak_memory_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
@@ -78,7 +87,11 @@ pub(super) fn measure_run(
             return Ok(c);
         }
     }
-    // Reset the high-water mark so each run's peak is its own.
+    // Reset the high-water mark so each run's peak is its own: first hand the memory freed by
+    // earlier settings back to the system, which glibc's allocator otherwise keeps resident
+    // (after a 1e7-particle setting, a 1e4 one measured 593 MB without this and 125 MB with
+    // it, against 62 MB after a 1e6 one).
+    release_freed_memory();
     let _ = std::fs::write("/proc/self/clear_refs", "5");
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
