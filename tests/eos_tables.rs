@@ -281,14 +281,11 @@ fn gi_planet_builds_an_aneos_planet_and_phase_plot_draws_its_materials() {
         "--out",
         snap.to_str().unwrap(),
     ]);
-    let out = gi(&[
-        "phase-plot",
-        snap.to_str().unwrap(),
-        "--region",
-        "planet",
-        "--out",
-        png.to_str().unwrap(),
-    ]);
+    let phase_plot = |png: &std::path::Path, options: &[&str]| {
+        let args = [&["phase-plot", snap.to_str().unwrap()], options];
+        gi(&[&args.concat()[..], &["--out", png.to_str().unwrap()]].concat())
+    };
+    let out = phase_plot(&png, &["--region", "planet"]);
     for material in ["ANEOS_iron", "ANEOS_forsterite"] {
         let figure = dir.path().join(format!("phase_{material}.png"));
         assert!(figure.exists(), "no {} in: {out}", figure.display());
@@ -298,14 +295,7 @@ fn gi_planet_builds_an_aneos_planet_and_phase_plot_draws_its_materials() {
         );
     }
     let t_png = dir.path().join("t.png");
-    let out = gi(&[
-        "phase-plot",
-        snap.to_str().unwrap(),
-        "--plane",
-        "t-rho",
-        "--out",
-        t_png.to_str().unwrap(),
-    ]);
+    let out = phase_plot(&t_png, &["--plane", "t-rho"]);
     for material in ["ANEOS_iron", "ANEOS_forsterite"] {
         assert!(
             dir.path().join(format!("t_{material}.png")).exists(),
