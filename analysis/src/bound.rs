@@ -14,9 +14,9 @@
 //! The second-largest remnant (a hit-and-run impactor, or one about to re-impact) is found
 //! the same way from the second friends-of-friends clump, among the particles that are not
 //! the largest remnant's (fitted with that clump held out, since a bound impactor on its way
-//! back would otherwise count as material falling onto the planet); it must keep at least
-//! [`BoundOptions::min_remnant_particles`] particles and be centred outside the largest
-//! remnant. The largest remnant is then fitted again over every other particle.
+//! back would otherwise count as material falling onto the planet); its fit must keep at
+//! least [`BoundOptions::min_remnant_particles`] particles bound to it, and it must be
+//! centred outside the largest remnant. The largest remnant is then fitted again over every other particle.
 
 use crate::clumps::{friends_of_friends, DEFAULT_LINKING};
 pub use crate::origin::OriginRule;
@@ -339,10 +339,12 @@ pub fn analyse(p: &Particles, opts: &BoundOptions) -> BoundReport {
             .map(|i| !held_out[i] || first.fates[i] != Fate::Remnant)
             .collect();
         let second = fit_remnant(p, seed, &outside, opts.radius);
-        // A body centred inside the largest remnant (a ring about it) is not a second.
+        // A body centred inside the largest remnant (a ring about it) is not a second; nor
+        // is a clump none of whose particles its fit kept (a cloud of debris that is not
+        // bound to itself: its last estimate still holds the particles it started from).
         let d = sub(second.remnant.centre_m, first.remnant.centre_m);
-        (second.remnant.particles >= opts.min_remnant_particles
-            && dot(d, d).sqrt() >= first.remnant.radius_m)
+        let kept = second.fates.iter().filter(|&&f| f == Fate::Remnant).count();
+        (kept >= opts.min_remnant_particles && dot(d, d).sqrt() >= first.remnant.radius_m)
             .then_some(second)
     })
     .flatten();

@@ -76,6 +76,43 @@ fn two_bodies_give_the_regime_their_mutual_orbit_implies() {
     }
 }
 
+/// A clump of debris beside a planet is not a second remnant unless it holds together: the
+/// impactor-sized lattice of [`pair`], at rest as a whole but its particles flying apart at
+/// 20 km/s in scattered directions (its own escape speed is 3.9 km/s), is a friends-of-friends
+/// clump that no particle of is bound to. It used to be reported as a second remnant of its
+/// full mass with none of its particles classed as one, and the regime followed it.
+#[test]
+fn a_clump_not_bound_to_itself_is_no_second_remnant() {
+    let (mut p, m1, m2) = pair([0.0; 3]);
+    let first_of_clump = p.ids.iter().position(|&id| id >= BODY_ID_STRIDE).unwrap();
+    let speed = 20e3;
+    for (k, i) in (first_of_clump..p.len()).enumerate() {
+        // Directions spread over the sphere (a golden-angle spiral).
+        let z = 1.0 - 2.0 * ((k as f64 * 0.618_034).fract());
+        let phi = k as f64 * 2.399_963;
+        let s = (1.0 - z * z).sqrt();
+        p.velocities_m_s[i] = [speed * s * phi.cos(), speed * s * phi.sin(), speed * z];
+    }
+    let clump_escape = (2.0 * G * m2 / R2).sqrt();
+    assert!(speed > 5.0 * clump_escape, "{clump_escape} m/s");
+    let b = bound::analyse(&p, &BoundOptions::default());
+    assert!(b.second.is_none(), "{:?}", b.second);
+    assert_eq!(b.totals.second_remnant_kg, 0.0);
+    assert!(rel(b.largest.mass_kg, m1) < 1e-12, "{}", b.largest.mass_kg);
+    // Every particle of the cloud is classed: orbiting the planet or escaping it.
+    let cloud = b.totals.orbiting_kg + b.totals.escaping_kg;
+    assert!(rel(cloud, m2) < 1e-12, "{cloud} of {m2} kg");
+    let o = outcome::outcome(&p, &b);
+    assert!(
+        !matches!(
+            o.regime,
+            Regime::GrazeAndMerge | Regime::HitAndRun | Regime::Binary
+        ),
+        "{:?}",
+        o.regime
+    );
+}
+
 /// One lattice planet whose particles in the ball of radius 0.5 R1 about (0.4 R1, 0, 0) are
 /// the impactor's (merged into it), plus target-origin test particles of total mass
 /// `escaping_fraction` × the planet's, flying away at three times the escape speed.
