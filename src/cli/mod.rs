@@ -28,7 +28,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Evaluate the Tillotson equation of state: one state, a table, or the u–ρ region plot.
+    /// Evaluate a material's equation of state (Tillotson or tabulated): one state, a grid,
+    /// or its u–ρ or T–ρ plane.
     Eos(eos::EosArgs),
     /// Summarise a snapshot (gi or SWIFT): header, materials, field ranges in SI.
     Info(info::InfoArgs),
@@ -40,7 +41,8 @@ pub enum Command {
     IcQuality(ic_quality::IcQualityArgs),
     /// Analyse a snapshot (gi or SWIFT): `bound` mass, `disc` properties; or runs: `log`.
     Analyze(analyze::AnalyzeArgs),
-    /// u–ρ phase diagram of a snapshot's planet, remnant, arm or disc over the Tillotson regions.
+    /// u–ρ or T–ρ phase diagram of a snapshot's planet, remnant, arm or disc over its
+    /// materials' regions or table domains.
     PhasePlot(phase_plot::PhasePlotArgs),
     /// Resolution-convergence report across runs of one scene.
     Converge(converge::ConvergeArgs),
