@@ -16,7 +16,8 @@
 //! the largest remnant's (fitted with that clump held out, since a bound impactor on its way
 //! back would otherwise count as material falling onto the planet); its fit must keep at
 //! least [`BoundOptions::min_remnant_particles`] particles bound to it, and it must be
-//! centred outside the largest remnant. The largest remnant is then fitted again over every other particle.
+//! centred outside the largest remnant. The largest remnant is then fitted again over every
+//! other particle.
 
 use crate::clumps::{friends_of_friends, DEFAULT_LINKING};
 pub use crate::origin::OriginRule;

@@ -52,7 +52,7 @@ enum ColourBy {
 
 /// Phase diagram (u–ρ, or T–ρ with --plane t-rho) of a snapshot's particles over their
 /// material's map of the plane: a Tillotson material's four regions (and on the u–ρ plane its
-/// cold curve), a tabulated material's grid domain with isotherms (u–ρ) or isentropes of its
+/// cold curve), a tabulated material's grid domain with isotherms (u–ρ) or level sets of its
 /// own entropy (T–ρ).
 ///
 /// Regions of the snapshot: the planet and the impactor remnant are the two most massive
@@ -124,7 +124,7 @@ pub fn run(args: PhasePlotArgs) -> anyhow::Result<()> {
                 format!(
                     ", {} with {} ≤ 0 not drawn (log axis)",
                     f.not_drawn,
-                    ["u", "T"][(args.plane == PlaneArg::TRho) as usize]
+                    Plane::from(args.plane).vertical_symbol()
                 )
             } else {
                 String::new()

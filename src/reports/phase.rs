@@ -154,10 +154,9 @@ fn energy_domain(t: &TabulatedEos, densities: &[f64]) -> Vec<(f64, f64, f64)> {
 /// The table's temperature axis at each of the densities its density axis spans.
 fn temperature_domain(t: &TabulatedEos, densities: &[f64]) -> Vec<(f64, f64, f64)> {
     let table = t.table();
+    // A table's axes hold at least two nodes each (checked on reading).
     let (rho, temps) = (table.densities_kg_m3(), table.temperatures_k());
-    let (Some(&t_lo), Some(&t_hi)) = (temps.first(), temps.last()) else {
-        return Vec::new();
-    };
+    let (t_lo, t_hi) = (temps[0], temps[temps.len() - 1]);
     let (rho_lo, rho_hi) = (rho[0], rho[rho.len() - 1]);
     densities
         .iter()
@@ -246,7 +245,8 @@ pub fn draw_region(snap: &Snapshot, plot: &PhasePlot) -> anyhow::Result<Vec<Phas
                 .iter()
                 .filter(|&&i| p.internal_energies_j_kg[i] < eos.cold_energy(p.densities_kg_m3[i]))
                 .count(),
-            not_drawn: of_material.len() - on_plane(&of_material).len(),
+            // The groups hold every drawable particle of the material once.
+            not_drawn: of_material.len() - groups.iter().map(|g| g.points.len()).sum::<usize>(),
             path: out,
         });
     }

@@ -31,6 +31,14 @@ impl Plane {
         }
     }
 
+    /// The symbol of the vertical axis's quantity.
+    pub fn vertical_symbol(self) -> &'static str {
+        match self {
+            Plane::EnergyDensity => "u",
+            Plane::TemperatureDensity => "T",
+        }
+    }
+
     /// The unit of the vertical axis.
     pub fn vertical_unit(self) -> &'static str {
         match self {
