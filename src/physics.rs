@@ -47,6 +47,19 @@ pub enum EnergyScheme {
     Isph,
 }
 
+/// How ISPH moves a particle that viscosity heats in a step to another isentrope.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IsphRelabel {
+    /// By the viscous heat alone (the paper's §4).
+    Heat,
+    /// So that its u changes over the step by the pressure force's work and the heat, as
+    /// classic SPH's energy equation has it (`engine::scheme`'s ISPH module doc); with a force
+    /// whose work is what the isentropes take only (`pressure_force = "variational"` or
+    /// `density = "evolved"`).
+    Work,
+}
+
 /// How the pressure force is formed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -133,6 +146,8 @@ pub struct Physics {
     pub energy: EnergyScheme,
     /// "symmetric" (eqs. 8–10) or, with ISPH, "variational".
     pub pressure_force: PressureForce,
+    /// ISPH: "heat" (the paper's) or "work" ([`IsphRelabel`]).
+    pub isph_relabel: IsphRelabel,
     /// "summation" (eq. 7) or "evolved" (the interface scheme, `sph::evolved`).
     pub density: DensityEstimate,
     /// "wendland_c2", "wendland_c4", "wendland_c6" or "cubic_spline".
@@ -168,6 +183,7 @@ impl Default for Physics {
             surface_estimator: SurfaceEstimator::Paper,
             energy: EnergyScheme::Classic,
             pressure_force: PressureForce::Symmetric,
+            isph_relabel: IsphRelabel::Heat,
             density: DensityEstimate::Summation,
             kernel: Kernel::WendlandC2,
             neighbours: 80,
@@ -274,6 +290,16 @@ impl Physics {
             return err(
                 "pressure_force",
                 "the variational force is ISPH's (its work is what the isentropes take): set energy = \"isph\"".into(),
+            );
+        }
+        if self.isph_relabel == IsphRelabel::Work
+            && !(self.energy == EnergyScheme::Isph
+                && (self.pressure_force == PressureForce::Variational
+                    || self.density == DensityEstimate::Evolved))
+        {
+            return err(
+                "isph_relabel",
+                "\"work\" closes ISPH's steps on a force whose work is what the isentropes take: set energy = \"isph\" with pressure_force = \"variational\" or density = \"evolved\"".into(),
             );
         }
         if self.density == DensityEstimate::Evolved && !self.hydro {

@@ -68,9 +68,24 @@ fn slab(name: &str, x_m: f64, v_m_s: f64) -> String {
     )
 }
 
+/// Two 0.01 M⊕ granite planets of 1000 particles (v_esc ≈ 2.1 km/s) meeting head-on at
+/// 15 km/s: the contact is driven past u_s' into region IV.
+fn head_on_planets() -> String {
+    let body = |name: &str| {
+        format!("[[body]]\nname = \"{name}\"\nmass_earth = 0.01\nparticles = 1000\nlayers = [{{ material = \"granite\", mass_fraction = 1.0 }}]\n")
+    };
+    body("a") + &body("b")
+        + "[impact]\ntarget = \"a\"\nimpactor = \"b\"\nimpact_parameter = 0.0\ncontact_speed_m_s = 15000.0\ntime_before_contact_s = 30.0\n"
+}
+
+/// Two granite slabs meeting at 20 km/s.
+fn colliding_slabs() -> String {
+    slab("left", -4e3, 1e4) + &slab("right", 4e3, -1e4)
+}
+
 #[test]
 fn isph_conserves_energy_through_20_km_s_slabs_as_classic_sph_does() {
-    let bodies = slab("left", -4e3, 1e4) + &slab("right", 4e3, -1e4);
+    let bodies = colliding_slabs();
     // Measured ΔE, ISPH (classic), with the correction and without it:
     // global steps +1.3e-4 (−6.5e-4), −3.1e-4 (−7.6e-4);
     // block steps −8.7e-4 (−2.3e-3), −3.4e-3 (−2.9e-3).
@@ -92,13 +107,7 @@ fn isph_conserves_energy_through_20_km_s_slabs_as_classic_sph_does() {
 
 #[test]
 fn isph_conserves_energy_in_a_head_on_collision_of_two_planets() {
-    // Two 0.01 M⊕ granite planets (v_esc ≈ 2.1 km/s) meeting head-on at 15 km/s: the
-    // contact is driven past u_s' into region IV.
-    let body = |name: &str| {
-        format!("[[body]]\nname = \"{name}\"\nmass_earth = 0.01\nparticles = 1000\nlayers = [{{ material = \"granite\", mass_fraction = 1.0 }}]\n")
-    };
-    let bodies = body("a") + &body("b")
-        + "[impact]\ntarget = \"a\"\nimpactor = \"b\"\nimpact_parameter = 0.0\ncontact_speed_m_s = 15000.0\ntime_before_contact_s = 30.0\n";
+    let bodies = head_on_planets();
     // Measured ΔE, ISPH (classic), with the correction and without it:
     // block steps −1.7e-3 (−1.5e-3), −1.7e-3 (−1.9e-3);
     // global steps +4.4e-4 (+5.3e-5), +2.5e-4 (+6.3e-5).
@@ -174,9 +183,13 @@ fn jittered_ball() -> (Tree, Vec<[f64; 3]>, Vec<f64>) {
     (tree, v, m)
 }
 
-/// The kinetic energy rate Σ m v·a of the pressure forces (no viscosity) and the internal
-/// energy rate Σ m (P/ρ_c²) dρ_c/dt the isentropes take, by central differences (W).
-fn work_and_isentropic_rate(estimator: Option<SurfaceEstimator>, variational: bool) -> (f64, f64) {
+/// The kinetic energy rate Σ m v·a of the pressure forces (no viscosity), the internal
+/// energy rate Σ m (P/ρ_c²) dρ_c/dt the isentropes take, by central differences, and the
+/// rate Σ m du/dt of the pressure work the force returns (W).
+fn work_and_isentropic_rate(
+    estimator: Option<SurfaceEstimator>,
+    variational: bool,
+) -> (f64, f64, f64) {
     let (tree, v, m) = jittered_ball();
     let table = MaterialTable::builtin();
     let eos = TillotsonEos::new(table.tillotson("granite", "test").unwrap().clone());
@@ -250,15 +263,23 @@ fn work_and_isentropic_rate(estimator: Option<SurfaceEstimator>, variational: bo
     let isentropic: f64 = (0..m.len())
         .map(|i| m[i] * p[i] / (rho[i] * rho[i]) * (ahead[i] - behind[i]) / (2.0 * eps))
         .sum();
-    (work, isentropic)
+    let returned = (0..m.len()).map(|i| m[i] * out.du_dt_pressure[i]).sum();
+    (work, isentropic, returned)
 }
 
 #[test]
 fn the_variational_force_does_the_work_the_isentropes_take() {
     for estimator in [Some(SurfaceEstimator::Paper), None] {
-        let (work, isentropic) = work_and_isentropic_rate(estimator, true);
-        let (sym_work, _) = work_and_isentropic_rate(estimator, false);
+        let (work, isentropic, returned) = work_and_isentropic_rate(estimator, true);
+        let (sym_work, ..) = work_and_isentropic_rate(estimator, false);
         let mismatch = (work + isentropic).abs() / isentropic.abs();
+        // The pressure work the force returns, which isph_relabel = "work" closes steps on.
+        let returned_mismatch = (returned - isentropic).abs() / isentropic.abs();
+        println!("{estimator:?}: returned pressure work {returned:.4e} W: mismatch {returned_mismatch:.1e}");
+        assert!(
+            returned_mismatch < 1e-9,
+            "{estimator:?}: returned work mismatch {returned_mismatch:e}"
+        );
         let symmetric = (sym_work + isentropic).abs() / isentropic.abs();
         println!("{estimator:?}: pressure work {work:.4e} W, isentropic rate {isentropic:.4e} W: mismatch {mismatch:.1e}, symmetric force's {symmetric:.1e}");
         // Measured: 4.4e-11 and 3.9e-11, round-off and the differences' truncation.
@@ -274,12 +295,8 @@ fn the_variational_force_does_the_work_the_isentropes_take() {
 fn isph_on_an_evolved_density_conserves_energy_through_shocks() {
     // With density = "evolved" (`sph::evolved`) the force's work is (P/ρ) d ln ρ/dt exactly,
     // which is the isentropes' du = (P/ρ²) dρ: ISPH needs no variational force.
-    let slabs = slab("left", -4e3, 1e4) + &slab("right", 4e3, -1e4);
-    let body = |name: &str| {
-        format!("[[body]]\nname = \"{name}\"\nmass_earth = 0.01\nparticles = 1000\nlayers = [{{ material = \"granite\", mass_fraction = 1.0 }}]\n")
-    };
-    let planets = body("a") + &body("b")
-        + "[impact]\ntarget = \"a\"\nimpactor = \"b\"\nimpact_parameter = 0.0\ncontact_speed_m_s = 15000.0\ntime_before_contact_s = 30.0\n";
+    let slabs = colliding_slabs();
+    let planets = head_on_planets();
     let scene = |steps: &str, energy: &str, physics: &str, bodies: &str| {
         format!("[run]\ntime_steps = \"{steps}\"\n[physics]\ndensity = \"evolved\"\nenergy = \"{energy}\"\n{physics}\n{bodies}")
     };
@@ -307,4 +324,76 @@ fn isph_on_an_evolved_density_conserves_energy_through_shocks() {
             );
         }
     }
+}
+
+#[test]
+fn isph_closing_heated_steps_on_the_work_conserves_energy_as_classic_sph_does() {
+    // isph_relabel = "work" (`engine::scheme`'s ISPH): a particle viscosity heats takes the
+    // step's quadrature error e with its heat, so its u changes by the force's work and the
+    // heat, as classic SPH's does. Measured ΔE, ISPH (classic SPH on the same density):
+    // variational force without the correction: slabs −8.0e-4 (−7.6e-4) global, −3.8e-3
+    // (−2.9e-3) block; planets +7.7e-5 (+6.3e-5) global, −2.1e-3 (−1.9e-3) block. Evolved
+    // density: slabs −8.3e-4 (−6.6e-4), −2.0e-3 (−1.9e-3); planets +2.1e-5 (+4.4e-5),
+    // −4.7e-4 (−3.5e-4).
+    let slabs = colliding_slabs();
+    let planets = head_on_planets();
+    let scene = |steps: &str, physics: &str, bodies: &str| {
+        format!("[run]\ntime_steps = \"{steps}\"\n[physics]\n{physics}\n{bodies}")
+    };
+    let isph = "energy = \"isph\"\nisph_relabel = \"work\"";
+    for (force, isph_force, classic_density) in [
+        (
+            "variational force",
+            "pressure_force = \"variational\"\nsurface_correction = false",
+            "surface_correction = false",
+        ),
+        (
+            "evolved density",
+            "density = \"evolved\"",
+            "density = \"evolved\"",
+        ),
+    ] {
+        for (case, physics, bodies, t) in [
+            ("20 km/s slabs", "gravity = \"none\"", &slabs, 0.5),
+            ("head-on planets", "", &planets, 300.0),
+        ] {
+            for steps in ["global", "block"] {
+                let work = energy_change(
+                    &scene(steps, &format!("{isph}\n{isph_force}\n{physics}"), bodies),
+                    t,
+                );
+                let classic = energy_change(
+                    &scene(
+                        steps,
+                        &format!("energy = \"classic\"\n{classic_density}\n{physics}"),
+                        bodies,
+                    ),
+                    t,
+                );
+                println!("{case}, {steps} steps, {force}, relabel on the work: ΔE ISPH {work:.2e}, classic {classic:.2e}");
+                assert!(
+                    work.abs() <= 1.5 * classic.abs() && work.abs() < 5e-3,
+                    "{case}, {steps} steps, {force}: ISPH ΔE {work:e} against classic {classic:e}"
+                );
+            }
+        }
+    }
+    // With the density correction and global steps, where ISPH with "heat" builds up 8×
+    // classic SPH's error: measured +1.5e-4 against +4.4e-4 (classic +5.3e-5).
+    let correction = |relabel: &str| {
+        energy_change(
+            &scene(
+                "global",
+                &format!("energy = \"isph\"\npressure_force = \"variational\"\nisph_relabel = \"{relabel}\""),
+                &planets,
+            ),
+            300.0,
+        )
+    };
+    let (work, heat) = (correction("work"), correction("heat"));
+    println!("head-on planets, global steps, with the correction: ΔE relabel on the work {work:.2e}, on the heat {heat:.2e}");
+    assert!(
+        work.abs() < 0.5 * heat.abs(),
+        "on the work {work:e}, on the heat {heat:e}"
+    );
 }

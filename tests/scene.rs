@@ -145,6 +145,13 @@ fn impossible_values_name_line_and_key() {
             "physics.neighbours",
             10,
         ),
+        // Closing ISPH's steps on the work needs a force whose work the isentropes take.
+        (
+            "energy = \"isph\"",
+            "energy = \"isph\"\nisph_relabel = \"work\"",
+            "physics.isph_relabel",
+            11,
+        ),
         (
             "mass_fraction = 1.0",
             "mass_fraction = 0.7",

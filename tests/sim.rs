@@ -132,6 +132,15 @@ fn a_restart_with_the_variational_force_is_bit_for_bit() {
 }
 
 #[test]
+fn a_restart_closing_isph_steps_on_the_work_is_bit_for_bit() {
+    // The pressure work of each particle's last evaluation, which its next step is closed
+    // on, is in the checkpoint (/Checkpoint/StepWork).
+    restart_mid_collision_is_bit_for_bit(
+        "energy = \"isph\"\npressure_force = \"variational\"\nisph_relabel = \"work\"\n",
+    );
+}
+
+#[test]
 fn a_restart_with_an_evolved_density_is_bit_for_bit() {
     // The evolved densities and their rates are the interface scheme's state: the checkpoint
     // carries them (the run's densities cannot be recomputed from the positions).

@@ -6,6 +6,7 @@
 //! and u.
 
 use super::phases::{Phase, PhaseTimes};
+use super::scheme::StepEnd;
 use super::state::ParticleState;
 use super::{FloorCounts, RunError};
 use crate::eos::Eos;
@@ -248,6 +249,17 @@ impl ParticleState {
             viscosity: ph.viscosity(),
             active,
         });
+        self.scheme.close_steps(
+            &self.particles,
+            &StepEnd {
+                work_j_kg_s: &out.du_dt_pressure,
+                heating_j_kg_s: &out.du_dt_viscous,
+                opening_du_dt: &self.du_dt,
+                half_step_s: sel.lead_s,
+                mask: sel.mask,
+            },
+        );
+        let p = &self.particles;
         for i in (0..p.len()).filter(|&i| sel.mask[i]) {
             acc[i] = out.acc_m_s2[i];
             self.du_dt[i] = self

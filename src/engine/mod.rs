@@ -102,6 +102,10 @@ pub struct IntegratorState {
     /// The interface scheme's densities and their rates; `None` with eq. 7's density, and at
     /// a fresh start (where they start from the particles' densities).
     pub evolved_density: Option<EvolvedDensity>,
+    /// ISPH with a force whose work is what the isentropes take: each particle's pressure
+    /// work at its last evaluation (J/kg/s), on which it closes its next step
+    /// ([`scheme`]'s ISPH); `None` otherwise, and at a fresh start.
+    pub step_work_j_kg_s: Option<Vec<f64>>,
     pub floors: FloorCounts,
 }
 
@@ -115,6 +119,7 @@ impl IntegratorState {
             sound_speed_m_s: vec![0.0; n],
             courant_signal_m_s: vec![0.0; n],
             evolved_density: None,
+            step_work_j_kg_s: None,
             floors: FloorCounts::default(),
         }
     }
@@ -171,6 +176,7 @@ impl Simulation {
             sound_speed_m_s: st.sound_speed_m_s.clone(),
             courant_signal_m_s: st.courant_signal_m_s.clone(),
             evolved_density: st.evolved_density.clone(),
+            step_work_j_kg_s: st.scheme.step_work().map(<[f64]>::to_vec),
             floors: st.floors,
         }
     }
@@ -195,6 +201,7 @@ impl Simulation {
                 .evolved_density
                 .as_ref()
                 .map_or(n, |e| e.rate_per_s.len()),
+            state.step_work_j_kg_s.as_ref().map_or(n, Vec::len),
         ];
         if lengths.iter().any(|&l| l != n) {
             return Err(RunError::Checkpoint(format!(

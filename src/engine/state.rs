@@ -96,7 +96,7 @@ impl ParticleState {
     ) -> Result<Self, RunError> {
         physics.check()?;
         let (eos, eos_index) = eos_of(&particles, table)?;
-        let scheme = scheme_for(&physics, &eos)?;
+        let scheme = scheme_for(&physics, &eos, state.step_work_j_kg_s)?;
         let evolved_density = match (physics.evolved_density(), state.evolved_density) {
             (false, _) => None,
             (true, Some(e)) => Some(e),

@@ -190,8 +190,7 @@ impl Simulation {
             e.kick(&dt);
         }
         let started = Instant::now();
-        let moved = |i: usize| dt(i) != 0.0 && du_dt[i] != 0.0;
-        if st.scheme.after_kick(p, &st.eos_index, &moved)? {
+        if st.scheme.after_kick(p, &st.eos_index, &dt, du_dt)? {
             self.phases.add(Phase::Eos, started);
         }
         Ok(())

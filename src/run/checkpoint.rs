@@ -15,6 +15,8 @@ use std::path::Path;
 /// The interface scheme's evolved densities (kg/m³) and their rates d ln ρ/dt (1/s).
 const EVOLVED_DENSITIES: &str = "EvolvedDensities";
 const DENSITY_RATES: &str = "DensityRates";
+/// ISPH's pressure work of each particle's last evaluation (J/kg/s).
+const STEP_WORK: &str = "StepWork";
 
 /// Where the loop stands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -77,6 +79,11 @@ pub fn write(
                     .create(name)?;
             }
         }
+        if let Some(w) = &state.step_work_j_kg_s {
+            g.new_dataset_builder()
+                .with_data(&Array1::from(w.clone()))
+                .create(STEP_WORK)?;
+        }
         let scalar = |name: &str, v: u64| -> hdf5::Result<()> {
             g.new_attr::<u64>().create(name)?.write_scalar(&v)
         };
@@ -123,6 +130,12 @@ fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> 
                     vec(EVOLVED_DENSITIES)?,
                     vec(DENSITY_RATES)?,
                 )),
+                false => None,
+            },
+            // Only ISPH runs with a consistent force have it; a checkpoint written before
+            // ISPH closed its steps on the work resumes without (its next step unclosed).
+            step_work_j_kg_s: match g.link_exists(STEP_WORK) {
+                true => Some(vec(STEP_WORK)?),
                 false => None,
             },
             floors: FloorCounts {

@@ -48,8 +48,9 @@ pub enum PressureForm<'a> {
     Symmetric,
     /// The own-kernel, support-radius and imbalance terms of [`super::variational`] with
     /// its factors g (m⁵ kg⁻¹ s⁻²), γ (m⁵ s⁻²) and B (m⁴ kg⁻¹ s⁻²); the pressure work
-    /// returned is g_i Σ_j m_j v_ij·∇W(r_ij, H_i), without the other terms (ISPH, the one
-    /// user, integrates none).
+    /// returned is i's share of all of them, Σ_j (i's terms of the pair force)·v_ij, so that
+    /// Σ_i m_i du_i/dt = −Σ_i m_i a_i·v_i exactly (what ISPH closes its steps on with
+    /// `isph_relabel = "work"`).
     Variational {
         own: &'a [f64],
         support: &'a [f64],
@@ -292,8 +293,10 @@ fn pair_sums<const FORM: u8, const LIMITER: bool>(
                 for k in 0..3 {
                     a[k] += mj * (wi * bi[k] - wj * bj[k] + radial * rij[k]);
                 }
+                // i's share of the pair's work: its own terms of the force against v_ij.
+                du_p -= mj * (wi * dot(bi, vij) + dot(bi, rij) * dwi * vr / r);
             }
-            du_p += mj * dwi / r * vr;
+            du_p += (mj * pi_rho2 + support[i]) * dwi / r * vr;
         } else if FORM == INTERFACE {
             // (P_i + P_j)/(ρ_i ρ_j) = (P_i/ρ_i)/ρ_j + (P_j/ρ_j)/ρ_i; du_p sums
             // V_j v_ij·∇W̄_ij, which is d ln ρ_i/dt. 1/ρ_j is divided here rather than
@@ -315,7 +318,13 @@ fn pair_sums<const FORM: u8, const LIMITER: bool>(
         du_v += 0.5 * mj * pi_ij * vg;
     }
     let rate = if FORM == INTERFACE { du_p } else { 0.0 };
-    (a, pi_rho2 * du_p, du_v, max_mu, max_signal, rate)
+    // The variational work is summed whole: i's terms of the force against v_ij.
+    let du_p = if FORM == VARIATIONAL {
+        du_p
+    } else {
+        pi_rho2 * du_p
+    };
+    (a, du_p, du_v, max_mu, max_signal, rate)
 }
 
 /// Every active particle's row by `sums`, a monomorphised [`pair_sums`].

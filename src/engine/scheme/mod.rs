@@ -10,6 +10,7 @@
 //!    density) and [`Scheme::predicts_energy`] (whether the EOS reads u predicted to the
 //!    evaluation's time);
 //! 3. the hydro pass: [`Scheme::force_factors`] (the pressure force's form), then
+//!    [`Scheme::close_steps`] (ISPH closes each step on the work its force did) and
 //!    [`Scheme::du_dt`] (what the kicks integrate);
 //! 4. after each kick: [`Scheme::after_kick`] (ISPH relabels the particles viscous heating
 //!    moved to another isentrope).
@@ -21,9 +22,24 @@ pub use isph::ISPH_LABEL_MAX_FACTOR;
 
 use super::RunError;
 use crate::eos::MaterialEos;
-use crate::physics::{EnergyScheme, Physics, PressureForce};
+use crate::physics::{EnergyScheme, IsphRelabel, Physics, PressureForce};
 use crate::sph::variational::{ForceFactors, SupportTerms};
 use gi_analysis::snapshot::Particles;
+
+/// What the hydro pass knows of the particles whose steps end at its evaluation (rates in
+/// J/kg/s, tree order; only the entries `mask` selects are meaningful).
+pub(crate) struct StepEnd<'a> {
+    /// du/dt from the pressure force's work ([`crate::sph::forces::HydroOutput`]).
+    pub work_j_kg_s: &'a [f64],
+    /// du/dt from viscous heating.
+    pub heating_j_kg_s: &'a [f64],
+    /// The du/dt [`Scheme::du_dt`] gave at the evaluation that opened each step.
+    pub opening_du_dt: &'a [f64],
+    /// Half of each step now ending (s): the evaluation's lead.
+    pub half_step_s: &'a [f64],
+    /// The particles evaluated.
+    pub mask: &'a [bool],
+}
 
 /// One energy scheme's per-particle hooks. Particle arrays are in the engine's current
 /// (tree) order; `eos_index[i]` is particle i's material in the engine's EOS list; `mask`
@@ -66,13 +82,24 @@ pub(crate) trait Scheme: Send + Sync {
     /// The du/dt (J/kg/s) the kicks integrate, from the pressure work and viscous heating.
     fn du_dt(&self, pressure_work: f64, viscous_heating: f64) -> f64;
 
-    /// After a kick changed u by du/dt·Δt for the particles `moved` selects. Returns whether
-    /// any work was done (for the phase profile).
+    /// At the end of the steps of the particles `end.mask` selects, after their forces and
+    /// before their closing kicks.
+    fn close_steps(&mut self, _particles: &Particles, _end: &StepEnd) {}
+
+    /// The pressure work of each particle's last evaluation (J/kg/s), where the scheme
+    /// closes its steps on it and a checkpoint must keep it.
+    fn step_work(&self) -> Option<&[f64]> {
+        None
+    }
+
+    /// After a kick changed u by `du_dt`·`dt(i)` (0: particle i was not kicked). Returns
+    /// whether any work was done (for the phase profile).
     fn after_kick(
-        &self,
+        &mut self,
         _particles: &mut Particles,
         _eos_index: &[usize],
-        _moved: &(dyn Fn(usize) -> bool + Sync),
+        _dt: &(dyn Fn(usize) -> f64 + Sync),
+        _du_dt: &[f64],
     ) -> Result<bool, RunError> {
         Ok(false)
     }
@@ -82,9 +109,11 @@ pub(crate) trait Scheme: Send + Sync {
 }
 
 /// The scheme `physics` names, for the materials `eos`.
+/// `step_work_j_kg_s`: a checkpoint's [`Scheme::step_work`], if it has one.
 pub(crate) fn scheme_for(
     physics: &Physics,
     eos: &[MaterialEos],
+    step_work_j_kg_s: Option<Vec<f64>>,
 ) -> Result<Box<dyn Scheme>, RunError> {
     Ok(match physics.energy {
         EnergyScheme::Classic => Box::new(classic::Classic),
@@ -94,6 +123,7 @@ pub(crate) fn scheme_for(
                 eos,
                 variational,
                 variational || physics.evolved_density(),
+                (physics.isph_relabel == IsphRelabel::Work).then_some(step_work_j_kg_s),
             )?)
         }
     })
