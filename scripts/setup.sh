@@ -19,6 +19,11 @@ cmake_new_enough() {
 need_apt=()
 command -v cc >/dev/null 2>&1 || need_apt+=(gcc)
 command -v python3 >/dev/null 2>&1 || need_apt+=(python3 python3-pip)
+# The MPI build (`--features mpi`, tests/mpi.rs): Open MPI, and libclang for rsmpi's
+# bindings to it.
+for pkg in openmpi-bin libopenmpi-dev libclang-dev clang; do
+  dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")
+done
 if [ ${#need_apt[@]} -gt 0 ]; then
   echo "setup: installing ${need_apt[*]}" >&2
   $sudo apt-get update -qq

@@ -1368,3 +1368,28 @@ fn planet_balances_its_shells_under_the_density_the_run_will_use() {
     assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
     assert!(stderr(&o).contains("--balance-forces"), "{}", stderr(&o));
 }
+
+/// A gi built without MPI, started by a launcher among several processes, refuses to run
+/// (each process would run the whole scene and write the same files).
+#[cfg(not(feature = "mpi"))]
+#[test]
+fn sim_refuses_several_mpi_processes_without_the_mpi_build() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_gi"))
+        .args(["sim", "--out"])
+        .arg(tmp.path().join("run"))
+        .env("OMPI_COMM_WORLD_SIZE", "2")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = stderr(&out);
+    assert!(
+        err.contains("started 2 processes") && err.contains("--features mpi"),
+        "{err}"
+    );
+    assert!(
+        !tmp.path().join("run").exists(),
+        "it wrote {}",
+        tmp.path().display()
+    );
+}

@@ -1,5 +1,6 @@
 //! `gi sim`: run a scene.
 
+use crate::engine::ranks;
 use crate::run::{restart, start, RerunTarget, RunOptions, RunSummary};
 use crate::scene::{LoadedScene, BUILTIN_SCENE};
 use anyhow::bail;
@@ -47,6 +48,17 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
             bail!("--until must be a simulated time > 0 s, got {t}");
         }
     }
+    // Under mpirun (with `--features mpi`) the ranks share each evaluation; MPI stays
+    // initialised until `session` is dropped, after the run.
+    let session = ranks::join().map_err(anyhow::Error::msg)?;
+    let result = run_on(&args);
+    if let Err(e) = &result {
+        session.abort_others(e);
+    }
+    result
+}
+
+fn run_on(args: &SimArgs) -> anyhow::Result<()> {
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     ctrlc::set_handler(move || {
@@ -79,7 +91,9 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         }
     };
     // A restarted run writes into its own directory, not into --out.
-    report(&summary, args.restart.as_ref().unwrap_or(&opts.out_dir));
+    if ranks::Ranks::joined().is_root() {
+        report(&summary, args.restart.as_ref().unwrap_or(&opts.out_dir));
+    }
     if summary.interrupted {
         std::process::exit(130);
     }

@@ -53,7 +53,11 @@ impl ParticleState {
     ) -> Result<Vec<u32>, RunError> {
         let n = self.len();
         let all = sel.mask.iter().all(|&a| a);
-        let active = (!all).then_some(sel.mask);
+        // With several ranks, this rank's share of the selection is what the density, hydro
+        // and tree-gravity rows are computed for (`ranks`); the EOS pass is done for the
+        // whole selection on every rank.
+        let share = self.ranks.share(sel.mask);
+        let active = share.as_deref().or((!all).then_some(sel.mask));
         phases.evaluations += 1;
         phases.active_particles += sel.mask.iter().filter(|&&a| a).count() as u64;
         let started = Instant::now();
@@ -88,6 +92,7 @@ impl ParticleState {
     fn density_pass(&mut self, tree: &Tree, mask: &[bool], active: Option<&[bool]>) {
         let ph = self.physics;
         let mut d = self.densities(tree, active);
+        self.gather_densities(&mut d);
         // The estimates are copied into the particles and released here, before the forces
         // and gravity allocate theirs (at 6.4e6 particles they are 200 MB). Without the
         // correction the corrected density is the plain one (and 0 fell back).
@@ -103,6 +108,25 @@ impl ParticleState {
             if summed {
                 p.densities_kg_m3[i] = d.rho_corrected_kg_m3[i];
             }
+        }
+    }
+
+    /// Every rank's density rows on every rank (each computed its share; `ranks`).
+    fn gather_densities(&self, d: &mut Densities) {
+        let r = &self.ranks;
+        for v in [
+            &mut d.h_m,
+            &mut d.rho_kg_m3,
+            &mut d.rho_corrected_kg_m3,
+            &mut d.f_imb,
+        ] {
+            r.sum(v);
+        }
+        d.surface_fallbacks = r.total(d.surface_fallbacks);
+        if let Some(s) = d.support.as_mut() {
+            r.sum(&mut s.density_factor);
+            r.sum(&mut s.support_mass_kg);
+            r.sum_vectors(&mut s.imbalance_gradient_m);
         }
     }
 
@@ -227,7 +251,7 @@ impl ParticleState {
             Some(_) => (0..p.len()).map(|_| AtomicU32::new(0)).collect(),
             None => Vec::new(),
         };
-        let out = hydro_forces(&HydroInput {
+        let mut out = hydro_forces(&HydroInput {
             limiter: sel.rungs.map(|rungs| Limiter { rungs, wake: &wake }),
             pressure: match (&factors, ph.evolved_density()) {
                 (Some(f), _) => PressureForm::Variational {
@@ -249,6 +273,8 @@ impl ParticleState {
             viscosity: ph.viscosity(),
             active,
         });
+        let mut wake: Vec<u32> = wake.into_iter().map(AtomicU32::into_inner).collect();
+        self.gather_hydro(&mut out, &mut wake);
         self.scheme.close_steps(
             &self.particles,
             &StepEnd {
@@ -272,7 +298,26 @@ impl ParticleState {
                 e.set_rate(i, rate[i]);
             }
         }
-        wake.into_iter().map(AtomicU32::into_inner).collect()
+        wake
+    }
+
+    /// Every rank's hydro rows, and the largest wake-up rung any rank asks of each particle,
+    /// on every rank.
+    fn gather_hydro(&self, out: &mut HydroOutput, wake: &mut [u32]) {
+        let r = &self.ranks;
+        r.sum_vectors(&mut out.acc_m_s2);
+        for v in [
+            &mut out.du_dt_pressure,
+            &mut out.du_dt_viscous,
+            &mut out.max_mu_m_s,
+            &mut out.max_signal_m_s,
+        ] {
+            r.sum(v);
+        }
+        if let Some(rate) = out.density_rate_per_s.as_mut() {
+            r.sum(rate);
+        }
+        r.max(wake);
     }
 
     /// Gravitational accelerations added into `acc` and potentials of the selected particles.
@@ -294,7 +339,11 @@ impl ParticleState {
             .collect();
         let (a, phi) = match solver {
             GravitySolver::Tree { theta } => {
-                GravityTree::new(tree, &p.masses_kg, &soft).accelerations(theta, active)
+                let (mut a, mut phi) =
+                    GravityTree::new(tree, &p.masses_kg, &soft).accelerations(theta, active);
+                self.ranks.sum_vectors(&mut a);
+                self.ranks.sum(&mut phi);
+                (a, phi)
             }
             GravitySolver::Direct => direct(&p.positions_m, &p.masses_kg, &soft),
         };

@@ -12,6 +12,7 @@
 
 mod forces;
 mod phases;
+pub mod ranks;
 mod scheme;
 mod state;
 mod stepper;

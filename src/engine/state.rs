@@ -4,6 +4,7 @@
 //! ([`crate::sph::evolved`]), and the counts of floors that acted. It knows nothing of
 //! time steps; the stepper ([`super::stepper`]) drives it.
 
+use super::ranks::Ranks;
 use super::scheme::{scheme_for, Scheme};
 use super::{FloorCounts, IntegratorState, RunError};
 use crate::eos::{Eos, MaterialEos};
@@ -37,6 +38,8 @@ pub struct ParticleState {
     /// The interface scheme's evolved densities (`None` with eq. 7's).
     pub(crate) evolved_density: Option<EvolvedDensity>,
     pub floors: FloorCounts,
+    /// The ranks the force passes share their work among (one: this process alone).
+    pub ranks: Ranks,
 }
 
 /// The EOS of each material present, and each particle's index into them.
@@ -123,6 +126,7 @@ impl ParticleState {
             courant_signal_m_s: state.courant_signal_m_s,
             evolved_density,
             floors: state.floors,
+            ranks: Ranks::joined(),
         })
     }
 

@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 
 pub struct Log {
     path: PathBuf,
-    out: BufWriter<std::fs::File>,
+    /// The file, or nowhere on a rank other than the one that writes (`engine::ranks`).
+    out: BufWriter<Box<dyn Write>>,
     rungs: u32,
     first_total_j: Option<f64>,
     last_total_j: f64,
@@ -21,7 +22,7 @@ impl Log {
     pub fn create(path: &Path, rungs: u32) -> anyhow::Result<Log> {
         let file =
             std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-        let mut out = BufWriter::new(file);
+        let mut out = BufWriter::new(Box::new(file) as Box<dyn Write>);
         writeln!(out, "{}", header(rungs))?;
         Ok(Log {
             path: path.into(),
@@ -30,6 +31,18 @@ impl Log {
             first_total_j: None,
             last_total_j: 0.0,
         })
+    }
+
+    /// A log that keeps the energies (for the drift) and writes nothing: a rank's other
+    /// than the one that writes the run's files.
+    pub fn unwritten(path: &Path, rungs: u32) -> Log {
+        Log {
+            path: path.into(),
+            out: BufWriter::new(Box::new(std::io::sink())),
+            rungs,
+            first_total_j: None,
+            last_total_j: 0.0,
+        }
     }
 
     /// The log of a restarted run: the rows up to `steps` (those the checkpoint knows) are

@@ -44,8 +44,10 @@ pub enum RerunTarget {
     Connect(Option<String>),
 }
 
-fn open_recorder(target: &Option<RerunTarget>) -> anyhow::Result<Option<Recorder>> {
+/// The rerun recording `target` names, on the rank that writes (`writes`).
+fn open_recorder(target: &Option<RerunTarget>, writes: bool) -> anyhow::Result<Option<Recorder>> {
     Ok(match target {
+        _ if !writes => None,
         None => None,
         Some(RerunTarget::Save(path)) => Some(Recorder::save("gi", path)?),
         Some(RerunTarget::Connect(url)) => Some(Recorder::connect("gi", url.as_deref())?),
@@ -80,11 +82,14 @@ pub fn start(loaded: &LoadedScene, opts: &RunOptions) -> anyhow::Result<RunSumma
     }
     let dir = RunDir::new(&opts.out_dir);
     let scene_toml = loaded.resolved_toml();
-    std::fs::write(dir.scene(), &scene_toml)
-        .with_context(|| format!("writing {}", dir.scene().display()))?;
     let scene = &loaded.scene;
     let sim = Simulation::new(init.particles, &init.table, scene.physics)
         .with_context(|| format!("{}: initial state", loaded.source))?;
+    let writes = sim.state.ranks.is_root();
+    if writes {
+        std::fs::write(dir.scene(), &scene_toml)
+            .with_context(|| format!("writing {}", dir.scene().display()))?;
+    }
     let profile = match init.bodies.as_slice() {
         [only] => only.profile.clone(),
         _ => None,
@@ -100,11 +105,15 @@ pub fn start(loaded: &LoadedScene, opts: &RunOptions) -> anyhow::Result<RunSumma
             steps: 0,
             next_snapshot: 0,
         },
-        log: log::Log::create(&dir.log(), scene.run.max_rungs)?,
+        log: match writes {
+            true => log::Log::create(&dir.log(), scene.run.max_rungs)?,
+            false => log::Log::unwritten(&dir.log(), scene.run.max_rungs),
+        },
         dir,
         summary: RunSummary::default(),
         checkpoint_time_s: None,
-        recorder: open_recorder(&opts.rerun)?,
+        recorder: open_recorder(&opts.rerun, writes)?,
+        writes,
     };
     driver.write_snapshot()?;
     driver.write_checkpoint()?;
@@ -132,7 +141,11 @@ pub fn restart(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
     let checkpoint_time_s = Some(cp.state.time_s);
     let sim = Simulation::resume(cp.particles, &table, scene.physics, cp.state)
         .with_context(|| format!("{}: resuming", path.display()))?;
-    let log = log::Log::reopen(&run_dir.log(), scene.run.max_rungs, cp.progress.steps)?;
+    let writes = sim.state.ranks.is_root();
+    let log = match writes {
+        true => log::Log::reopen(&run_dir.log(), scene.run.max_rungs, cp.progress.steps)?,
+        false => log::Log::unwritten(&run_dir.log(), scene.run.max_rungs),
+    };
     let opts = RunOptions {
         out_dir: dir.to_path_buf(),
         ..opts.clone()
@@ -149,7 +162,8 @@ pub fn restart(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
         dir: run_dir,
         summary: RunSummary::default(),
         checkpoint_time_s,
-        recorder: open_recorder(&opts.rerun)?,
+        recorder: open_recorder(&opts.rerun, writes)?,
+        writes,
     };
     driver.run()
 }
@@ -182,6 +196,8 @@ struct Driver<'a> {
     /// Simulated time (s) of the last checkpoint written.
     checkpoint_time_s: Option<f64>,
     recorder: Option<Recorder>,
+    /// This process writes the run's files and progress (one rank of several writes).
+    writes: bool,
 }
 
 impl Driver<'_> {
@@ -301,7 +317,7 @@ impl Driver<'_> {
     }
 
     fn progress_bar(&self, end: f64) -> indicatif::ProgressBar {
-        if !self.opts.progress {
+        if !(self.opts.progress && self.writes) {
             return indicatif::ProgressBar::hidden();
         }
         let bar = indicatif::ProgressBar::new(end.ceil() as u64);
@@ -325,6 +341,16 @@ impl Driver<'_> {
     }
 
     fn write_snapshot(&mut self) -> anyhow::Result<()> {
+        let path = self.dir.snapshot(self.progress.next_snapshot);
+        if self.writes {
+            self.write_snapshot_file(&path)?;
+        }
+        self.summary.snapshots.push(path);
+        self.progress.next_snapshot += 1;
+        Ok(())
+    }
+
+    fn write_snapshot_file(&mut self, path: &Path) -> anyhow::Result<()> {
         let run = &self.scene.run;
         let mut particles = self.sim.state.particles.clone();
         let wants = |f: OutputField| run.output_fields.contains(&f);
@@ -339,9 +365,8 @@ impl Driver<'_> {
         let mut snap = Snapshot::new(self.sim.time_s, particles, &self.table);
         snap.scene_toml = Some(self.scene_toml.clone());
         snap.profile = self.profile.clone();
-        let path = self.dir.snapshot(self.progress.next_snapshot);
         snap.write(
-            &path,
+            path,
             &WriteOptions {
                 compression_level: run.compression_level,
             },
@@ -354,12 +379,14 @@ impl Driver<'_> {
                 Colouring::Density,
             )?;
         }
-        self.summary.snapshots.push(path);
-        self.progress.next_snapshot += 1;
         Ok(())
     }
 
     fn write_checkpoint(&mut self) -> anyhow::Result<()> {
+        if !self.writes {
+            self.checkpoint_time_s = Some(self.sim.time_s);
+            return Ok(());
+        }
         self.log.flush()?;
         checkpoint::write(
             &self.dir.checkpoint(),

@@ -1,0 +1,158 @@
+//! One scene on 1, 2 and 3 MPI ranks (`--features mpi`, `mpirun` oversubscribed on two
+//! cores): every rank count steps the same particles bit for bit (`engine::ranks`), writes
+//! one log and one snapshot per output, and a checkpoint written by 2 ranks restarts on 3.
+//! The set-up (`scripts/setup.sh`) installs Open MPI; without `mpirun` these tests fail
+//! saying so.
+#![cfg(feature = "mpi")]
+
+use gi_analysis::run_dir::RunDir;
+use gi_analysis::snapshot::Snapshot;
+use std::path::Path;
+use std::process::Command;
+
+/// Two 0.01 M⊕ granite planets of 1000 particles meeting head-on at 15 km/s, ISPH, tree
+/// gravity and block steps: a shock, the limiter waking particles, and rungs that differ.
+const SCENE: &str = r#"
+name = "mpi-test"
+[run]
+time_steps = "block"
+end_time_s = 300.0
+snapshot_interval_s = 150.0
+[physics]
+energy = "isph"
+[[body]]
+name = "a"
+mass_earth = 0.01
+particles = 1000
+layers = [{ material = "granite", mass_fraction = 1.0 }]
+[[body]]
+name = "b"
+mass_earth = 0.01
+particles = 1000
+layers = [{ material = "granite", mass_fraction = 1.0 }]
+[impact]
+target = "a"
+impactor = "b"
+impact_parameter = 0.0
+contact_speed_m_s = 15000.0
+time_before_contact_s = 30.0
+"#;
+
+/// `gi sim ARGS` on `ranks` MPI ranks (one rayon thread each), or as a plain process
+/// without mpirun when `ranks` is `None`.
+fn gi_sim(ranks: Option<usize>, args: &[&str]) {
+    let gi = env!("CARGO_BIN_EXE_gi");
+    let mut cmd = match ranks {
+        None => Command::new(gi),
+        Some(n) => {
+            let mut c = Command::new("mpirun");
+            // Root in containers and CI; more ranks than cores; rayon threads unpinned.
+            c.env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+                .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+                .args([
+                    "--oversubscribe",
+                    "--bind-to",
+                    "none",
+                    "-n",
+                    &n.to_string(),
+                    gi,
+                ]);
+            c
+        }
+    };
+    let out = cmd
+        .env("RAYON_NUM_THREADS", "1")
+        .arg("sim")
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| {
+            panic!("running {ranks:?} ranks of gi sim: {e} (mpirun comes with Open MPI, which scripts/setup.sh installs)")
+        });
+    assert!(
+        out.status.success(),
+        "gi sim {args:?} on {ranks:?} ranks failed:\n{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// The largest difference between two runs' last snapshots, over the positions relative to
+/// their extent, and the velocities and energies relative to their largest.
+fn largest_difference(a: &Path, b: &Path) -> f64 {
+    let read = |dir: &Path| Snapshot::read(&RunDir::new(dir).snapshot(2)).unwrap();
+    let (a, b) = (read(a), read(b));
+    assert_eq!(a.time_s, b.time_s);
+    assert_eq!(a.particles.ids, b.particles.ids);
+    let rel = |x: &[[f64; 3]], y: &[[f64; 3]]| {
+        let scale = x.iter().flatten().fold(0.0_f64, |m, v| m.max(v.abs()));
+        x.iter()
+            .flatten()
+            .zip(y.iter().flatten())
+            .fold(0.0_f64, |m, (p, q)| m.max((p - q).abs() / scale))
+    };
+    let (pa, pb) = (&a.particles, &b.particles);
+    let u = |p: &gi_analysis::snapshot::Particles| -> Vec<[f64; 3]> {
+        p.internal_energies_j_kg
+            .iter()
+            .map(|&u| [u, 0.0, 0.0])
+            .collect()
+    };
+    rel(&pa.positions_m, &pb.positions_m)
+        .max(rel(&pa.velocities_m_s, &pb.velocities_m_s))
+        .max(rel(&u(pa), &u(pb)))
+}
+
+fn log(dir: &Path) -> String {
+    std::fs::read_to_string(RunDir::new(dir).log()).unwrap()
+}
+
+#[test]
+fn a_scene_on_one_two_and_three_ranks_steps_the_same_particles() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("scene.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let scene = scene.to_str().unwrap();
+    let run = |name: &str, ranks: Option<usize>| {
+        let dir = tmp.path().join(name);
+        gi_sim(ranks, &[scene, "--out", dir.to_str().unwrap()]);
+        dir
+    };
+    let alone = run("alone", None);
+    let steps = log(&alone).lines().count() - 1;
+    assert!(
+        steps >= 20,
+        "the run took {steps} steps; the check wants 20 or more"
+    );
+    for ranks in [1, 2, 3] {
+        let dir = run(&format!("ranks{ranks}"), Some(ranks));
+        let d = largest_difference(&alone, &dir);
+        println!(
+            "{ranks} ranks: largest relative difference from one process {d:e} after {steps} steps"
+        );
+        // Measured: 0 (each rank computes its rows exactly as one process does).
+        assert!(d <= 1e-10, "{ranks} ranks: {d:e}");
+        // The same schedule, energies, momenta and floor counts, step by step.
+        assert_eq!(log(&alone), log(&dir), "{ranks} ranks: the logs differ");
+        let written = std::fs::read_dir(&dir).unwrap().count();
+        // scene.toml, log.csv, checkpoint.h5 and three snapshots: one file each.
+        assert_eq!(written, 6, "{ranks} ranks wrote {written} files");
+    }
+}
+
+#[test]
+fn a_checkpoint_written_by_two_ranks_restarts_on_three() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("scene.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let (alone, split) = (tmp.path().join("alone"), tmp.path().join("split"));
+    let path = |p: &Path| p.to_str().unwrap().to_string();
+    gi_sim(None, &[&path(&scene), "--out", &path(&alone)]);
+    gi_sim(
+        Some(2),
+        &[&path(&scene), "--out", &path(&split), "--until", "150"],
+    );
+    gi_sim(Some(3), &["--restart", &path(&split)]);
+    let d = largest_difference(&alone, &split);
+    assert!(d <= 1e-10, "restarted on 3 ranks: {d:e}");
+    assert_eq!(log(&alone), log(&split), "the restarted run's log differs");
+}
