@@ -114,4 +114,18 @@ fn report(s: &RunSummary, out_dir: &std::path::Path) {
     if s.steps > 0 {
         println!("where the steps' wall time went:\n{}", s.phases);
     }
+    if s.ranks.size() > 1 {
+        let shares: Vec<String> = s
+            .ranks
+            .shares()
+            .iter()
+            .map(|f| format!("{:.1} %", 100.0 * f))
+            .collect();
+        println!(
+            "{} MPI ranks; their last shares of the active particles {}, rebalanced {} times",
+            s.ranks.size(),
+            shares.join(" / "),
+            s.ranks.rebalancings()
+        );
+    }
 }

@@ -84,6 +84,7 @@ impl ParticleState {
         for i in (0..n).filter(|&i| sel.mask[i]) {
             self.acc_m_s2[i] = acc[i];
         }
+        self.ranks.rebalance();
         Ok(woken)
     }
 
@@ -91,7 +92,9 @@ impl ParticleState {
     /// scheme's support terms when it asks for them.
     fn density_pass(&mut self, tree: &Tree, mask: &[bool], active: Option<&[bool]>) {
         let ph = self.physics;
+        let started = Instant::now();
         let mut d = self.densities(tree, active);
+        self.ranks.count_busy(started);
         self.gather_densities(&mut d);
         // The estimates are copied into the particles and released here, before the forces
         // and gravity allocate theirs (at 6.4e6 particles they are 200 MB). Without the
@@ -251,6 +254,7 @@ impl ParticleState {
             Some(_) => (0..p.len()).map(|_| AtomicU32::new(0)).collect(),
             None => Vec::new(),
         };
+        let started = Instant::now();
         let mut out = hydro_forces(&HydroInput {
             limiter: sel.rungs.map(|rungs| Limiter { rungs, wake: &wake }),
             pressure: match (&factors, ph.evolved_density()) {
@@ -273,6 +277,7 @@ impl ParticleState {
             viscosity: ph.viscosity(),
             active,
         });
+        self.ranks.count_busy(started);
         let mut wake: Vec<u32> = wake.into_iter().map(AtomicU32::into_inner).collect();
         self.gather_hydro(&mut out, &mut wake);
         self.scheme.close_steps(
@@ -339,8 +344,10 @@ impl ParticleState {
             .collect();
         let (a, phi) = match solver {
             GravitySolver::Tree { theta } => {
+                let started = Instant::now();
                 let (mut a, mut phi) =
                     GravityTree::new(tree, &p.masses_kg, &soft).accelerations(theta, active);
+                self.ranks.count_busy(started);
                 self.ranks.sum_vectors(&mut a);
                 self.ranks.sum(&mut phi);
                 (a, phi)

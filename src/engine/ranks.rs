@@ -63,7 +63,7 @@ pub fn join() -> Result<RankSession, String> {
     if launched.is_some() {
         let universe = mpi::initialize().ok_or("MPI was already initialised in this process")?;
         let ranks = Ranks::world();
-        let _ = JOINED.set(ranks);
+        let _ = JOINED.set(ranks.clone());
         return Ok(RankSession {
             _universe: Some(universe),
             ranks,
@@ -83,11 +83,26 @@ pub fn join() -> Result<RankSession, String> {
     })
 }
 
-/// This process's place among the run's ranks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Shares are rebalanced after an evaluation in which the busiest rank computed for longer
+/// than this many times the ranks' mean.
+pub const REBALANCE_IMBALANCE: f64 = 1.1;
+
+/// The smallest share a rank is given, as a fraction of an equal one, so that a rank slowed
+/// once (by another process on its core) is not starved of the work that measures its speed.
+const LEAST_SHARE: f64 = 0.05;
+
+/// This process's place among the run's ranks, and how the active particles are shared.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Ranks {
     rank: usize,
     size: usize,
+    /// Rank r's share is the fraction bounds[r]..bounds[r + 1] of the active particles
+    /// along the curve (bounds[0] = 0, bounds[size] = 1; the same on every rank).
+    bounds: Vec<f64>,
+    /// Wall time (s) this rank spent computing its rows since the last evaluation.
+    busy_s: f64,
+    /// How many times the shares were rebalanced.
+    rebalancings: u64,
 }
 
 impl Default for Ranks {
@@ -99,12 +114,23 @@ impl Default for Ranks {
 impl Ranks {
     /// A run in one process.
     pub fn single() -> Ranks {
-        Ranks { rank: 0, size: 1 }
+        Ranks::of(0, 1)
+    }
+
+    /// Rank `rank` of `size`, the shares equal.
+    fn of(rank: usize, size: usize) -> Ranks {
+        Ranks {
+            rank,
+            size,
+            bounds: (0..=size).map(|r| r as f64 / size as f64).collect(),
+            busy_s: 0.0,
+            rebalancings: 0,
+        }
     }
 
     /// The ranks this process joined ([`join`]); one rank where it joined none.
     pub fn joined() -> Ranks {
-        JOINED.get().copied().unwrap_or_default()
+        JOINED.get().cloned().unwrap_or_default()
     }
 
     /// The ranks of MPI's world communicator (MPI initialised).
@@ -112,10 +138,7 @@ impl Ranks {
     fn world() -> Ranks {
         use mpi::traits::Communicator;
         let world = mpi::topology::SimpleCommunicator::world();
-        Ranks {
-            rank: world.rank() as usize,
-            size: world.size() as usize,
-        }
+        Ranks::of(world.rank() as usize, world.size() as usize)
     }
 
     /// This process's rank, 0 ≤ rank < [`Ranks::size`].
@@ -133,15 +156,26 @@ impl Ranks {
         self.rank == 0
     }
 
-    /// This rank's share of the particles `mask` selects (tree order): the active particles
-    /// from the (rank·k/size)-th to the ((rank+1)·k/size)-th of the k it selects. `None` with
-    /// one rank, whose share is the whole mask.
+    /// Each rank's share of the active particles (fractions, summing to 1).
+    pub fn shares(&self) -> Vec<f64> {
+        self.bounds.windows(2).map(|b| b[1] - b[0]).collect()
+    }
+
+    /// How many times the shares were rebalanced ([`REBALANCE_IMBALANCE`]).
+    pub fn rebalancings(&self) -> u64 {
+        self.rebalancings
+    }
+
+    /// This rank's share of the particles `mask` selects (tree order): of the k it selects,
+    /// the active particles from the (bounds[rank]·k)-th to the (bounds[rank + 1]·k)-th.
+    /// `None` with one rank, whose share is the whole mask.
     pub(crate) fn share(&self, mask: &[bool]) -> Option<Vec<bool>> {
         if self.size == 1 {
             return None;
         }
         let k = mask.iter().filter(|&&a| a).count();
-        let (from, to) = (self.rank * k / self.size, (self.rank + 1) * k / self.size);
+        let at = |r: usize| (self.bounds[r] * k as f64).round() as usize;
+        let (from, to) = (at(self.rank), at(self.rank + 1));
         let mut seen = 0;
         Some(
             mask.iter()
@@ -152,6 +186,29 @@ impl Ranks {
                 })
                 .collect(),
         )
+    }
+
+    /// Counts the time since `started` as this rank's computing.
+    pub(crate) fn count_busy(&mut self, started: std::time::Instant) {
+        self.busy_s += started.elapsed().as_secs_f64();
+    }
+
+    /// After an evaluation: every rank's computing time, and new shares where the busiest
+    /// rank computed for longer than [`REBALANCE_IMBALANCE`] times the mean ([`rebalanced`]).
+    /// Which rank computes a row does not change the row, so this moves work, not results.
+    pub(crate) fn rebalance(&mut self) {
+        if self.size == 1 {
+            return;
+        }
+        let mut busy = vec![0.0; self.size];
+        busy[self.rank] = std::mem::take(&mut self.busy_s);
+        self.sum(&mut busy);
+        let mean = busy.iter().sum::<f64>() / self.size as f64;
+        let busiest = busy.iter().copied().fold(0.0, f64::max);
+        if busiest > REBALANCE_IMBALANCE * mean {
+            self.bounds = rebalanced(&self.bounds, &busy);
+            self.rebalancings += 1;
+        }
     }
 
     /// Every rank's values summed into `v` on every rank (the rows a rank did not compute
@@ -188,6 +245,37 @@ impl Ranks {
     }
 }
 
+/// Rank boundaries ([`Ranks`]'s `bounds`) under which each rank's share is its old share
+/// times its speed (old share over its busy time `busy_s`), normalised: the shares with which
+/// ranks of these speeds finish together. No share falls below [`LEAST_SHARE`] of an equal
+/// one; a rank with no measured time keeps the old boundaries.
+pub fn rebalanced(bounds: &[f64], busy_s: &[f64]) -> Vec<f64> {
+    if !busy_s.iter().all(|&t| t > 0.0) {
+        return bounds.to_vec();
+    }
+    let n = busy_s.len() as f64;
+    let speed: Vec<f64> = bounds
+        .windows(2)
+        .zip(busy_s)
+        .map(|(b, &t)| (b[1] - b[0]) / t)
+        .collect();
+    let total: f64 = speed.iter().sum();
+    let floored: Vec<f64> = speed
+        .iter()
+        .map(|&s| (s / total).max(LEAST_SHARE / n))
+        .collect();
+    let total: f64 = floored.iter().sum();
+    let mut out = Vec::with_capacity(bounds.len());
+    let mut at = 0.0;
+    out.push(0.0);
+    for s in &floored[..floored.len() - 1] {
+        at += s / total;
+        out.push(at);
+    }
+    out.push(1.0);
+    out
+}
+
 /// `op` over every rank's `v`, in place on each.
 #[cfg(feature = "mpi")]
 fn all_reduce<T: mpi::datatype::Equivalence + Copy>(
@@ -197,4 +285,59 @@ fn all_reduce<T: mpi::datatype::Equivalence + Copy>(
     use mpi::collective::CommunicatorCollectives;
     let send = v.to_vec();
     mpi::topology::SimpleCommunicator::world().all_reduce_into(&send[..], v, op);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shares_partition_the_selection_in_curve_order() {
+        let mask: Vec<bool> = (0..101).map(|i| i % 3 != 0).collect();
+        let bounds = vec![0.0, 0.2, 0.7, 1.0];
+        let shares: Vec<Vec<bool>> = (0..3)
+            .map(|r| {
+                let ranks = Ranks {
+                    bounds: bounds.clone(),
+                    ..Ranks::of(r, 3)
+                };
+                ranks.share(&mask).unwrap()
+            })
+            .collect();
+        let active = mask.iter().filter(|&&a| a).count();
+        let mut last_end = 0;
+        for (r, share) in shares.iter().enumerate() {
+            let own: Vec<usize> = (0..mask.len()).filter(|&i| share[i]).collect();
+            assert!(
+                own.iter().all(|&i| mask[i]),
+                "rank {r} took an inactive particle"
+            );
+            // Contiguous along the curve, after the previous rank's.
+            assert!(own.first().is_none_or(|&i| i >= last_end));
+            last_end = own.last().map_or(last_end, |&i| i + 1);
+            let want =
+                (bounds[r + 1] * active as f64).round() - (bounds[r] * active as f64).round();
+            assert_eq!(own.len() as f64, want, "rank {r}");
+        }
+        let covered = (0..mask.len())
+            .filter(|&i| shares.iter().any(|s| s[i]))
+            .count();
+        assert_eq!(covered, active);
+        assert!(Ranks::single().share(&mask).is_none());
+    }
+
+    #[test]
+    fn rebalancing_gives_a_slower_rank_a_smaller_share() {
+        let equal = [0.0, 0.5, 1.0];
+        assert_eq!(rebalanced(&equal, &[1.0, 1.0]), equal.to_vec());
+        // Rank 0 took twice as long for the same share: it gets half of rank 1's.
+        let b = rebalanced(&equal, &[2.0, 1.0]);
+        assert!((b[1] - 1.0 / 3.0).abs() < 1e-15 && b[2] == 1.0, "{b:?}");
+        // No time measured: nothing to go by.
+        assert_eq!(rebalanced(&equal, &[0.0, 1.0]), equal.to_vec());
+        // A rank slowed a thousandfold keeps the least share.
+        let b = rebalanced(&equal, &[1000.0, 1.0]);
+        let (least, fast) = (LEAST_SHARE / 2.0, 0.5 / (0.5 + 0.5 / 1000.0));
+        assert!((b[1] - least / (least + fast)).abs() < 1e-12, "{b:?}");
+    }
 }

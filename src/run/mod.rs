@@ -70,6 +70,8 @@ pub struct RunSummary {
     pub energy_drift: f64,
     /// Wall time of this invocation's steps by phase.
     pub phases: crate::engine::PhaseTimes,
+    /// The ranks the run was shared among, and their last shares.
+    pub ranks: crate::engine::ranks::Ranks,
 }
 
 /// Runs a scene from t = 0 into `opts.out_dir`.
@@ -178,6 +180,7 @@ impl Default for RunSummary {
             interrupted: false,
             energy_drift: 0.0,
             phases: Default::default(),
+            ranks: Default::default(),
         }
     }
 }
@@ -232,6 +235,7 @@ impl Driver<'_> {
         self.summary.steps = self.progress.steps;
         self.summary.energy_drift = self.log.energy_drift();
         self.summary.phases = self.sim.phases;
+        self.summary.ranks = self.sim.state.ranks.clone();
         result.map(|()| self.summary.clone())
     }
 
