@@ -38,27 +38,29 @@ contact_speed_m_s = 15000.0
 time_before_contact_s = 30.0
 "#;
 
+/// `mpirun -n RANKS gi` for the arguments that follow.
+fn mpirun(ranks: usize) -> Command {
+    let mut c = Command::new("mpirun");
+    // Root in containers and CI; more ranks than cores; rayon threads unpinned.
+    c.env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .args([
+            "--oversubscribe",
+            "--bind-to",
+            "none",
+            "-n",
+            &ranks.to_string(),
+        ])
+        .arg(env!("CARGO_BIN_EXE_gi"));
+    c
+}
+
 /// `gi sim ARGS` on `ranks` MPI ranks (one rayon thread each), or as a plain process
 /// without mpirun when `ranks` is `None`.
 fn gi_sim(ranks: Option<usize>, args: &[&str]) {
-    let gi = env!("CARGO_BIN_EXE_gi");
     let mut cmd = match ranks {
-        None => Command::new(gi),
-        Some(n) => {
-            let mut c = Command::new("mpirun");
-            // Root in containers and CI; more ranks than cores; rayon threads unpinned.
-            c.env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-                .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-                .args([
-                    "--oversubscribe",
-                    "--bind-to",
-                    "none",
-                    "-n",
-                    &n.to_string(),
-                    gi,
-                ]);
-            c
-        }
+        None => Command::new(env!("CARGO_BIN_EXE_gi")),
+        Some(n) => mpirun(n),
     };
     let out = cmd
         .env("RAYON_NUM_THREADS", "1")
@@ -76,10 +78,10 @@ fn gi_sim(ranks: Option<usize>, args: &[&str]) {
     );
 }
 
-/// The largest difference between two runs' last snapshots, over the positions relative to
+/// The largest difference between two runs' snapshots `k`, over the positions relative to
 /// their extent, and the velocities and energies relative to their largest.
-fn largest_difference(a: &Path, b: &Path) -> f64 {
-    let read = |dir: &Path| Snapshot::read(&RunDir::new(dir).snapshot(2)).unwrap();
+fn largest_difference(a: &Path, b: &Path, k: u32) -> f64 {
+    let read = |dir: &Path| Snapshot::read(&RunDir::new(dir).snapshot(k)).unwrap();
     let (a, b) = (read(a), read(b));
     assert_eq!(a.time_s, b.time_s);
     assert_eq!(a.particles.ids, b.particles.ids);
@@ -125,7 +127,7 @@ fn a_scene_on_one_two_and_three_ranks_steps_the_same_particles() {
     );
     for ranks in [1, 2, 3] {
         let dir = run(&format!("ranks{ranks}"), Some(ranks));
-        let d = largest_difference(&alone, &dir);
+        let d = largest_difference(&alone, &dir, 2);
         println!(
             "{ranks} ranks: largest relative difference from one process {d:e} after {steps} steps"
         );
@@ -152,7 +154,100 @@ fn a_checkpoint_written_by_two_ranks_restarts_on_three() {
         &[&path(&scene), "--out", &path(&split), "--until", "150"],
     );
     gi_sim(Some(3), &["--restart", &path(&split)]);
-    let d = largest_difference(&alone, &split);
+    let d = largest_difference(&alone, &split, 2);
     assert!(d <= 1e-10, "restarted on 3 ranks: {d:e}");
     assert_eq!(log(&alone), log(&split), "the restarted run's log differs");
+}
+
+#[test]
+fn ranks_interrupted_at_different_times_stop_after_the_same_step() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("scene.toml");
+    // The same impact run on to 3000 s, so that it is still going when interrupted.
+    std::fs::write(
+        &scene,
+        SCENE.replace("end_time_s = 300.0", "end_time_s = 3000.0"),
+    )
+    .unwrap();
+    let (alone, split) = (tmp.path().join("alone"), tmp.path().join("split"));
+    let path = |p: &Path| p.to_str().unwrap().to_string();
+    let mut mpirun = mpirun(2)
+        .env("RAYON_NUM_THREADS", "1")
+        .args(["sim", &path(&scene), "--out", &path(&split)])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("running mpirun (scripts/setup.sh installs Open MPI)");
+    // Once the run is under way, Ctrl-C reaches one rank 0.3 s before the other (as a
+    // signal sent to each process does).
+    let first = RunDir::new(&split).snapshot(1);
+    let started = std::time::Instant::now();
+    while !first.exists() {
+        assert!(started.elapsed().as_secs() < 120, "no snapshot after 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let children = Command::new("pgrep")
+        .args(["-P", &mpirun.id().to_string(), "-x", "gi"])
+        .output()
+        .unwrap();
+    let ranks: Vec<i32> = String::from_utf8_lossy(&children.stdout)
+        .split_whitespace()
+        .map(|p| p.parse().unwrap())
+        .collect();
+    assert_eq!(ranks.len(), 2, "mpirun's gi processes: {ranks:?}");
+    // Rank 1 first: stopping alone, it would end the job (mpirun aborts the others) with
+    // rank 0's checkpoint left at the last snapshot, not where the ranks stopped.
+    let rank_of = |pid: &i32| {
+        let env = std::fs::read(format!("/proc/{pid}/environ")).unwrap_or_default();
+        env.split(|&b| b == 0)
+            .find_map(|v| v.strip_prefix(b"OMPI_COMM_WORLD_RANK=").map(|r| r.to_vec()))
+            .unwrap_or_default()
+    };
+    let mut ranks = ranks;
+    ranks.sort_by_key(|pid| std::cmp::Reverse(rank_of(pid)));
+    for pid in ranks {
+        // SAFETY: kill(2) on a child process of this test; no memory is involved.
+        unsafe { libc::kill(pid, libc::SIGINT) };
+        std::thread::sleep(std::time::Duration::from_millis(300));
+    }
+    // A rank that stopped alone would leave the other waiting in its next sum for ever.
+    let status = loop {
+        if let Some(status) = mpirun.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed().as_secs() > 120 {
+            let _ = mpirun.kill();
+            panic!("the interrupted ranks did not all stop within 120 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    assert_eq!(
+        status.code(),
+        Some(130),
+        "the interrupted run's exit: {status}"
+    );
+    let stopped_s: f64 = log(&split)
+        .lines()
+        .last()
+        .and_then(|row| row.split(',').nth(1)?.parse().ok())
+        .unwrap();
+    assert!(stopped_s < 3000.0, "the run was not interrupted");
+    let checkpoint = gi::run::checkpoint::read(&RunDir::new(&split).checkpoint()).unwrap();
+    // (The log prints 13 digits.)
+    assert!(
+        (checkpoint.state.time_s - stopped_s).abs() <= 1e-11 * stopped_s,
+        "the checkpoint ({} s) is not where the ranks stopped ({stopped_s} s)",
+        checkpoint.state.time_s
+    );
+    // The checkpoint is where every rank stopped: restarted on 3 ranks to the next snapshot
+    // but one, the run is the one-process run to the bit.
+    let k = (stopped_s / 150.0).floor() as u32 + 2;
+    let until = format!("{}", 150 * k);
+    gi_sim(Some(3), &["--restart", &path(&split), "--until", &until]);
+    gi_sim(
+        None,
+        &[&path(&scene), "--out", &path(&alone), "--until", &until],
+    );
+    assert!(largest_difference(&alone, &split, k) <= 1e-10);
+    assert_eq!(log(&alone), log(&split));
 }

@@ -237,6 +237,13 @@ impl Ranks {
         let _ = v;
     }
 
+    /// True on every rank when `flag` is true on any.
+    pub fn any(&self, flag: bool) -> bool {
+        let mut f = [flag as u32];
+        self.max(&mut f);
+        f[0] == 1
+    }
+
     /// The sum of every rank's count.
     pub(crate) fn total(&self, count: usize) -> usize {
         let mut c = [count as f64];

@@ -280,12 +280,14 @@ impl Driver<'_> {
                 dt,
                 taken / wall.elapsed().as_secs_f64()
             ));
-            if self
+            let asked = self
                 .opts
                 .stop
                 .as_ref()
-                .is_some_and(|s| s.load(Ordering::SeqCst))
-            {
+                .is_some_and(|s| s.load(Ordering::SeqCst));
+            // Every rank stops after the same step (a signal reaches each at its own time; a
+            // rank that went on alone would wait in its next sum for ever).
+            if self.sim.state.ranks.any(asked) {
                 self.summary.interrupted = true;
                 break;
             }
