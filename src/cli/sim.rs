@@ -51,14 +51,15 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     // Under mpirun (with `--features mpi`) the ranks share each evaluation; MPI stays
     // initialised until `session` is dropped, after the run.
     let session = ranks::join().map_err(anyhow::Error::msg)?;
-    let result = run_on(&args);
+    let result = run_on(&args, session.ranks.is_root());
     if let Err(e) = &result {
         session.abort_others(e);
     }
     result
 }
 
-fn run_on(args: &SimArgs) -> anyhow::Result<()> {
+/// The run `args` ask for; the rank that writes (`reports`) prints its summary.
+fn run_on(args: &SimArgs, reports: bool) -> anyhow::Result<()> {
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     ctrlc::set_handler(move || {
@@ -91,7 +92,7 @@ fn run_on(args: &SimArgs) -> anyhow::Result<()> {
         }
     };
     // A restarted run writes into its own directory, not into --out.
-    if ranks::Ranks::joined().is_root() {
+    if reports {
         report(&summary, args.restart.as_ref().unwrap_or(&opts.out_dir));
     }
     if summary.interrupted {

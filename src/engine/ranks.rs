@@ -3,7 +3,8 @@
 //!
 //! Every rank holds every particle (replicated data). In each evaluation a rank computes the
 //! density, hydro and tree-gravity rows of its own share of the active particles: a
-//! contiguous range of the tree's Morton order holding an equal number of them. The rows a
+//! contiguous range of the tree's Morton order, equal at the start and then sized by each
+//! rank's measured speed ([`rebalanced`]). The rows a
 //! rank did not compute are zero, so one sum across ranks gives every rank every row, and
 //! each rank then steps the same state. A particle's row does not depend on which particles
 //! are computed beside it, so the run is the same bit for bit on any number of ranks
@@ -75,7 +76,6 @@ pub fn join() -> Result<RankSession, String> {
             "an MPI launcher started {n} processes, but this gi was built without MPI: build it with `cargo build --release --features mpi` (README, \"Runs across machines\")"
         ));
     }
-    let _ = launched;
     Ok(RankSession {
         #[cfg(feature = "mpi")]
         _universe: None,
