@@ -104,6 +104,25 @@ fn largest_difference(a: &Path, b: &Path, k: u32) -> f64 {
         .max(rel(&u(pa), &u(pb)))
 }
 
+/// The exit of `child`, started at `started`; kills it and fails saying `what` if it is
+/// still running 120 s after.
+fn exit_within_120_s(
+    child: &mut std::process::Child,
+    started: std::time::Instant,
+    what: &str,
+) -> std::process::ExitStatus {
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status;
+        }
+        if started.elapsed().as_secs() > 120 {
+            let _ = child.kill();
+            panic!("{what} within 120 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+}
+
 fn log(dir: &Path) -> String {
     std::fs::read_to_string(RunDir::new(dir).log()).unwrap()
 }
@@ -211,16 +230,11 @@ fn ranks_interrupted_at_different_times_stop_after_the_same_step() {
         std::thread::sleep(std::time::Duration::from_millis(300));
     }
     // A rank that stopped alone would leave the other waiting in its next sum for ever.
-    let status = loop {
-        if let Some(status) = mpirun.try_wait().unwrap() {
-            break status;
-        }
-        if started.elapsed().as_secs() > 120 {
-            let _ = mpirun.kill();
-            panic!("the interrupted ranks did not all stop within 120 s");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    };
+    let status = exit_within_120_s(
+        &mut mpirun,
+        started,
+        "the interrupted ranks did not all stop",
+    );
     assert_eq!(
         status.code(),
         Some(130),
@@ -250,4 +264,39 @@ fn ranks_interrupted_at_different_times_stop_after_the_same_step() {
     );
     assert!(largest_difference(&alone, &split, k) <= 1e-10);
     assert_eq!(log(&alone), log(&split));
+}
+
+#[test]
+fn a_rank_that_fails_stops_every_rank_and_the_last_good_files_stay() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("scene.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let dir = tmp.path().join("run");
+    // Rank 0 cannot write the second snapshot (a directory is in its place), while rank 1,
+    // which writes nothing, goes on into the next step and its first sum.
+    let blocked = RunDir::new(&dir).snapshot(2);
+    std::fs::create_dir_all(&blocked).unwrap();
+    let started = std::time::Instant::now();
+    let mut run = mpirun(2)
+        .env("RAYON_NUM_THREADS", "1")
+        .args([
+            "sim",
+            scene.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let status = exit_within_120_s(&mut run, started, "the ranks did not stop after one failed");
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut run.stderr.take().unwrap(), &mut err).unwrap();
+    assert!(!status.success());
+    assert!(err.contains("error on rank 0 of 2"), "{err}");
+    assert!(err.contains(&*blocked.to_string_lossy()), "{err}");
+    // The last good snapshot and the checkpoint written with it are there and whole.
+    let last = Snapshot::read(&RunDir::new(&dir).snapshot(1)).unwrap();
+    let checkpoint = gi::run::checkpoint::read(&RunDir::new(&dir).checkpoint()).unwrap();
+    assert_eq!((last.time_s, checkpoint.state.time_s), (150.0, 150.0));
 }
