@@ -211,8 +211,9 @@ impl Ranks {
         }
     }
 
-    /// Every rank's values summed into `v` on every rank (the rows a rank did not compute
-    /// are zero there, so each row arrives exactly as its rank computed it).
+    /// Every rank's values summed into `v` on every rank. The rows a rank did not compute
+    /// are zero there, so each row arrives exactly as its rank computed it (a −0 as +0),
+    /// whatever order MPI sums in, and every rank gets the same bits.
     pub(crate) fn sum(&self, v: &mut [f64]) {
         #[cfg(feature = "mpi")]
         if self.size > 1 {
