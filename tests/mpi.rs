@@ -123,6 +123,21 @@ fn exit_within_120_s(
     }
 }
 
+/// The processes named `gi` whose parent is `parent` (from /proc: stat's second field is
+/// the name in parentheses, its fourth the parent's pid).
+fn children_named_gi(parent: u32) -> Vec<i32> {
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|e| {
+            let pid: i32 = e.ok()?.file_name().to_str()?.parse().ok()?;
+            let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+            let (name, rest) = stat.split_once(") ")?;
+            let ppid: u32 = rest.split_whitespace().nth(1)?.parse().ok()?;
+            (name.ends_with("(gi") && ppid == parent).then_some(pid)
+        })
+        .collect()
+}
+
 fn log(dir: &Path) -> String {
     std::fs::read_to_string(RunDir::new(dir).log()).unwrap()
 }
@@ -205,14 +220,7 @@ fn ranks_interrupted_at_different_times_stop_after_the_same_step() {
         assert!(started.elapsed().as_secs() < 120, "no snapshot after 120 s");
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
-    let children = Command::new("pgrep")
-        .args(["-P", &mpirun.id().to_string(), "-x", "gi"])
-        .output()
-        .unwrap();
-    let ranks: Vec<i32> = String::from_utf8_lossy(&children.stdout)
-        .split_whitespace()
-        .map(|p| p.parse().unwrap())
-        .collect();
+    let ranks = children_named_gi(mpirun.id());
     assert_eq!(ranks.len(), 2, "mpirun's gi processes: {ranks:?}");
     // Rank 1 first: stopping alone, it would end the job (mpirun aborts the others) with
     // rank 0's checkpoint left at the last snapshot, not where the ranks stopped.
