@@ -1393,3 +1393,52 @@ fn sim_refuses_several_mpi_processes_without_the_mpi_build() {
         tmp.path().display()
     );
 }
+
+/// SIGTERM (a batch system's time limit, `kill PID`) stops `gi sim` as Ctrl-C does: after the
+/// step it is in, with a checkpoint there and exit status 130.
+#[test]
+fn sim_stopped_by_sigterm_writes_a_checkpoint_where_it_stopped() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("planet.toml");
+    std::fs::write(
+        &scene,
+        "[run]\nend_time_s = 1e5\nsnapshot_interval_s = 100.0\ntime_steps = \"block\"\n[[body]]\nname = \"planet\"\nmass_earth = 0.1\nparticles = 1000\nlayers = [{ material = \"granite\", mass_fraction = 1.0 }]\n",
+    )
+    .unwrap();
+    let out = tmp.path().join("run");
+    let run_dir = gi_analysis::run_dir::RunDir::new(&out);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gi"))
+        .args([
+            "sim",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while !run_dir.snapshot(1).exists() {
+        assert!(started.elapsed().as_secs() < 120, "no snapshot after 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    // SAFETY: kill(2) on this test's own child process; no memory is involved.
+    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{status}");
+    let log = std::fs::read_to_string(run_dir.log()).unwrap();
+    let stopped_s: f64 = log
+        .lines()
+        .last()
+        .and_then(|row| row.split(',').nth(1)?.parse().ok())
+        .unwrap();
+    let checkpoint = gi::run::checkpoint::read(&run_dir.checkpoint()).unwrap();
+    assert!(stopped_s < 1e5, "the run was not stopped");
+    // (The log prints 13 digits.)
+    assert!(
+        (checkpoint.state.time_s - stopped_s).abs() <= 1e-11 * stopped_s,
+        "checkpoint at {} s, stopped at {stopped_s} s",
+        checkpoint.state.time_s
+    );
+}

@@ -12,8 +12,8 @@ use std::sync::Arc;
 /// checkpoint in --out.
 ///
 /// Without a scene, runs the built-in small Moon-forming impact (the paper's simulation 1 at
-/// 22,000 particles, 2 simulated hours). Ctrl-C writes a checkpoint and stops; `gi sim
-/// --restart DIR` continues from it bit for bit.
+/// 22,000 particles, 2 simulated hours). Ctrl-C (or SIGTERM) writes a checkpoint and stops;
+/// `gi sim --restart DIR` continues from it bit for bit.
 #[derive(Debug, clap::Args)]
 pub struct SimArgs {
     /// Scene file (TOML); the built-in impact when absent.
