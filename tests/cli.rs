@@ -2,6 +2,8 @@
 
 #[path = "../analysis/tests/common/skip.rs"]
 mod skip;
+#[path = "common/stopped.rs"]
+mod stopped;
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -1418,27 +1420,9 @@ fn sim_stopped_by_sigterm_writes_a_checkpoint_where_it_stopped() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    let started = std::time::Instant::now();
-    while !run_dir.snapshot(1).exists() {
-        assert!(started.elapsed().as_secs() < 120, "no snapshot after 120 s");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    // SAFETY: kill(2) on this test's own child process; no memory is involved.
-    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    stopped::wait_for(&run_dir.snapshot(1));
+    stopped::send(child.id() as i32, libc::SIGTERM);
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(130), "{status}");
-    let log = std::fs::read_to_string(run_dir.log()).unwrap();
-    let stopped_s: f64 = log
-        .lines()
-        .last()
-        .and_then(|row| row.split(',').nth(1)?.parse().ok())
-        .unwrap();
-    let checkpoint = gi::run::checkpoint::read(&run_dir.checkpoint()).unwrap();
-    assert!(stopped_s < 1e5, "the run was not stopped");
-    // (The log prints 13 digits.)
-    assert!(
-        (checkpoint.state.time_s - stopped_s).abs() <= 1e-11 * stopped_s,
-        "checkpoint at {} s, stopped at {stopped_s} s",
-        checkpoint.state.time_s
-    );
+    stopped::stopped_with_checkpoint_s(&out, 1e5);
 }

@@ -5,6 +5,9 @@
 //! saying so.
 #![cfg(feature = "mpi")]
 
+#[path = "common/stopped.rs"]
+mod stopped;
+
 use gi_analysis::run_dir::RunDir;
 use gi_analysis::snapshot::Snapshot;
 use std::path::Path;
@@ -214,12 +217,8 @@ fn ranks_interrupted_at_different_times_stop_after_the_same_step() {
         .expect("running mpirun (scripts/setup.sh installs Open MPI)");
     // Once the run is under way, Ctrl-C reaches one rank 0.3 s before the other (as a
     // signal sent to each process does).
-    let first = RunDir::new(&split).snapshot(1);
     let started = std::time::Instant::now();
-    while !first.exists() {
-        assert!(started.elapsed().as_secs() < 120, "no snapshot after 120 s");
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    }
+    stopped::wait_for(&RunDir::new(&split).snapshot(1));
     let ranks = children_named_gi(mpirun.id());
     assert_eq!(ranks.len(), 2, "mpirun's gi processes: {ranks:?}");
     // Rank 1 first: stopping alone, it would end the job (mpirun aborts the others) with
@@ -233,8 +232,7 @@ fn ranks_interrupted_at_different_times_stop_after_the_same_step() {
     let mut ranks = ranks;
     ranks.sort_by_key(|pid| std::cmp::Reverse(rank_of(pid)));
     for pid in ranks {
-        // SAFETY: kill(2) on a child process of this test; no memory is involved.
-        unsafe { libc::kill(pid, libc::SIGINT) };
+        stopped::send(pid, libc::SIGINT);
         std::thread::sleep(std::time::Duration::from_millis(300));
     }
     // A rank that stopped alone would leave the other waiting in its next sum for ever.
@@ -248,19 +246,7 @@ fn ranks_interrupted_at_different_times_stop_after_the_same_step() {
         Some(130),
         "the interrupted run's exit: {status}"
     );
-    let stopped_s: f64 = log(&split)
-        .lines()
-        .last()
-        .and_then(|row| row.split(',').nth(1)?.parse().ok())
-        .unwrap();
-    assert!(stopped_s < 3000.0, "the run was not interrupted");
-    let checkpoint = gi::run::checkpoint::read(&RunDir::new(&split).checkpoint()).unwrap();
-    // (The log prints 13 digits.)
-    assert!(
-        (checkpoint.state.time_s - stopped_s).abs() <= 1e-11 * stopped_s,
-        "the checkpoint ({} s) is not where the ranks stopped ({stopped_s} s)",
-        checkpoint.state.time_s
-    );
+    let stopped_s = stopped::stopped_with_checkpoint_s(&split, 3000.0);
     // The checkpoint is where every rank stopped: restarted on 3 ranks to the next snapshot
     // but one, the run is the one-process run to the bit.
     let k = (stopped_s / 150.0).floor() as u32 + 2;

@@ -141,12 +141,7 @@ impl Ranks {
         Ranks::of(world.rank() as usize, world.size() as usize)
     }
 
-    /// This process's rank, 0 ≤ rank < [`Ranks::size`].
-    pub fn rank(&self) -> usize {
-        self.rank
-    }
-
-    /// How many ranks the run spans.
+    /// How many ranks the run spans (0 ≤ its own rank < this).
     pub fn size(&self) -> usize {
         self.size
     }
@@ -190,7 +185,10 @@ impl Ranks {
 
     /// Counts the time since `started` as this rank's computing.
     pub(crate) fn count_busy(&mut self, started: std::time::Instant) {
-        self.busy_s += started.elapsed().as_secs_f64();
+        // One rank has nothing to balance.
+        if self.size > 1 {
+            self.busy_s += started.elapsed().as_secs_f64();
+        }
     }
 
     /// After an evaluation: every rank's computing time, and new shares where the busiest
@@ -239,7 +237,7 @@ impl Ranks {
     }
 
     /// True on every rank when `flag` is true on any.
-    pub fn any(&self, flag: bool) -> bool {
+    pub(crate) fn any(&self, flag: bool) -> bool {
         let mut f = [flag as u32];
         self.max(&mut f);
         f[0] == 1

@@ -115,7 +115,6 @@ pub fn start(loaded: &LoadedScene, opts: &RunOptions) -> anyhow::Result<RunSumma
         summary: RunSummary::default(),
         checkpoint_time_s: None,
         recorder: open_recorder(&opts.rerun, writes)?,
-        writes,
     };
     driver.write_snapshot()?;
     driver.write_checkpoint()?;
@@ -165,7 +164,6 @@ pub fn restart(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
         summary: RunSummary::default(),
         checkpoint_time_s,
         recorder: open_recorder(&opts.rerun, writes)?,
-        writes,
     };
     driver.run()
 }
@@ -199,11 +197,14 @@ struct Driver<'a> {
     /// Simulated time (s) of the last checkpoint written.
     checkpoint_time_s: Option<f64>,
     recorder: Option<Recorder>,
-    /// This process writes the run's files and progress (one rank of several writes).
-    writes: bool,
 }
 
 impl Driver<'_> {
+    /// This process writes the run's files and progress (one rank of several writes).
+    fn writes(&self) -> bool {
+        self.sim.state.ranks.is_root()
+    }
+
     fn end_time(&self) -> f64 {
         self.opts.until_s.unwrap_or(self.scene.run.end_time_s)
     }
@@ -323,7 +324,7 @@ impl Driver<'_> {
     }
 
     fn progress_bar(&self, end: f64) -> indicatif::ProgressBar {
-        if !(self.opts.progress && self.writes) {
+        if !(self.opts.progress && self.writes()) {
             return indicatif::ProgressBar::hidden();
         }
         let bar = indicatif::ProgressBar::new(end.ceil() as u64);
@@ -348,7 +349,7 @@ impl Driver<'_> {
 
     fn write_snapshot(&mut self) -> anyhow::Result<()> {
         let path = self.dir.snapshot(self.progress.next_snapshot);
-        if self.writes {
+        if self.writes() {
             self.write_snapshot_file(&path)?;
         }
         self.summary.snapshots.push(path);
@@ -389,7 +390,7 @@ impl Driver<'_> {
     }
 
     fn write_checkpoint(&mut self) -> anyhow::Result<()> {
-        if !self.writes {
+        if !self.writes() {
             self.checkpoint_time_s = Some(self.sim.time_s);
             return Ok(());
         }
