@@ -43,141 +43,146 @@ pub struct SesameTable {
     pub repairs: TableRepairs,
 }
 
-/// For each density row, the nodes that can hold an energy u, by the leading bits of
-/// u − u_min + 1 (J/kg): its exponent and five mantissa bits, 32 buckets an octave, so that a
-/// planet's states (ANEOS forsterite's mantle) find a handful of nodes in their bucket and
-/// compare them all without a branch. A row's nodes crowd where u barely changes with T (ANEOS
-/// forsterite has ~190 nodes in one quarter-octave of u): such a bucket is bisected.
+/// For each density row, its nodes bucketed by the leading bits of u − u_min + 1 (J/kg): its
+/// exponent and seven mantissa bits, 128 buckets an octave. A node's bucket is computed as a
+/// lookup computes u's, so the last node at or below u is the last node of an earlier bucket
+/// or one of the nodes in u's own bucket, and nothing else: a bucket of up to
+/// [`SCAN_WINDOW`] nodes is settled without a branch (nine in ten of the bench's ANEOS
+/// forsterite mantle states), a fuller one bisected. A row's nodes crowd where u barely changes
+/// with T (ANEOS forsterite has ~190 nodes in one quarter-octave of u).
 #[derive(Debug, Clone, PartialEq)]
 struct EnergyIndex {
-    /// Per row: its u_min, its first key, and where its buckets start in `start`.
-    rows: Vec<(f64, u32, usize)>,
-    /// Per bucket: the last node of the row with u below the bucket's lower bound (or 0).
-    start: Vec<u32>,
+    /// Per row: its u range, so that a lookup finds both without reading the row.
+    bounds: Vec<(f64, f64)>,
+    /// Per row: where its buckets start in `before`, and its last bucket.
+    rows: Vec<(u32, u32)>,
+    /// Per bucket, and one past each row's last: how many of the row's nodes lie in earlier
+    /// buckets.
+    before: Vec<u32>,
 }
 
-/// The density node at or below a ln ρ, from uniform bins of ln ρ narrower than the axis's
-/// narrowest gap (up to [`MAX_DENSITY_BINS`]), so a bin holds at most one node and a lookup
-/// settles its node with two comparisons and no branch.
+/// Mantissa bits below the exponent that a bucket key keeps.
+const BUCKET_SHIFT: u32 = 52 - 7;
+
+/// Nodes of u's own bucket compared without a branch; a bucket with more is bisected.
+const SCAN_WINDOW: usize = 2;
+
+/// The bucket of energy u on a row starting at `lo`: the exponent and leading mantissa bits of
+/// u − lo + 1 ≥ 1, counted from those of 1. Non-decreasing in u, as every rounded step is.
+fn bucket(u: f64, lo: f64) -> u32 {
+    let key = |v: f64| (v.to_bits() >> BUCKET_SHIFT) as u32;
+    key(u - lo + 1.0).saturating_sub(key(1.0))
+}
+
+impl EnergyIndex {
+    fn new(energies: &[f64], nt: usize) -> Self {
+        let mut rows = Vec::with_capacity(energies.len() / nt);
+        let mut bounds = Vec::with_capacity(energies.len() / nt);
+        let mut before = Vec::new();
+        for row in energies.chunks(nt) {
+            let (lo, hi) = (row[0], row[nt - 1]);
+            let last = bucket(hi, lo);
+            bounds.push((lo, hi));
+            rows.push((before.len() as u32, last));
+            let mut j = 0usize;
+            for k in 0..=last + 1 {
+                while j < nt && bucket(row[j], lo) < k {
+                    j += 1;
+                }
+                before.push(j as u32);
+            }
+        }
+        EnergyIndex {
+            bounds,
+            rows,
+            before,
+        }
+    }
+
+    /// The last node of row `e` (row `i`) with u_j ≤ u, for u strictly inside the row's range.
+    fn last_at_or_below(&self, i: usize, e: &[f64], u: f64) -> usize {
+        let ((lo, _), (at, last)) = (self.bounds[i], self.rows[i]);
+        let b = (at + bucket(u, lo).min(last)) as usize;
+        let (first, end) = (self.before[b] as usize, self.before[b + 1] as usize);
+        // The nodes before `first` are below u, those from `end` on above it; node 0 is below
+        // u, so `first + count` ≥ 1.
+        let count = if end - first <= SCAN_WINDOW {
+            (0..SCAN_WINDOW).fold(0, |n, k| {
+                let j = (first + k).min(e.len() - 1);
+                n + usize::from((first + k < end) & (e[j] <= u))
+            })
+        } else {
+            e[first..end].partition_point(|&x| x <= u)
+        };
+        first + count - 1
+    }
+}
+
+/// The density node at or below a ρ, from bins keyed like [`bucket`]s on ρ's own bits (its
+/// exponent and leading mantissa bits), fine enough that a bin holds at most one node (up to
+/// [`MAX_DENSITY_BINS`]): a lookup settles its node with one comparison and no branch, and
+/// needs no logarithm before it reads the table (ln ρ is only the interpolation weight).
 #[derive(Debug, Clone, PartialEq)]
 struct DensityIndex {
-    ln_min: f64,
-    bins_per_ln: f64,
+    /// Mantissa bits below the exponent that a key drops.
+    shift: u32,
+    /// The key of the lowest node.
+    first_key: u64,
     /// Per bin: the last node at or below the bin's lower bound.
     first: Vec<u32>,
 }
 
 impl DensityIndex {
-    fn new(ln_rho: &[f64]) -> Self {
-        let n = ln_rho.len();
-        let (lo, hi) = (ln_rho[0], ln_rho[n - 1]);
-        let narrowest = ln_rho
+    fn new(rho: &[f64]) -> Self {
+        let n = rho.len();
+        // A bin spans a ratio of at most 1 + 2^-(52 - shift); the nodes' narrowest ratio is
+        // more than that, so no bin holds two, unless that would take too many bins.
+        let narrowest = rho
             .windows(2)
-            .map(|w| w[1] - w[0])
+            .map(|w| w[1] / w[0] - 1.0)
             .fold(f64::INFINITY, f64::min);
-        let bins = ((2.0 * (hi - lo) / narrowest).ceil() as usize).clamp(16 * n, MAX_DENSITY_BINS);
-        let bins_per_ln = bins as f64 / (hi - lo);
+        let key = |v: f64, shift: u32| v.to_bits() >> shift;
+        let bins = |shift: u32| (key(rho[n - 1], shift) - key(rho[0], shift) + 1) as usize;
+        let mut shift = (52 - (2.0 / narrowest).log2().ceil().clamp(0.0, 52.0) as u32).max(1);
+        while shift < 52 && bins(shift) > MAX_DENSITY_BINS {
+            shift += 1;
+        }
+        let first_key = key(rho[0], shift);
         let mut i = 0;
-        let first = (0..bins)
+        let first = (0..bins(shift) as u64)
             .map(|b| {
-                let bound = lo + b as f64 / bins_per_ln;
-                while i + 2 < n && ln_rho[i + 1] <= bound {
+                let bound = f64::from_bits((first_key + b) << shift);
+                while i + 2 < n && rho[i + 1] <= bound {
                     i += 1;
                 }
                 i as u32
             })
             .collect();
         DensityIndex {
-            ln_min: lo,
-            bins_per_ln,
+            shift,
+            first_key,
             first,
         }
     }
 
-    /// [`locate`] on the density axis.
-    fn locate(&self, ln_rho: &[f64], x: f64) -> (usize, f64, Option<bool>) {
-        locate(
-            ln_rho.len(),
-            |i| ln_rho[i],
-            x,
-            || {
-                let b = (((x - self.ln_min) * self.bins_per_ln) as usize).min(self.first.len() - 1);
-                let mut i = self.first[b] as usize;
-                // The bin's bound is rounded, so x may lie an ulp below it; past it, the bin
-                // holds at most one node.
-                i -= usize::from(ln_rho[i] > x);
-                i += usize::from(ln_rho[i + 1] <= x);
-                // Only where the axis's gaps are narrower than MAX_DENSITY_BINS allows.
-                while ln_rho[i + 1] <= x {
-                    i += 1;
-                }
-                i
-            },
-        )
+    /// The last node at or below ρ, for ρ strictly inside the axis.
+    fn lower(&self, rho_axis: &[f64], rho: f64) -> usize {
+        let b = ((rho.to_bits() >> self.shift) - self.first_key) as usize;
+        let mut i = self.first[b.min(self.first.len() - 1)] as usize;
+        // The bin's lower bound is exact and at or below ρ; past it, the bin holds at most one
+        // node.
+        i += usize::from(rho_axis[i + 1] <= rho);
+        // Only where the axis's ratios are narrower than MAX_DENSITY_BINS allows.
+        while rho_axis[i + 1] <= rho {
+            i += 1;
+        }
+        i
     }
 }
 
 /// Most bins of a [`DensityIndex`] (256 kB of indices, so that scattered lookups find them in
 /// cache).
 const MAX_DENSITY_BINS: usize = 1 << 16;
-
-/// Mantissa bits below the exponent that a bucket key keeps.
-const BUCKET_SHIFT: u32 = 52 - 5;
-
-/// The last j in `first..=last` with `e[j] <= u`, given `e[first] <= u` on a non-decreasing
-/// `e`: a window of up to [`SCAN_WINDOW`] nodes is compared whole, without a branch (the
-/// count of its nodes at or below u is the offset), a longer one bisected.
-fn last_at_or_below(e: &[f64], first: usize, last: usize, u: f64) -> usize {
-    if last - first < SCAN_WINDOW {
-        (1..SCAN_WINDOW).fold(first, |j, k| {
-            let at = (first + k).min(last);
-            j + usize::from((first + k <= last) & (e[at] <= u))
-        })
-    } else {
-        first + e[first + 1..=last].partition_point(|&x| x <= u)
-    }
-}
-
-/// Nodes [`last_at_or_below`] compares without a branch.
-const SCAN_WINDOW: usize = 8;
-
-/// The bucket key of a value ≥ 1: its exponent and leading mantissa bits (above
-/// [`BUCKET_SHIFT`]).
-fn bucket_key(v: f64) -> u32 {
-    (v.to_bits() >> BUCKET_SHIFT) as u32
-}
-
-impl EnergyIndex {
-    fn new(energies: &[f64], nt: usize) -> Self {
-        let mut rows = Vec::with_capacity(energies.len() / nt);
-        let mut start = Vec::new();
-        for row in energies.chunks(nt) {
-            let (lo, hi) = (row[0], row[nt - 1]);
-            let (k0, k1) = (bucket_key(1.0), bucket_key(hi - lo + 1.0));
-            rows.push((lo, k0, start.len()));
-            let mut j = 0usize;
-            // One bucket past the last, so every bucket's range ends at the next one's start.
-            for k in k0..=k1 + 1 {
-                let bound = f64::from_bits((k as u64) << BUCKET_SHIFT) - 1.0 + lo;
-                while j + 2 < nt && row[j + 1] < bound {
-                    j += 1;
-                }
-                start.push(j as u32);
-            }
-        }
-        EnergyIndex { rows, start }
-    }
-
-    /// The nodes of row `i` between which the last node with u_j ≤ u lies (u within the
-    /// row's range).
-    fn bracket(&self, i: usize, u: f64) -> (usize, usize) {
-        let (lo, k0, at) = self.rows[i];
-        let k = bucket_key(u - lo + 1.0).saturating_sub(k0) as usize;
-        let next = self.rows.get(i + 1).map_or(self.start.len(), |r| r.2);
-        let k = k.min(next - at - 2);
-        (self.start[at + k] as usize, self.start[at + k + 1] as usize)
-    }
-}
 
 /// The changes made to a table on reading (see the module doc).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -272,16 +277,17 @@ pub struct TableError {
 /// small enough that a damaged header cannot size an allocation.
 const MAX_AXIS_NODES: usize = 100_000;
 
-/// Where x lies on an increasing sequence of `n` nodes (`node(k)` the k-th): the lower node of
-/// its interval, the linear weight of the upper node, and which side it fell off (weight 0 or
-/// 1 at the edge). Inside, `lower()` finds the last node at or below x.
+/// Where x lies on an increasing sequence of `n` nodes (`node(k)` the k-th, `(first, last)`
+/// the first and last): the lower node of its interval, the linear weight of the upper node,
+/// and which side it fell off (weight 0 or 1 at the edge). Inside, `lower()` finds the last
+/// node at or below x.
 fn locate(
     n: usize,
+    (first, last): (f64, f64),
     node: impl Fn(usize) -> f64,
     x: f64,
     lower: impl FnOnce() -> usize,
 ) -> (usize, f64, Option<bool>) {
-    let (first, last) = (node(0), node(n - 1));
     if x.is_nan() || x <= first {
         return (0, 0.0, (x < first || x.is_nan()).then_some(false));
     }
@@ -403,6 +409,13 @@ impl SesameTable {
         mut t: Vec<f64>,
         [mut u, mut p, mut c, mut s]: [Vec<f64>; 4],
     ) -> Result<Self, String> {
+        if rho.len() < 2 || t.len() < 2 {
+            return Err(format!(
+                "{} × {} grid: each axis needs at least two nodes",
+                rho.len(),
+                t.len()
+            ));
+        }
         let n = rho.len() * t.len();
         if [&u, &p, &c, &s].iter().any(|f| f.len() != n) {
             return Err(format!(
@@ -465,7 +478,7 @@ impl SesameTable {
             }
         }
         let ln_rho: Vec<f64> = rho.iter().map(|r| r.ln()).collect();
-        let density_index = DensityIndex::new(&ln_rho);
+        let density_index = DensityIndex::new(&rho);
         let values: Vec<[f64; 3]> = (0..u.len()).map(|k| [p[k], c[k], s[k]]).collect();
         let index = EnergyIndex::new(&u, nt);
         Ok(SesameTable {
@@ -522,10 +535,18 @@ impl SesameTable {
         self.values[i_rho * self.t.len() + i_t]
     }
 
-    /// Where density ρ (kg/m³) lies on the density axis, in ln ρ.
+    /// Where density ρ (kg/m³) lies on the density axis, in ln ρ: [`locate`], from the index's
+    /// bin. ln is monotonic, so the node at or below ρ is the node at or below ln ρ.
     fn locate_density(&self, rho_kg_m3: f64) -> (usize, f64, Option<bool>) {
-        self.density_index
-            .locate(&self.ln_rho, rho_kg_m3.max(f64::MIN_POSITIVE).ln())
+        let x = rho_kg_m3.max(f64::MIN_POSITIVE).ln();
+        let n = self.ln_rho.len();
+        locate(
+            n,
+            (self.ln_rho[0], self.ln_rho[n - 1]),
+            |i| self.ln_rho[i],
+            x,
+            || self.density_index.lower(&self.rho, rho_kg_m3),
+        )
     }
 
     /// Where energy u lies along density row `i`: [`locate`], from the index's bucket.
@@ -534,14 +555,10 @@ impl SesameTable {
         let n = row.len();
         locate(
             n,
+            self.index.bounds[i],
             |j| row[j],
             u,
-            || {
-                let (first, last) = self.index.bracket(i, u);
-                // The bucket bounds are rounded: widen by a node should u lie within an ulp of one.
-                let (first, last) = (first.saturating_sub(1), (last + 1).min(n - 2));
-                last_at_or_below(row, first, last, u)
-            },
+            || self.index.last_at_or_below(i, row, u),
         )
     }
 
@@ -911,13 +928,12 @@ mod tests {
                     }
                 }
             }
-            for x in [
-                table.ln_rho[i],
-                0.5 * (table.ln_rho[i] + table.ln_rho[i + 1]),
-            ] {
-                if x > table.ln_rho[0] {
-                    let found = table.density_index.locate(&table.ln_rho, x).0;
-                    assert_eq!(found, bisect(&table.ln_rho, x), "ln ρ = {x}");
+            let (r0, r1) = (table.rho[i], table.rho[i + 1]);
+            for x in [r0, (r0 * r1).sqrt(), r1 * (1.0 - f64::EPSILON)] {
+                if x > table.rho[0] {
+                    let found = table.locate_density(x).0;
+                    assert_eq!(found, bisect(&table.rho, x), "ρ = {x:e}");
+                    assert_eq!(found, bisect(&table.ln_rho, x.ln()), "ρ = {x:e}");
                 }
             }
         }
@@ -959,5 +975,15 @@ mod tests {
         let decreasing = "# Material x\n1\n2 2\n2 1\n1 2\n1 1 1 1\n1 1 1 1\n1 1 1 1\n1 1 1 1\n";
         let err = SesameTable::parse(decreasing).unwrap_err();
         assert!(err.contains("density nodes must increase"), "{err}");
+        let one = |v: f64| vec![v];
+        let err = SesameTable::from_grid(
+            "x".into(),
+            1,
+            one(1.0),
+            vec![1.0, 2.0],
+            [one(1.0), one(1.0), one(1.0), one(1.0)],
+        )
+        .unwrap_err();
+        assert!(err.contains("at least two nodes"), "{err}");
     }
 }
