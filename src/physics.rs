@@ -159,6 +159,9 @@ pub struct Physics {
     pub courant: f64,
     /// "viscous" (Monaghan 1992) or "signal_velocity" (Monaghan 1997).
     pub courant_condition: CourantCondition,
+    /// With the variational force: each particle's Courant step divided by √s, s the
+    /// stiffness of its density correction ([`crate::sph::variational::SupportTerms::stiffness`]).
+    pub courant_stiffness: bool,
     /// Acceleration time-step factor η.
     pub accel_eta: f64,
     /// Velocity damping timescale τ (s) for relaxation runs: v ← v e^(−Δt/τ) at each kick;
@@ -195,6 +198,7 @@ impl Default for Physics {
             neighbours: 80,
             courant: 0.3,
             courant_condition: CourantCondition::Viscous,
+            courant_stiffness: false,
             accel_eta: 0.3,
             damping_timescale_s: None,
             periodic_box_m: None,
@@ -325,6 +329,12 @@ impl Physics {
             return err(
                 "isph_relabel",
                 "\"work\" closes ISPH's steps on a force whose work is what the isentropes take: set energy = \"isph\" with pressure_force = \"variational\" or density = \"evolved\"".into(),
+            );
+        }
+        if self.courant_stiffness && self.pressure_force != PressureForce::Variational {
+            return err(
+                "courant_stiffness",
+                "the stiffness is that of the variational force's density correction: set energy = \"isph\" with pressure_force = \"variational\"".into(),
             );
         }
         if self.density == DensityEstimate::Evolved && !self.hydro {

@@ -144,6 +144,60 @@ fn isph_conserves_energy_in_a_head_on_collision_of_two_planets() {
     }
 }
 
+#[test]
+fn isph_with_stiffness_limited_steps_conserves_energy_in_every_shock_case() {
+    // The variational force with isph_relabel = "work" and courant_stiffness (each Courant
+    // step divided by √s, `SupportTerms::stiffness`): measured ΔE, ISPH (classic SPH), with
+    // the correction and without it:
+    // slabs, global steps −3.6e-5 (−6.5e-4), −8.0e-4 (−7.6e-4);
+    // slabs, block steps −8.5e-5 (−2.3e-3), −3.8e-3 (−2.9e-3);
+    // planets, global steps +4.3e-6 (+5.3e-5), +7.7e-5 (+6.3e-5);
+    // planets, block steps −3.4e-4 (−1.5e-3), −2.1e-3 (−1.9e-3).
+    // Without courant_stiffness the planets with global steps and the correction give
+    // +1.5e-4 (2.9× classic SPH's), with "heat" instead of "work" +9.8e-5 (1.8×).
+    let (slabs, planets) = (colliding_slabs(), head_on_planets());
+    let isph = "energy = \"isph\"\npressure_force = \"variational\"\nisph_relabel = \"work\"\ncourant_stiffness = true";
+    for (case, extra, bodies, t_end_s) in [
+        ("20 km/s slabs", "gravity = \"none\"\n", &slabs, 0.5),
+        ("head-on planets", "", &planets, 300.0),
+    ] {
+        for steps in ["global", "block"] {
+            for correction in [true, false] {
+                let scene = |energy: &str| {
+                    format!("[run]\ntime_steps = \"{steps}\"\n[physics]\n{energy}\n{extra}surface_correction = {correction}\n{bodies}")
+                };
+                let stiff = energy_change(&scene(isph), t_end_s);
+                let classic = energy_change(&scene("energy = \"classic\""), t_end_s);
+                println!("{case}, {steps} steps, correction {correction}, stiffness-limited steps: ΔE ISPH {stiff:.2e}, classic {classic:.2e}");
+                assert!(
+                    stiff.abs() <= 1.5 * classic.abs() && stiff.abs() < 5e-3,
+                    "{case}, {steps} steps, correction {correction}: ISPH ΔE {stiff:e} against classic {classic:e}"
+                );
+            }
+        }
+    }
+    // The step that makes it so is the stiffness's: without it the one case above fails.
+    let scene =
+        |physics: &str| format!("[run]\ntime_steps = \"global\"\n[physics]\n{physics}\n{planets}");
+    let plain = energy_change(
+        &scene("energy = \"isph\"\npressure_force = \"variational\"\nisph_relabel = \"work\""),
+        300.0,
+    );
+    let classic = energy_change(&scene("energy = \"classic\""), 300.0);
+    assert!(
+        plain.abs() > 1.5 * classic.abs(),
+        "without courant_stiffness: ISPH ΔE {plain:e}, classic {classic:e}"
+    );
+    // The stiffness is the variational force's: with the symmetric force it is refused.
+    let e = gi::physics::Physics {
+        courant_stiffness: true,
+        ..Default::default()
+    }
+    .check()
+    .unwrap_err();
+    assert_eq!(e.key, "courant_stiffness", "{e}");
+}
+
 /// A warm granite ball on a jittered lattice (so that its surface has every imbalance),
 /// with a velocity field that compresses, shears and expands it; tree order.
 fn jittered_ball() -> (Tree, Vec<[f64; 3]>, Vec<f64>) {

@@ -146,6 +146,9 @@ impl Simulation {
                 CourantCondition::SignalVelocity => p.smoothing_lengths_m[i],
             };
             courant = ph.courant * length / st.courant_signal_m_s[i];
+            if ph.courant_stiffness {
+                courant /= st.scheme.stiffness(i, p.smoothing_lengths_m[i]).sqrt();
+            }
         }
         let a = norm(st.acc_m_s2[i]);
         let mut acceleration = f64::INFINITY;

@@ -34,6 +34,14 @@
 //!    with the strength of the flow (that case: +2.3e-6 at 4 km/s, +1.3e-4 at 8 km/s and
 //!    +4.4e-4 at 15 km/s with C = 0.3, against classic SPH's −4.2e-5, +8.5e-6 and +5.3e-5).
 //!
+//! 6. **The density correction's stiffness**: with the correction, ρ_c,i changes through
+//!    f_imb as well, whose weight β (below) makes the force change |α| + |β|H times faster
+//!    than a plain density's as the particle moves (≈ 10 at a flat free surface). The
+//!    leapfrog's error of point 5 grows with it; `courant_stiffness = true` shortens each
+//!    particle's Courant step by √s ([`SupportTerms::stiffness`]). With it and
+//!    `isph_relabel = "work"` ISPH's energy error in every shock case of
+//!    `tests/isph_shocks.rs` is within 1.5× classic SPH's, at about twice the steps.
+//!
 //! This module derives the pressure force from u_i(ρ_c,i) with all three dependences. With
 //! A_i = P_i/ρ_c,i², v = v_fac, v' = dv_fac/df_imb (the paper's line: its slope inside the
 //! fitted range, 0 outside), f̂ = f/|f|,
@@ -269,6 +277,17 @@ pub(crate) fn support_row(nb: &Neighbourhood, surface: Option<&SurfaceCorrection
 }
 
 impl SupportTerms {
+    /// The stiffness s_i = |α_i| + |β_i| H_i ≥ 1 of particle i's corrected density: how many
+    /// times faster than a plain density's the force changes as the particle moves, within its
+    /// support radius `h_m` (m). Where the correction's line has a slope, a flat free surface
+    /// has |β|H ≈ 10, and a Courant step made for the signal speed alone leaves ISPH's energy
+    /// error 8× classic SPH's (the module doc's point 5); `courant_stiffness` divides the
+    /// step by √s. 1 without the correction.
+    pub fn stiffness(&self, i: usize, h_m: f64) -> f64 {
+        let b = self.imbalance_gradient_m[i];
+        (self.density_factor[i].abs() + dot(b, b).sqrt() * h_m).max(1.0)
+    }
+
     pub(crate) fn from_rows(rows: impl Iterator<Item = SupportRow>) -> Self {
         let mut terms = SupportTerms::default();
         for row in rows {

@@ -164,6 +164,10 @@ impl Scheme for Isph {
         self.variational
     }
 
+    fn stiffness(&self, i: usize, h_m: f64) -> f64 {
+        self.support.as_ref().map_or(1.0, |t| t.stiffness(i, h_m))
+    }
+
     fn take_support(&mut self, fresh: SupportTerms, mask: &[bool]) {
         match &mut self.support {
             Some(terms) => terms.update_from(&fresh, |i| mask[i]),

@@ -45,6 +45,13 @@ pub(crate) struct StepEnd<'a> {
 /// (tree) order; `eos_index[i]` is particle i's material in the engine's EOS list; `mask`
 /// selects the particles a block-step evaluation recomputes.
 pub(crate) trait Scheme: Send + Sync {
+    /// The stiffness s ≥ 1 of particle i's pressure force (support radius `h_m`, m): how
+    /// much faster than its Courant signal the force changes as the particle moves (1
+    /// where the scheme knows none).
+    fn stiffness(&self, _i: usize, _h_m: f64) -> f64 {
+        1.0
+    }
+
     /// Whether the density pass must also compute the variational force's support terms.
     fn support_terms(&self) -> bool {
         false
