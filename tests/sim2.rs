@@ -92,6 +92,17 @@ fn simulation_2_at_ci_size_with_the_variational_force_conserves_energy() {
 }
 
 #[test]
+fn simulation_2_at_ci_size_with_stiffness_limited_steps_conserves_energy() {
+    // The shock-case configuration of tests/isph_shocks.rs.
+    let (_, drift) = run_at_ci_size(
+        "pressure_force = \"variational\"\nisph_relabel = \"work\"\ncourant_stiffness = true\n",
+    );
+    println!("energy drift, variational force, \"work\", stiffness-limited steps: {drift:.2e}");
+    // Measured: −2.7e-4 (the variational force with "heat" and signal-speed steps −8.1e-4).
+    assert!(drift.abs() < 1e-3, "energy drift {drift}");
+}
+
+#[test]
 fn simulation_2_at_ci_size_with_isph_on_an_evolved_density_conserves_energy() {
     let (_, drift) = run_at_ci_size("density = \"evolved\"\n");
     println!("energy drift, ISPH on the evolved density: {drift:.2e}");
