@@ -156,7 +156,10 @@ fn isph_with_stiffness_limited_steps_conserves_energy_in_every_shock_case() {
     // Without courant_stiffness the planets with global steps and the correction give
     // +1.5e-4 (2.9× classic SPH's), with "heat" instead of "work" +9.8e-5 (1.8×).
     let (slabs, planets) = (colliding_slabs(), head_on_planets());
-    let isph = "energy = \"isph\"\npressure_force = \"variational\"\nisph_relabel = \"work\"\ncourant_stiffness = true";
+    let work = "energy = \"isph\"\npressure_force = \"variational\"\nisph_relabel = \"work\"";
+    let isph = format!("{work}\ncourant_stiffness = true");
+    // The planets with global steps and the correction: the scene and classic SPH's ΔE.
+    let mut hardest = None;
     for (case, extra, bodies, t_end_s) in [
         ("20 km/s slabs", "gravity = \"none\"\n", &slabs, 0.5),
         ("head-on planets", "", &planets, 300.0),
@@ -166,8 +169,11 @@ fn isph_with_stiffness_limited_steps_conserves_energy_in_every_shock_case() {
                 let scene = |energy: &str| {
                     format!("[run]\ntime_steps = \"{steps}\"\n[physics]\n{energy}\n{extra}surface_correction = {correction}\n{bodies}")
                 };
-                let stiff = energy_change(&scene(isph), t_end_s);
+                let stiff = energy_change(&scene(&isph), t_end_s);
                 let classic = energy_change(&scene("energy = \"classic\""), t_end_s);
+                if case == "head-on planets" && steps == "global" && correction {
+                    hardest = Some((scene(work), classic));
+                }
                 println!("{case}, {steps} steps, correction {correction}, stiffness-limited steps: ΔE ISPH {stiff:.2e}, classic {classic:.2e}");
                 assert!(
                     stiff.abs() <= 1.5 * classic.abs() && stiff.abs() < 5e-3,
@@ -177,13 +183,8 @@ fn isph_with_stiffness_limited_steps_conserves_energy_in_every_shock_case() {
         }
     }
     // The step that makes it so is the stiffness's: without it the one case above fails.
-    let scene =
-        |physics: &str| format!("[run]\ntime_steps = \"global\"\n[physics]\n{physics}\n{planets}");
-    let plain = energy_change(
-        &scene("energy = \"isph\"\npressure_force = \"variational\"\nisph_relabel = \"work\""),
-        300.0,
-    );
-    let classic = energy_change(&scene("energy = \"classic\""), 300.0);
+    let (without, classic) = hardest.unwrap();
+    let plain = energy_change(&without, 300.0);
     assert!(
         plain.abs() > 1.5 * classic.abs(),
         "without courant_stiffness: ISPH ΔE {plain:e}, classic {classic:e}"
