@@ -1,272 +1,76 @@
-//! A Kelvin–Helmholtz shear layer in a periodic box, at density ratios of 2 and 8, with the
-//! interface scheme (`density = "evolved"`, `sph::evolved`) and eq. 7's summation density:
-//! the growth rate of the seeded mode against the linear rate of the layer's own velocity
-//! and density profile.
+//! A Kelvin–Helmholtz shear layer in a periodic box (`tests/common/kelvin_helmholtz.rs`), at
+//! density ratios of 2 and 8: the growth rate of the seeded mode against the linear rate of
+//! the layer's own profile, with the interface scheme (`density = "evolved"`,
+//! `sph::evolved`) and eq. 7's summation density, on Wendland C4 with 200 neighbours; the
+//! same with Wendland C2 and 80 neighbours; and the unseeded layer's mode on both kernels.
 //!
 //! ```sh
 //! cargo run --release --example kelvin_helmholtz
 //! ```
 //!
-//! The linear rate is that of the incompressible equation for a stratified shear layer
-//! without gravity, (ρ (U − c)² η')' = k² ρ (U − c)² η for the displacement amplitude η
-//! (Drazin & Reid 1981, §44 with g = 0), solved here by shooting: a resolved layer grows more
-//! slowly than a vortex sheet (Chandrasekhar 1961, §101: σ = k ΔU √(ρ_d ρ_l)/(ρ_d + ρ_l)),
-//! to 0.72 of its rate at a density ratio of 2 and 0.87 at 8 for the profile below. The run
-//! is seeded with that mode's velocity field; what it measures is in `examples/README.md`.
+//! What it measures is in `examples/README.md`.
 
-use gi::engine::Simulation;
-use gi::eos::{Eos, MaterialTable};
-use gi::fit::least_squares_line;
-use gi::physics::{CourantCondition, DensityEstimate, Gravity, Physics};
-use gi_analysis::snapshot::Particles;
-use num_complex::Complex64;
+use gi::kernel::Kernel;
+use gi::physics::DensityEstimate;
 
-#[path = "../tests/common/equilibrium.rs"]
-mod equilibrium;
-use equilibrium::energy_at_pressure;
+#[path = "../tests/common/kelvin_helmholtz.rs"]
+mod kelvin_helmholtz;
+use kelvin_helmholtz::{run, Layer};
 
-/// Lattice spacings along x (one wavelength) and y (two layers, one each side of the dense
-/// band); z is six spacings deep, enough for the support radius (2.7 spacings at 80
-/// neighbours) to stay below half of it.
-const N_XY: usize = 48;
-const N_Z: usize = 6;
+/// Linear e-folding times each seeded run covers.
+const SPAN: f64 = 2.5;
 
-/// The shear layer's half-thickness a (lattice spacings, m): velocity V tanh(d/a) and density
-/// ρ_l + (ρ_d − ρ_l)(1 + tanh(d/a))/2 at a signed distance d from the interface (d > 0 in
-/// the dense band).
-const HALF_THICKNESS_M: f64 = 1.5;
-
-/// The seed's v_y amplitude over V.
-const SEED: f64 = 0.02;
-
-/// dU/dd over V (1/m) at signed distance `d_m` (m) from an interface.
-fn shear_rate(d_m: f64) -> f64 {
-    let t = (d_m / HALF_THICKNESS_M).tanh();
-    (1.0 - t * t) / HALF_THICKNESS_M
-}
-
-/// The profile at signed distance `d_m` (m) from an interface: (U/V, ρ) with densities
-/// `rho_l` and `rho_d` (kg/m³) far from it.
-fn profile(d_m: f64, rho_l: f64, rho_d: f64) -> (f64, f64) {
-    let t = (d_m / HALF_THICKNESS_M).tanh();
-    (t, rho_l + (rho_d - rho_l) * 0.5 * (1.0 + t))
-}
-
-/// The growing eigenmode of the Rayleigh equation on the profile: the eigenvalue c (m/s;
-/// growth rate k Im c) and the displacement amplitude η, η' on a grid of signed distances.
-struct Mode {
-    k: f64,
-    c: Complex64,
-    /// Signed distances (m), ascending, and η (m), η' there.
-    d_m: Vec<f64>,
-    eta: Vec<[Complex64; 2]>,
-}
-
-impl Mode {
-    /// The growing mode of wavenumber `k` (1/m) on the profile with speed `speed` (m/s),
-    /// with η ∝ e^(∓kd) beyond ±`reach_m`: found by shooting from both sides to d = 0
-    /// (RK4) and a secant on c started from the vortex sheet's.
-    fn growing(k: f64, speed: f64, rho_l: f64, rho_d: f64, reach_m: f64) -> Mode {
-        let steps = 4000;
-        let coefficient = |d: f64, c: Complex64| {
-            let (u, rho) = profile(d, rho_l, rho_d);
-            let w = u * speed - c;
-            rho * w * w
-        };
-        // (d, η, ψ = ρ W² η') from `start`, where η = 1 decays outwards, to d = 0.
-        let shoot = |c: Complex64, start: f64| {
-            let h = -start / steps as f64;
-            let rhs = |d: f64, y: [Complex64; 2]| {
-                let r = coefficient(d, c);
-                [y[1] / r, k * k * r * y[0]]
-            };
-            let outward = if start < 0.0 { k } else { -k };
-            let mut y = [Complex64::new(1.0, 0.0), coefficient(start, c) * outward];
-            let mut path = vec![(start, y)];
-            let add =
-                |y: [Complex64; 2], s: [Complex64; 2], f: f64| [y[0] + s[0] * f, y[1] + s[1] * f];
-            let mut d = start;
-            for _ in 0..steps {
-                let k1 = rhs(d, y);
-                let k2 = rhs(d + 0.5 * h, add(y, k1, 0.5 * h));
-                let k3 = rhs(d + 0.5 * h, add(y, k2, 0.5 * h));
-                let k4 = rhs(d + h, add(y, k3, h));
-                for m in 0..2 {
-                    y[m] += (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m]) * (h / 6.0);
-                }
-                d += h;
-                path.push((d, y));
-            }
-            path
-        };
-        let mismatch = |c: Complex64| {
-            let (below, above) = (shoot(c, -reach_m), shoot(c, reach_m));
-            let (b, a) = (below[steps].1, above[steps].1);
-            b[1] * a[0] - a[1] * b[0]
-        };
-        let sheet = Complex64::new(
-            (rho_d - rho_l) / (rho_d + rho_l) * speed,
-            2.0 * speed * (rho_d * rho_l).sqrt() / (rho_d + rho_l),
-        );
-        let (mut c0, mut c1) = (sheet, 0.9 * sheet);
-        let (mut f0, mut f1) = (mismatch(c0), mismatch(c1));
-        for _ in 0..60 {
-            if (c1 - c0).norm() <= 1e-12 * c1.norm() {
-                break;
-            }
-            let c2 = c1 - f1 * (c1 - c0) / (f1 - f0);
-            (c0, f0) = (c1, f1);
-            (c1, f1) = (c2, mismatch(c2));
-        }
-        // Both halves joined at d = 0, the upper one scaled to the lower one's η there.
-        let (below, above) = (shoot(c1, -reach_m), shoot(c1, reach_m));
-        let scale = below[steps].1[0] / above[steps].1[0];
-        let mut d_m = Vec::new();
-        let mut eta = Vec::new();
-        let halves = below.iter().map(|&(d, y)| (d, y, Complex64::new(1.0, 0.0)));
-        let upper = above.iter().rev().skip(1).map(|&(d, y)| (d, y, scale));
-        for (d, y, s) in halves.chain(upper) {
-            d_m.push(d);
-            eta.push([y[0] * s, y[1] * s / coefficient(d, c1)]);
-        }
-        Mode { k, c: c1, d_m, eta }
-    }
-
-    /// The growth rate k Im c (1/s).
-    fn rate(&self) -> f64 {
-        self.k * self.c.im
-    }
-
-    /// η and η' at signed distance `d_m` (m), linear between grid points (held beyond).
-    fn at(&self, d_m: f64) -> [Complex64; 2] {
-        let s = self
-            .d_m
-            .partition_point(|&d| d < d_m)
-            .clamp(1, self.d_m.len() - 1);
-        let (d0, d1) = (self.d_m[s - 1], self.d_m[s]);
-        let f = ((d_m - d0) / (d1 - d0)).clamp(0.0, 1.0);
-        let (a, b) = (self.eta[s - 1], self.eta[s]);
-        [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f]
+fn wendland_c2(layer: Layer) -> Layer {
+    Layer {
+        kernel: Kernel::WendlandC2,
+        neighbours: 80,
+        ..layer
     }
 }
 
-/// The run: granite at ρ0 in the band |y − L_y/2| < L_y/4 moving at +V along x, granite at
-/// ρ0/`ratio` outside it at −V, both profiles smooth over [`HALF_THICKNESS_M`], at one
-/// pressure (1 GPa), on one lattice of spacing 1 m (masses ∝ ρ), seeded at both interfaces
-/// with the growing linear mode of k = 2π/L_x (its v_y peaking at [`SEED`] V), V a fifth of
-/// the lower sound speed, the paper's viscosity with the Balsara switch, signal-velocity
-/// time steps, gravity off. Returns the measured growth rate of the mode's amplitude over
-/// half to two and a half linear e-folding times and the linear rate (1/s).
-fn growth(ratio: f64, density: DensityEstimate) -> (f64, f64) {
-    let table = MaterialTable::builtin();
-    let granite = table.by_name("granite").unwrap();
-    let eos = gi::eos::MaterialEos::new(granite).unwrap();
-    let (rho_d, p_pa) = (granite.rho0_kg_m3(), 1e9);
-    let rho_l = rho_d / ratio;
-    let sound = |rho: f64| {
-        eos.state(rho, energy_at_pressure(&eos, rho, p_pa))
-            .sound_speed_m_s
-    };
-    let speed = 0.2 * sound(rho_d).min(sound(rho_l));
-    let (lx, ly, lz) = (N_XY as f64, N_XY as f64, N_Z as f64);
-    let k = 2.0 * std::f64::consts::PI / lx;
-    let mode = Mode::growing(k, speed, rho_l, rho_d, 0.25 * ly);
-    // Signed distance into the dense band from the nearer interface, and its sign along y
-    // (the upper interface's frame is the lower one's mirrored).
-    let across = |y: f64| match y < 0.5 * ly {
-        true => (y - 0.25 * ly, 1.0),
-        false => (0.75 * ly - y, -1.0),
-    };
-    let i = Complex64::i();
-    let c = mode.c;
-    // The mode's velocity from its displacement amplitude η (the Rayleigh equation's
-    // unknown): v_d = Re(ε ik (U − c) η e^(ikx)), and u = Re(−ε ((U − c) η)' e^(ikx)) from
-    // incompressibility.
-    let w = |d: f64| profile(d, rho_l, rho_d).0 * speed - c;
-    let eps = SEED * speed / (k * (w(0.0) * mode.at(0.0)[0]).norm());
-    let mut p = Particles::default();
-    for ix in 0..N_XY {
-        for iy in 0..N_XY {
-            for iz in 0..N_Z {
-                let x = [ix, iy, iz].map(|c| c as f64 + 0.5);
-                let (d, sign) = across(x[1]);
-                let (u, rho) = profile(d, rho_l, rho_d);
-                let [eta, deta] = mode.at(d);
-                let wave = (i * k * x[0]).exp() * eps;
-                let shear = speed * shear_rate(d);
-                p.positions_m.push(x);
-                p.velocities_m_s.push([
-                    u * speed - ((shear * eta + w(d) * deta) * wave).re,
-                    sign * (i * k * w(d) * eta * wave).re,
-                    0.0,
-                ]);
-                p.masses_kg.push(rho);
-                p.densities_kg_m3.push(rho);
-                p.internal_energies_j_kg
-                    .push(energy_at_pressure(&eos, rho, p_pa));
-            }
-        }
-    }
-    let n = p.positions_m.len();
-    p.pressures_pa = vec![p_pa; n];
-    p.smoothing_lengths_m = vec![2.7; n];
-    p.ids = (0..n as u64).collect();
-    p.material_ids = vec![granite.id(); n];
-    let physics = Physics {
-        gravity: Gravity::None,
-        density,
-        balsara: true,
-        surface_correction: false,
-        courant_condition: CourantCondition::SignalVelocity,
-        periodic_box_m: Some([lx, ly, lz]),
-        ..Physics::default()
-    };
-    let mut sim = Simulation::new(p, &table, physics).unwrap();
-    // The mode's amplitude |A| (m, ε at the start) from v_d ≈ Re(A g), g = ik (U − c) η e^(ikx):
-    // A = 2 Σ conj(g) v_d / Σ |g|² over each interface's particles, averaged over both.
-    let amplitude = |sim: &Simulation| {
-        let p = &sim.state.particles;
-        let mut sums = [(Complex64::new(0.0, 0.0), 0.0); 2];
-        for (x, v) in p.positions_m.iter().zip(&p.velocities_m_s) {
-            let (d, sign) = across(x[1]);
-            let g = i * k * w(d) * mode.at(d)[0] * (i * k * x[0]).exp();
-            let side = usize::from(sign < 0.0);
-            sums[side].0 += g.conj() * (sign * v[1]);
-            sums[side].1 += g.norm_sqr();
-        }
-        sums.iter().map(|(a, g2)| 2.0 * a.norm() / g2).sum::<f64>() / 2.0
-    };
-    let sigma = mode.rate();
-    let (t_fit, t_end) = (0.5 / sigma, 2.5 / sigma);
-    let mut history = vec![(0.0, amplitude(&sim))];
-    while sim.time_s < t_end {
-        let dt = sim.time_step().min(t_end - sim.time_s);
-        sim.step(dt).unwrap();
-        history.push((sim.time_s, amplitude(&sim)));
-    }
-    // The least-squares slope of ln(amplitude) against time over the fitted window.
-    let fit: Vec<(f64, f64)> = history
-        .iter()
-        .filter(|(t, _)| *t >= t_fit)
-        .map(|&(t, a)| (t, a.ln()))
-        .collect();
-    let (rate, _) = least_squares_line(&fit).expect("the fitted window holds many steps");
-    let sheet = 2.0 * k * speed * (rho_d * rho_l).sqrt() / (rho_d + rho_l);
+fn report_growth(layer: &Layer) {
+    let r = run(layer, SPAN);
     println!(
-        "density ratio {ratio}, {density:?}: {} steps; amplitude over ε {:.2} at 0.5/σ, {:.2} at 2.5/σ; growth {rate:.3e}/s, linear σ {sigma:.3e}/s ({:.3} of the vortex sheet's); measured/linear {:.3}",
-        history.len() - 1,
-        fit[0].1.exp() / history[0].1,
-        history.last().unwrap().1 / history[0].1,
-        sigma / sheet,
-        rate / sigma
+        "{:?} {} neighbours, density ratio {}, {:?}: {} steps; growth {:.3e}/s, linear {:.3e}/s ({:.3} of the vortex sheet's); measured/linear {:.3}",
+        layer.kernel,
+        layer.neighbours,
+        layer.ratio,
+        layer.density,
+        r.history.len() - 1,
+        r.growth_per_s(),
+        r.linear_per_s,
+        r.linear_per_s / r.sheet_per_s,
+        r.growth_per_s() / r.linear_per_s
     );
-    (rate, sigma)
+}
+
+fn report_unseeded(layer: &Layer) {
+    let r = run(layer, 3.0);
+    let last = r.history.last().expect("a run records its start").1;
+    println!(
+        "{:?} {} neighbours, density ratio {}, unseeded: the mode's amplitude {:.1e} m at the start, {:.1e} m after 3 linear e-folding times ({:.1e} of a 0.02 V seed's)",
+        layer.kernel,
+        layer.neighbours,
+        layer.ratio,
+        r.history[0].1,
+        last,
+        last / r.reference_amplitude_m
+    );
 }
 
 fn main() {
     for ratio in [2.0, 8.0] {
         for density in [DensityEstimate::Evolved, DensityEstimate::Summation] {
-            growth(ratio, density);
+            report_growth(&Layer::new(ratio, density));
         }
     }
+    for ratio in [2.0, 8.0] {
+        report_growth(&wendland_c2(Layer::new(ratio, DensityEstimate::Evolved)));
+    }
+    let unseeded = Layer {
+        seed: 0.0,
+        ..Layer::new(8.0, DensityEstimate::Evolved)
+    };
+    report_unseeded(&unseeded);
+    report_unseeded(&wendland_c2(unseeded));
 }
