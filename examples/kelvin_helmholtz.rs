@@ -2,7 +2,8 @@
 //! density ratios of 2 and 8: the growth rate of the seeded mode against the linear rate of
 //! the layer's own profile, with the interface scheme (`density = "evolved"`,
 //! `sph::evolved`) and eq. 7's summation density, on Wendland C4 with 200 neighbours; the
-//! same with Wendland C2 and 80 neighbours; and the unseeded layer's mode on both kernels.
+//! same with Wendland C2 and 80 neighbours; the interface scheme at ratio 8 at twice the
+//! resolution; and the unseeded layer's mode on both kernels.
 //!
 //! ```sh
 //! cargo run --release --example kelvin_helmholtz
@@ -31,9 +32,10 @@ fn wendland_c2(layer: Layer) -> Layer {
 fn report_growth(layer: &Layer) {
     let r = run(layer, SPAN);
     println!(
-        "{:?} {} neighbours, density ratio {}, {:?}: {} steps; growth {:.3e}/s, linear {:.3e}/s ({:.3} of the vortex sheet's); measured/linear {:.3}",
+        "{:?} {} neighbours, {} spacings a wavelength, density ratio {}, {:?}: {} steps; growth {:.3e}/s, linear {:.3e}/s ({:.3} of the vortex sheet's); measured/linear {:.3}",
         layer.kernel,
         layer.neighbours,
+        layer.spacings,
         layer.ratio,
         layer.density,
         r.history.len() - 1,
@@ -67,6 +69,10 @@ fn main() {
     for ratio in [2.0, 8.0] {
         report_growth(&wendland_c2(Layer::new(ratio, DensityEstimate::Evolved)));
     }
+    report_growth(&Layer {
+        spacings: 96,
+        ..Layer::new(8.0, DensityEstimate::Evolved)
+    });
     let unseeded = Layer {
         seed: 0.0,
         ..Layer::new(8.0, DensityEstimate::Evolved)

@@ -2,9 +2,10 @@
 //! (`tests/kelvin_helmholtz.rs`, `examples/kelvin_helmholtz.rs`).
 //!
 //! The layer: granite at ρ0 in the band |y − L_y/2| < L_y/4 moving at +V along x, granite at
-//! ρ0/ratio outside it at −V, both profiles smooth over a half-thickness of 1.5 lattice
-//! spacings, at one pressure (1 GPa), on one lattice of spacing 1 m (masses ∝ ρ), one
-//! wavelength (48 spacings) along x, V a fifth of the lower sound speed; the paper's viscosity
+//! ρ0/ratio outside it at −V, both profiles smooth over a half-thickness of 1/32 of the
+//! wavelength, at one pressure (1 GPa), on one lattice of spacing 1 m (masses ∝ ρ), one
+//! wavelength along x (48 spacings unless [`Layer::spacings`] says otherwise, so the
+//! half-thickness is 1.5 spacings), V a fifth of the lower sound speed; the paper's viscosity
 //! with the Balsara switch, signal-velocity time steps, gravity off.
 //!
 //! The linear rate is that of the incompressible equation for a stratified shear layer
@@ -31,26 +32,33 @@ use num_complex::Complex64;
 mod equilibrium;
 use equilibrium::energy_at_pressure;
 
-/// Lattice spacings along x (one wavelength) and y (two layers, one each side of the dense
-/// band).
-const N_XY: usize = 48;
-
-/// The shear layer's half-thickness a (lattice spacings, m): velocity V tanh(d/a) and density
+/// The shear layer's half-thickness a over its wavelength: velocity V tanh(d/a) and density
 /// ρ_l + (ρ_d − ρ_l)(1 + tanh(d/a))/2 at a signed distance d from the interface (d > 0 in
-/// the dense band).
-const HALF_THICKNESS_M: f64 = 1.5;
+/// the dense band); 1.5 lattice spacings at 48 spacings a wavelength.
+const HALF_THICKNESS_PER_WAVELENGTH: f64 = 1.5 / 48.0;
 
-/// dU/dd over V (1/m) at signed distance `d_m` (m) from an interface.
-fn shear_rate(d_m: f64) -> f64 {
-    let t = (d_m / HALF_THICKNESS_M).tanh();
-    (1.0 - t * t) / HALF_THICKNESS_M
+/// The layer's profile across an interface.
+#[derive(Debug, Clone, Copy)]
+struct Profile {
+    /// Half-thickness a (m).
+    a_m: f64,
+    /// Densities far from the interface (kg/m³), light and dense.
+    rho_l: f64,
+    rho_d: f64,
 }
 
-/// The profile at signed distance `d_m` (m) from an interface: (U/V, ρ) with densities
-/// `rho_l` and `rho_d` (kg/m³) far from it.
-fn profile(d_m: f64, rho_l: f64, rho_d: f64) -> (f64, f64) {
-    let t = (d_m / HALF_THICKNESS_M).tanh();
-    (t, rho_l + (rho_d - rho_l) * 0.5 * (1.0 + t))
+impl Profile {
+    /// dU/dd over V (1/m) at signed distance `d_m` (m) from an interface.
+    fn shear_rate(&self, d_m: f64) -> f64 {
+        let t = (d_m / self.a_m).tanh();
+        (1.0 - t * t) / self.a_m
+    }
+
+    /// (U/V, ρ (kg/m³)) at signed distance `d_m` (m) from an interface.
+    fn at(&self, d_m: f64) -> (f64, f64) {
+        let t = (d_m / self.a_m).tanh();
+        (t, self.rho_l + (self.rho_d - self.rho_l) * 0.5 * (1.0 + t))
+    }
 }
 
 /// The growing eigenmode of the Rayleigh equation on the profile: the eigenvalue c (m/s;
@@ -67,10 +75,11 @@ impl Mode {
     /// The growing mode of wavenumber `k` (1/m) on the profile with speed `speed` (m/s),
     /// with η ∝ e^(∓kd) beyond ±`reach_m`: found by shooting from both sides to d = 0
     /// (RK4) and a secant on c started from the vortex sheet's.
-    fn growing(k: f64, speed: f64, rho_l: f64, rho_d: f64, reach_m: f64) -> Mode {
+    fn growing(k: f64, speed: f64, profile: Profile, reach_m: f64) -> Mode {
+        let (rho_l, rho_d) = (profile.rho_l, profile.rho_d);
         let steps = 4000;
         let coefficient = |d: f64, c: Complex64| {
-            let (u, rho) = profile(d, rho_l, rho_d);
+            let (u, rho) = profile.at(d);
             let w = u * speed - c;
             rho * w * w
         };
@@ -152,7 +161,7 @@ impl Mode {
 }
 
 /// What a run varies: the density ratio, the scheme's density, the kernel and its
-/// neighbour count, and the seed.
+/// neighbour count, the seed and the resolution.
 #[derive(Debug, Clone, Copy)]
 pub struct Layer {
     /// ρ_d/ρ_l.
@@ -163,10 +172,14 @@ pub struct Layer {
     pub neighbours: usize,
     /// The seed's v_y amplitude over V (0: unseeded).
     pub seed: f64,
+    /// Lattice spacings a wavelength, along x and (two layers) along y; the layer's
+    /// half-thickness scales with it.
+    pub spacings: usize,
 }
 
 impl Layer {
-    /// The layer at `ratio` with `density`, Wendland C4 with 200 neighbours, seeded at 0.02 V.
+    /// The layer at `ratio` with `density`, Wendland C4 with 200 neighbours, seeded at 0.02 V,
+    /// 48 lattice spacings a wavelength.
     pub fn new(ratio: f64, density: DensityEstimate) -> Layer {
         Layer {
             ratio,
@@ -174,6 +187,7 @@ impl Layer {
             kernel: Kernel::WendlandC4,
             neighbours: 200,
             seed: 0.02,
+            spacings: 48,
         }
     }
 
@@ -230,10 +244,15 @@ pub fn run(layer: &Layer, linear_times: f64) -> Run {
             .sound_speed_m_s
     };
     let speed = 0.2 * sound(rho_d).min(sound(rho_l));
-    let n_z = layer.depth();
-    let (lx, ly, lz) = (N_XY as f64, N_XY as f64, n_z as f64);
+    let (n_xy, n_z) = (layer.spacings, layer.depth());
+    let (lx, ly, lz) = (n_xy as f64, n_xy as f64, n_z as f64);
     let k = 2.0 * std::f64::consts::PI / lx;
-    let mode = Mode::growing(k, speed, rho_l, rho_d, 0.25 * ly);
+    let profile = Profile {
+        a_m: HALF_THICKNESS_PER_WAVELENGTH * lx,
+        rho_l,
+        rho_d,
+    };
+    let mode = Mode::growing(k, speed, profile, 0.25 * ly);
     // Signed distance into the dense band from the nearer interface, and its sign along y
     // (the upper interface's frame is the lower one's mirrored).
     let across = |y: f64| match y < 0.5 * ly {
@@ -245,19 +264,19 @@ pub fn run(layer: &Layer, linear_times: f64) -> Run {
     // The mode's velocity from its displacement amplitude η (the Rayleigh equation's
     // unknown): v_d = Re(ε ik (U − c) η e^(ikx)), and u = Re(−ε ((U − c) η)' e^(ikx)) from
     // incompressibility.
-    let w = |d: f64| profile(d, rho_l, rho_d).0 * speed - c;
+    let w = |d: f64| profile.at(d).0 * speed - c;
     let per_seed_m = speed / (k * (w(0.0) * mode.at(0.0)[0]).norm());
     let eps = layer.seed * per_seed_m;
     let mut p = Particles::default();
-    for ix in 0..N_XY {
-        for iy in 0..N_XY {
+    for ix in 0..n_xy {
+        for iy in 0..n_xy {
             for iz in 0..n_z {
                 let x = [ix, iy, iz].map(|c| c as f64 + 0.5);
                 let (d, sign) = across(x[1]);
-                let (u, rho) = profile(d, rho_l, rho_d);
+                let (u, rho) = profile.at(d);
                 let [eta, deta] = mode.at(d);
                 let wave = (i * k * x[0]).exp() * eps;
-                let shear = speed * shear_rate(d);
+                let shear = speed * profile.shear_rate(d);
                 p.positions_m.push(x);
                 p.velocities_m_s.push([
                     u * speed - ((shear * eta + w(d) * deta) * wave).re,
