@@ -54,6 +54,16 @@ impl Profile {
         (1.0 - t * t) / self.a_m
     }
 
+    /// The eigenvalue c (m/s) of the vortex sheet with these densities and speeds ±`speed`
+    /// (m/s): its growth rate is k Im c.
+    fn vortex_sheet(&self, speed: f64) -> Complex64 {
+        let (rho_l, rho_d) = (self.rho_l, self.rho_d);
+        Complex64::new(
+            (rho_d - rho_l) / (rho_d + rho_l) * speed,
+            2.0 * speed * (rho_d * rho_l).sqrt() / (rho_d + rho_l),
+        )
+    }
+
     /// (U/V, ρ (kg/m³)) at signed distance `d_m` (m) from an interface.
     fn at(&self, d_m: f64) -> (f64, f64) {
         let t = (d_m / self.a_m).tanh();
@@ -76,7 +86,6 @@ impl Mode {
     /// with η ∝ e^(∓kd) beyond ±`reach_m`: found by shooting from both sides to d = 0
     /// (RK4) and a secant on c started from the vortex sheet's.
     fn growing(k: f64, speed: f64, profile: Profile, reach_m: f64) -> Mode {
-        let (rho_l, rho_d) = (profile.rho_l, profile.rho_d);
         let steps = 4000;
         let coefficient = |d: f64, c: Complex64| {
             let (u, rho) = profile.at(d);
@@ -114,10 +123,7 @@ impl Mode {
             let (b, a) = (below[steps].1, above[steps].1);
             b[1] * a[0] - a[1] * b[0]
         };
-        let sheet = Complex64::new(
-            (rho_d - rho_l) / (rho_d + rho_l) * speed,
-            2.0 * speed * (rho_d * rho_l).sqrt() / (rho_d + rho_l),
-        );
+        let sheet = profile.vortex_sheet(speed);
         let (mut c0, mut c1) = (sheet, 0.9 * sheet);
         let (mut f0, mut f1) = (mismatch(c0), mismatch(c1));
         for _ in 0..60 {
@@ -330,7 +336,7 @@ pub fn run(layer: &Layer, linear_times: f64) -> Run {
     }
     Run {
         linear_per_s: mode.rate(),
-        sheet_per_s: 2.0 * k * speed * (rho_d * rho_l).sqrt() / (rho_d + rho_l),
+        sheet_per_s: k * profile.vortex_sheet(speed).im,
         reference_amplitude_m: 0.02 * per_seed_m,
         history,
     }
