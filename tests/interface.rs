@@ -63,6 +63,7 @@ fn settle(n: usize, density: DensityEstimate, seconds: f64) -> Settled {
     let refine = Refinement {
         balance_forces: Some(physics),
         match_density: false,
+        relax: None,
     };
     let p = realise(
         &profile,

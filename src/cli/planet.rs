@@ -2,8 +2,8 @@
 
 use crate::eos::MaterialTable;
 use crate::ic::{
-    realise, write_initial_conditions, Format, IcOptions, Method, Realisation, Refinement, Stage,
-    MATCH_ITERATIONS,
+    realise, write_initial_conditions, Format, IcOptions, Method, Realisation, Refinement,
+    RelaxFor, Stage, MATCH_ITERATIONS,
 };
 use crate::physics::{DensityEstimate, Physics};
 use crate::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
@@ -21,6 +21,11 @@ use std::path::PathBuf;
 /// (--surface-pressure, --surface-temperature) or (--surface-density, --surface-energy), the
 /// paper's ρ(R) = ρ0 on a chosen isentrope.
 #[derive(Debug, clap::Args)]
+#[command(group(
+    clap::ArgGroup::new("run_forces")
+        .args(["balance_forces", "relax_s"])
+        .multiple(true)
+))]
 pub struct PlanetArgs {
     /// A layer MATERIAL:MASS_FRACTION[:THERMAL], centre first; repeat for more layers.
     #[arg(
@@ -67,13 +72,13 @@ pub struct PlanetArgs {
     /// equilibrium run. Up to 30 force evaluations.
     #[arg(long)]
     balance_forces: bool,
-    /// The density the run will use, whose forces --balance-forces balances: summation
-    /// (eq. 7) or evolved (the interface scheme).
+    /// The density the run will use, whose forces --balance-forces balances and --relax-s
+    /// relaxes under: summation (eq. 7) or evolved (the interface scheme).
     #[arg(
         long,
         value_enum,
         default_value = "summation",
-        requires = "balance_forces"
+        requires = "run_forces"
     )]
     density: DensityEstimate,
     /// Move every particle (those at the surface only along it, none out of its layer) until
@@ -81,6 +86,14 @@ pub struct PlanetArgs {
     /// quietest density, at one density evaluation an iteration, up to 40. Any --method.
     #[arg(long, conflicts_with_all = ["balance_forces", "tune_radii"])]
     match_density: bool,
+    /// Last, run the particles for this long (s) under the engine's forces (those of
+    /// --density), damped on the shortest kernel sound-crossing time H/c, in rounds of two
+    /// such times; after each round every particle is stopped and given the profile's state
+    /// at its radius. The arrangement settles into equilibrium with the profile's state: an
+    /// evolved density that then stays on the profile at the centre (1e5 Earth: 1200 s,
+    /// about 8 min on two cores).
+    #[arg(long, value_name = "SECONDS")]
+    relax_s: Option<f64>,
     /// Seed of the shell rotations and random placements.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -210,18 +223,24 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
         tune_radii: args.tune_radii,
         first_id: 0,
     };
+    let physics = Physics {
+        density: args.density,
+        ..Physics::default()
+    };
     let refine = Refinement {
-        balance_forces: args.balance_forces.then_some(Physics {
-            density: args.density,
-            ..Physics::default()
-        }),
+        balance_forces: args.balance_forces.then_some(physics),
         match_density: args.match_density,
+        relax: args.relax_s.map(|duration_s| RelaxFor {
+            physics,
+            duration_s,
+        }),
     };
     let Realisation {
         particles,
         report,
         balance,
         matched,
+        relaxed,
     } = realise(prof, &opts, refine, &table, |stage| {
         pb.set_message(match stage {
             Stage::Placing => "placing particles".to_string(),
@@ -231,6 +250,7 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
                 "matching the density: iteration {iteration}/{MATCH_ITERATIONS}, interior scatter {:.3} %",
                 100.0 * scatter
             ),
+            Stage::Relaxing => "relaxing with the profile's state held".to_string(),
         })
     })?;
     pb.set_message(format!("writing {}", out.display()));
@@ -282,6 +302,19 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
             } else {
                 String::new()
             }
+        );
+    }
+    if let Some(r) = &relaxed {
+        let last = |v: &[f64]| v.last().copied().unwrap_or(f64::NAN);
+        println!(
+            "  relaxed for {} rounds of {:.1} s (damping timescale {:.1} s): at the last round's end v_RMS {:.2} m/s, largest |ρ/ρ_profile − 1| {:.3} % (first round: {:.2} m/s, {:.3} %)",
+            r.rounds,
+            r.round_s,
+            r.damping_timescale_s,
+            last(&r.v_rms_m_s),
+            100.0 * last(&r.density_change),
+            r.v_rms_m_s.first().copied().unwrap_or(f64::NAN),
+            100.0 * r.density_change.first().copied().unwrap_or(f64::NAN),
         );
     }
     for (id, err) in &report.layer_mass_error_kg {

@@ -16,11 +16,15 @@ mod density_match;
 mod pipeline;
 pub mod quality;
 mod radii;
+mod relax;
 
 pub use balance::{balance_forces, ForceBalance};
 pub use density_match::{match_density, DensityMatch, ITERATIONS as MATCH_ITERATIONS};
-pub use pipeline::{realise, write_initial_conditions, Format, Realisation, Refinement, Stage};
+pub use pipeline::{
+    realise, write_initial_conditions, Format, Realisation, Refinement, RelaxFor, Stage,
+};
 pub use radii::{RadiiTuning, MAX_SHIFT as RADII_MAX_SHIFT};
+pub use relax::{relax, Relaxation};
 
 use gi_analysis::profile::{ProfileState, RadialProfile};
 use gi_analysis::snapshot::Particles;

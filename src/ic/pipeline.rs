@@ -1,10 +1,11 @@
 //! The whole placement of a planet's particles, as `gi planet` and scene bodies run it:
-//! generate ([`generate`]), then optionally balance the shells' forces ([`balance_forces`])
-//! and match the density ([`match_density`]); and writing the result as initial conditions.
+//! generate ([`generate`]), then optionally balance the shells' forces ([`balance_forces`]),
+//! match the density ([`match_density`]) and relax with the profile's state held
+//! ([`relax`]); and writing the result as initial conditions.
 
 use super::{
-    balance_forces, generate, match_density, DensityMatch, ForceBalance, IcError, IcOptions,
-    IcReport,
+    balance_forces, generate, match_density, relax, DensityMatch, ForceBalance, IcError,
+    IcOptions, IcReport, Relaxation,
 };
 use crate::physics::Physics;
 use gi_analysis::material::MaterialTable;
@@ -20,6 +21,17 @@ pub struct Refinement {
     pub balance_forces: Option<Physics>,
     /// Move every particle until the interior's SPH density matches the model.
     pub match_density: bool,
+    /// Run the particles, damped, under this physics (the run's) for this long with the
+    /// profile's state held, last; `None`: not relaxed.
+    pub relax: Option<RelaxFor>,
+}
+
+/// A relaxation's physics and length.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RelaxFor {
+    pub physics: Physics,
+    /// Relaxed time (s), rounded up to whole rounds.
+    pub duration_s: f64,
 }
 
 /// The particles of a profile and what each stage did.
@@ -31,6 +43,8 @@ pub struct Realisation {
     pub balance: Option<ForceBalance>,
     /// The density matching, when asked for.
     pub matched: Option<DensityMatch>,
+    /// The relaxation, when asked for.
+    pub relaxed: Option<Relaxation>,
 }
 
 /// Which stage is running, for a progress display.
@@ -43,6 +57,7 @@ pub enum Stage {
         iteration: usize,
         scatter: f64,
     },
+    Relaxing,
 }
 
 /// Places the particles of `profile` and refines them as asked; `on_stage` hears of each
@@ -82,11 +97,22 @@ pub fn realise(
     } else {
         None
     };
+    let relaxed = match refine.relax {
+        Some(RelaxFor {
+            physics,
+            duration_s,
+        }) => {
+            on_stage(Stage::Relaxing);
+            Some(relax(profile, &mut particles, table, physics, duration_s)?)
+        }
+        None => None,
+    };
     Ok(Realisation {
         particles,
         report,
         balance,
         matched,
+        relaxed,
     })
 }
 

@@ -129,6 +129,11 @@ pub struct BodySpec {
     /// --match-density`; up to 40 density evaluations); not with `balance_forces`.
     #[serde(default)]
     pub match_density: bool,
+    /// Relax the placed particles for this long (s) under the scene's physics, damped, with
+    /// the profile's state held (`gi planet --relax-s`; `src/ic/relax.rs`); absent = not
+    /// relaxed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relax_s: Option<f64>,
     /// A body of uniform density and energy on a cubic lattice (test problems: slabs,
     /// uniform spheres), of the material `material`; replaces the planet keys.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -375,14 +380,15 @@ impl LoadedScene {
             || !b.layers.is_empty()
             || b.particles.is_some()
             || b.balance_forces
-            || b.match_density;
+            || b.match_density
+            || b.relax_s.is_some();
         if b.file.is_some() {
             if planet_keys || b.lattice.is_some() {
                 return Err(self.value_error(
                     "body",
                     k,
                     "file",
-                    "a body from a file takes no mass_earth, layers, particles, balance_forces, match_density or lattice".into(),
+                    "a body from a file takes no mass_earth, layers, particles, balance_forces, match_density, relax_s or lattice".into(),
                 ));
             }
             return self.check_read_ids_as(k, b);
@@ -401,7 +407,7 @@ impl LoadedScene {
                     "body",
                     k,
                     "lattice",
-                    "a lattice body takes no mass_earth, layers, particles, balance_forces or match_density"
+                    "a lattice body takes no mass_earth, layers, particles, balance_forces, match_density or relax_s"
                         .into(),
                 ));
             }
@@ -466,6 +472,16 @@ impl LoadedScene {
                 "match_density",
                 "moves the particles the force balance placed; choose balance_forces or match_density".into(),
             ));
+        }
+        if let Some(t) = b.relax_s {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(self.value_error(
+                    "body",
+                    k,
+                    "relax_s",
+                    format!("must be > 0 s, got {t}"),
+                ));
+            }
         }
         match b.particles {
             Some(n) if n >= 10 => Ok(()),
