@@ -6,7 +6,7 @@
 use gi::engine::Simulation;
 use gi::eos::MaterialTable;
 use gi::ic::quality::{self, EstimatorQuality};
-use gi::ic::{generate, realise, IcOptions, Method, Refinement};
+use gi::ic::{generate, realise, IcOptions, Method, Refinement, RelaxFor};
 use gi::kernel::Kernel;
 use gi::physics::{DensityEstimate, Gravity, Physics, PressureForce};
 use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
@@ -34,8 +34,13 @@ fn iron_granite_planet(n: usize) -> (Particles, RadialProfile) {
 
 /// The innermost shells of a 1e4 planet (12, 48 and 192 particles), whose kernels reach the
 /// centre: HEALPix's coarsest shells cannot fill a ball, and both densities err by 3–7 %
-/// there (measured at 600 s: summation −3.4, −4.0, +0.5 %; evolved +3.9, +7.0, −3.7 %).
+/// there (measured at 600 s: summation −3.4, −4.0, +0.5 %; evolved +3.9, +7.0, −3.7 %)
+/// unless the planet is relaxed with the profile's state held (`ic::relax`).
 const CENTRAL_BALL_SHELLS: usize = 3;
+
+/// The relaxation a 1e4 Earth's centre needs: about 30 of its shortest kernel
+/// sound-crossing times H/c (99 s).
+const RELAX_1E4_S: f64 = 3000.0;
 
 /// What a two-layer planet did in its first minutes.
 struct Settled {
@@ -46,14 +51,16 @@ struct Settled {
     /// The largest |mean ρ/ρ_model − 1| at the end over the shells inside 0.9 R outside the
     /// central ball, and that shell's radius (m).
     worst_shell: (f64, f64),
+    /// The same over the central ball's shells.
+    central_ball: (f64, f64),
     v_rms_m_s: f64,
     energy_change: f64,
 }
 
-/// The planet at 1e4 with its shells balanced under `density`'s own forces, after `seconds`
-/// of block steps with it; the densities the run's EOS read, by the initial shells
-/// (`gi ic-quality --shells-of`).
-fn settle(n: usize, density: DensityEstimate, seconds: f64) -> Settled {
+/// The planet at 1e4 with its shells balanced under `density`'s own forces (and relaxed for
+/// `relax_s` with the profile's state held), after `seconds` of block steps with it; the
+/// densities the run's EOS read, by the initial shells (`gi ic-quality --shells-of`).
+fn settle(n: usize, density: DensityEstimate, relax_s: Option<f64>, seconds: f64) -> Settled {
     let profile = iron_granite_profile();
     let table = MaterialTable::builtin();
     let physics = Physics {
@@ -63,7 +70,10 @@ fn settle(n: usize, density: DensityEstimate, seconds: f64) -> Settled {
     let refine = Refinement {
         balance_forces: Some(physics),
         match_density: false,
-        relax: None,
+        relax: relax_s.map(|duration_s| RelaxFor {
+            physics,
+            duration_s,
+        }),
     };
     let p = realise(
         &profile,
@@ -103,17 +113,20 @@ fn settle(n: usize, density: DensityEstimate, seconds: f64) -> Settled {
     let end = shells(&sim);
     let (k, _, _) = sim.state.energies();
     let m: f64 = sim.state.particles.masses_kg.iter().sum();
-    let worst_shell = end
-        .shells
-        .iter()
-        .skip(CENTRAL_BALL_SHELLS)
-        .filter(|s| s.r_m < 0.9 * profile.radius_m())
-        .map(|s| (s.delta.mean.abs(), s.r_m))
-        .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+    let worst = |skip: usize, take: usize| {
+        end.shells
+            .iter()
+            .skip(skip)
+            .take(take)
+            .filter(|s| s.r_m < 0.9 * profile.radius_m())
+            .map(|s| (s.delta.mean.abs(), s.r_m))
+            .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a })
+    };
     Settled {
         boundary_start: boundary(&start),
         boundary_end: boundary(&end),
-        worst_shell,
+        worst_shell: worst(CENTRAL_BALL_SHELLS, usize::MAX),
+        central_ball: worst(0, CENTRAL_BALL_SHELLS),
         v_rms_m_s: (2.0 * k / m).sqrt(),
         energy_change: (energy(&sim) - e0) / e0.abs(),
     }
@@ -122,16 +135,23 @@ fn settle(n: usize, density: DensityEstimate, seconds: f64) -> Settled {
 #[test]
 fn the_core_mantle_boundary_keeps_its_density_with_the_evolved_scheme() {
     let t = 600.0;
-    let summed = settle(10_000, DensityEstimate::Summation, t);
-    let evolved = settle(10_000, DensityEstimate::Evolved, t);
+    let summed = settle(10_000, DensityEstimate::Summation, None, t);
+    let evolved = settle(10_000, DensityEstimate::Evolved, None, t);
+    let relaxed = settle(10_000, DensityEstimate::Evolved, Some(RELAX_1E4_S), t);
     let pc = |e: [f64; 2]| format!("core {:+.2} %, mantle {:+.2} %", 100.0 * e[0], 100.0 * e[1]);
-    for (name, s) in [("summation", &summed), ("evolved", &evolved)] {
+    for (name, s) in [
+        ("summation", &summed),
+        ("evolved", &evolved),
+        ("evolved, relaxed", &relaxed),
+    ] {
         println!(
-            "{name}: boundary shells at 0 s {}, at {t} s {}; worst shell {:.2} % at {:.0} km; v_RMS {:.1} m/s, energy {:+.2e}",
+            "{name}: boundary shells at 0 s {}, at {t} s {}; worst shell {:.2} % at {:.0} km; central ball {:.2} % at {:.0} km; v_RMS {:.1} m/s, energy {:+.2e}",
             pc(s.boundary_start),
             pc(s.boundary_end),
             100.0 * s.worst_shell.0,
             s.worst_shell.1 / 1e3,
+            100.0 * s.central_ball.0,
+            s.central_ball.1 / 1e3,
             s.v_rms_m_s,
             s.energy_change
         );
@@ -165,6 +185,32 @@ fn the_core_mantle_boundary_keeps_its_density_with_the_evolved_scheme() {
         "{} against {}",
         pc(evolved.boundary_end),
         pc(summed.boundary_end)
+    );
+    // The central ball breaks up and its evolved density drifts with the move (measured
+    // 7.0 %), unless the planet was relaxed with the profile's state held (measured: the
+    // central ball 0.24 %, the worst shell 0.38 %, the boundary −0.38 % and +0.13 %).
+    assert!(
+        evolved.central_ball.0 > 0.03,
+        "evolved, not relaxed: central ball {:?}",
+        evolved.central_ball
+    );
+    for (what, (delta, r_m)) in [
+        ("central ball", relaxed.central_ball),
+        ("worst shell", relaxed.worst_shell),
+    ] {
+        assert!(delta < 0.02, "relaxed: {what} {delta} at {r_m} m");
+    }
+    assert!(
+        worst(relaxed.boundary_end) < 0.02,
+        "relaxed {}",
+        pc(relaxed.boundary_end)
+    );
+    // The relaxed planet rings less: measured 35.7 m/s against 70.2 m/s.
+    assert!(
+        relaxed.v_rms_m_s < 0.7 * evolved.v_rms_m_s,
+        "v_RMS relaxed {} against {}",
+        relaxed.v_rms_m_s,
+        evolved.v_rms_m_s
     );
     // Measured: 70.2 m/s against 68.7 m/s.
     assert!(

@@ -74,12 +74,7 @@ pub struct PlanetArgs {
     balance_forces: bool,
     /// The density the run will use, whose forces --balance-forces balances and --relax-s
     /// relaxes under: summation (eq. 7) or evolved (the interface scheme).
-    #[arg(
-        long,
-        value_enum,
-        default_value = "summation",
-        requires = "run_forces"
-    )]
+    #[arg(long, value_enum, default_value = "summation", requires = "run_forces")]
     density: DensityEstimate,
     /// Move every particle (those at the surface only along it, none out of its layer) until
     /// the interior's SPH density (Wendland C2, 80 neighbours) matches the model: the

@@ -4,8 +4,8 @@
 //! ([`relax`]); and writing the result as initial conditions.
 
 use super::{
-    balance_forces, generate, match_density, relax, DensityMatch, ForceBalance, IcError,
-    IcOptions, IcReport, Relaxation,
+    balance_forces, generate, match_density, relax, DensityMatch, ForceBalance, IcError, IcOptions,
+    IcReport, Relaxation,
 };
 use crate::physics::Physics;
 use gi_analysis::material::MaterialTable;
