@@ -311,6 +311,12 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
             r.v_rms_m_s.first().copied().unwrap_or(f64::NAN),
             100.0 * r.density_change.first().copied().unwrap_or(f64::NAN),
         );
+        if r.outside_layer > 0 {
+            eprintln!(
+                "warning: relaxation: {} particles ended outside their layer's radial range (beyond the surface or across an interface) and were given its nearest state",
+                r.outside_layer
+            );
+        }
     }
     for (id, err) in &report.layer_mass_error_kg {
         println!(

@@ -18,8 +18,8 @@
 //! drifted while it moved. Masses, IDs and materials are untouched; the particles come back
 //! in their original order.
 //!
-//! It costs the steps of the relaxed time under the run's physics (for a 1e5 Earth, about
-//! 40 s of wall per 100 s relaxed on two cores).
+//! It costs the steps of the relaxed time under the run's physics, about 30 H/c for the
+//! centre to settle (`examples/interfaces/README.md` has the figures).
 
 use super::{adopt_profile_state, IcError};
 use crate::engine::Simulation;
@@ -48,6 +48,9 @@ pub struct Relaxation {
     pub density_change: Vec<f64>,
     /// Each round's RMS speed (m/s) before its reset.
     pub v_rms_m_s: Vec<f64>,
+    /// Particles the last round left outside their layer's radial range (beyond the
+    /// surface, or across an interface); each was given its layer's nearest state.
+    pub outside_layer: usize,
 }
 
 /// Relaxes `particles` of `profile` under `physics` for at least `duration_s` (s) with the
@@ -84,6 +87,7 @@ pub fn relax(
         rounds,
         density_change: Vec::with_capacity(rounds),
         v_rms_m_s: Vec::with_capacity(rounds),
+        outside_layer: 0,
     };
     let labels = particles.isentrope_labels_j_kg.clone();
     let mut current = particles.clone();
@@ -94,9 +98,10 @@ pub fn relax(
                 .map_err(failed)?;
         }
         current = sim.state.particles;
-        let (change, v_rms) = hold_profile_state(profile, &mut current);
-        report.density_change.push(change);
-        report.v_rms_m_s.push(v_rms);
+        let held = hold_profile_state(profile, &mut current);
+        report.density_change.push(held.density_change);
+        report.v_rms_m_s.push(held.v_rms_m_s);
+        report.outside_layer = held.outside_layer;
     }
     let mut order: Vec<usize> = (0..current.len()).collect();
     order.sort_by_key(|&i| current.ids[i]);
@@ -117,18 +122,34 @@ fn shortest_crossing_time(sim: &Simulation) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// What one reset found.
+struct Held {
+    density_change: f64,
+    v_rms_m_s: f64,
+    outside_layer: usize,
+}
+
 /// Stops every particle and gives it the profile's state at its radius; returns the largest
-/// |ρ/ρ_profile − 1| and the RMS speed (m/s) it had.
-fn hold_profile_state(profile: &RadialProfile, p: &mut Particles) -> (f64, f64) {
-    let (mut change, mut v2): (f64, f64) = (0.0, 0.0);
+/// |ρ/ρ_profile − 1| and the RMS speed (m/s) it had, and how many particles lay outside
+/// their layer's radial range.
+fn hold_profile_state(profile: &RadialProfile, p: &mut Particles) -> Held {
+    let (mut change, mut v2, mut outside): (f64, f64, usize) = (0.0, 0.0, 0);
     for i in 0..p.len() {
         let [x, y, z] = p.positions_m[i];
         let r = (x * x + y * y + z * z).sqrt();
+        let rows = profile.layer_rows(p.material_ids[i]);
+        if rows.is_empty() || r < profile.r_m[rows.start] || r > profile.r_m[rows.end - 1] {
+            outside += 1;
+        }
         let rho = p.densities_kg_m3[i];
         v2 += p.velocities_m_s[i].iter().map(|v| v * v).sum::<f64>();
         p.velocities_m_s[i] = [0.0; 3];
         adopt_profile_state(profile, p, i, r);
         change = change.max((rho / p.densities_kg_m3[i] - 1.0).abs());
     }
-    (change, (v2 / p.len().max(1) as f64).sqrt())
+    Held {
+        density_change: change,
+        v_rms_m_s: (v2 / p.len().max(1) as f64).sqrt(),
+        outside_layer: outside,
+    }
 }

@@ -164,9 +164,14 @@ fn body_from_planet(
             duration_s,
         }),
     };
-    let particles = realise(&planet.profile, &opts, refine, table, |_| ())
-        .with_context(ctx)?
-        .particles;
+    let realised = realise(&planet.profile, &opts, refine, table, |_| ()).with_context(ctx)?;
+    if let Some(r) = realised.relaxed.as_ref().filter(|r| r.outside_layer > 0) {
+        warnings.push(format!(
+            "body '{}': relaxation left {} particles outside their layer's radial range (beyond the surface or across an interface), given its nearest state",
+            spec.name, r.outside_layer
+        ));
+    }
+    let particles = realised.particles;
     let mut body = Body {
         name: spec.name.clone(),
         mass_kg: particles.masses_kg.iter().sum(),
