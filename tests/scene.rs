@@ -91,6 +91,25 @@ fn balance_forces_is_a_ballic_body_key() {
 }
 
 #[test]
+fn relax_s_is_a_positive_duration_of_a_planet_body() {
+    let relaxed = SMALL.replace("particles = 500", "particles = 500\nrelax_s = 300.0");
+    assert_eq!(load(&relaxed).unwrap().scene.bodies[0].relax_s, Some(300.0));
+    for bad in ["0.0", "-5.0", "nan"] {
+        let e = err(&SMALL.replace(
+            "particles = 500",
+            &format!("particles = 500\nrelax_s = {bad}"),
+        ));
+        assert!(e.contains("relax_s") && e.contains("> 0"), "{bad}: {e}");
+    }
+    let planet_keys =
+        "mass_earth = 0.1\nparticles = 500\nlayers = [{ material = \"granite\", mass_fraction = 1.0 }]";
+    let file_body = SMALL.replace(planet_keys, "file = \"ic.h5\"");
+    assert!(load(&file_body).is_ok(), "a file body is read at set-up");
+    let e = err(&file_body.replace("file = \"ic.h5\"", "file = \"ic.h5\"\nrelax_s = 300.0"));
+    assert!(e.contains("relax_s") && e.contains("from a file"), "{e}");
+}
+
+#[test]
 fn builtin_scene_is_valid() {
     let s = load(BUILTIN_SCENE).unwrap();
     assert_eq!(s.scene.bodies.len(), 2);
