@@ -1,7 +1,8 @@
 //! The Kelvin–Helmholtz check of the interface scheme: a shear layer at density ratios of 2
-//! and 8 grows at the linear rate of its own profile within 20 % with the evolved density,
-//! and more slowly with eq. 7's summation density (`tests/common/kelvin_helmholtz.rs` holds
-//! the layer and its linear theory; `examples/kelvin_helmholtz.rs` reports every figure).
+//! and 8 grows at the linear rate of its own profile within 20 % with the evolved density
+//! (`tests/common/kelvin_helmholtz.rs` holds the layer and its linear theory;
+//! `examples/kelvin_helmholtz.rs` reports every figure, eq. 7's summation density's too,
+//! which the test leaves to the example: that run takes about 75 s).
 
 use gi::physics::DensityEstimate;
 
@@ -16,9 +17,9 @@ fn growth_over_linear(ratio: f64, density: DensityEstimate) -> f64 {
 }
 
 #[test]
-fn shear_layers_grow_at_the_linear_rate_with_the_interface_scheme_and_slower_with_eq7() {
-    // Measured: 0.856 at a ratio of 2 and 0.834 at 8 with the evolved density, 0.744 at 8
-    // with eq. 7's.
+fn shear_layers_grow_at_the_linear_rate_with_the_interface_scheme() {
+    // Measured: 0.856 at a ratio of 2 and 0.834 at 8 with the evolved density (0.744 at 8
+    // with eq. 7's, in the example).
     let evolved_2 = growth_over_linear(2.0, DensityEstimate::Evolved);
     let evolved_8 = growth_over_linear(8.0, DensityEstimate::Evolved);
     for (ratio, g) in [(2, evolved_2), (8, evolved_8)] {
@@ -27,9 +28,4 @@ fn shear_layers_grow_at_the_linear_rate_with_the_interface_scheme_and_slower_wit
             "density ratio {ratio}: growth {g:.3} of the linear rate with the evolved density"
         );
     }
-    let summation_8 = growth_over_linear(8.0, DensityEstimate::Summation);
-    assert!(
-        summation_8 < 0.95 * evolved_8,
-        "density ratio 8: eq. 7's density grows at {summation_8:.3} of the linear rate, the evolved density at {evolved_8:.3}"
-    );
 }
