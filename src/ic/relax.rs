@@ -18,8 +18,10 @@
 //! drifted while it moved. Masses, IDs and materials are untouched; the particles come back
 //! in their original order.
 //!
-//! It costs the steps of the relaxed time under the run's physics, about 30 H/c for the
-//! centre to settle (`examples/interfaces/README.md` has the figures).
+//! It costs the steps of the relaxed time under the run's physics. An Earth's centre
+//! settles in about 30 H/c, coarser bodies take longer; the last round's density change
+//! ([`Relaxation::density_change`]) says whether it settled (`examples/interfaces/README.md`
+//! has the figures).
 
 use super::{adopt_profile_state, IcError};
 use crate::engine::Simulation;
