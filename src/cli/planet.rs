@@ -86,7 +86,7 @@ pub struct PlanetArgs {
     /// such times; after each round every particle is stopped and given the profile's state
     /// at its radius. The arrangement settles into equilibrium with the profile's state: an
     /// evolved density that then stays on the profile at the centre (1e5 Earth: 1200 s,
-    /// about 8 min on two cores).
+    /// about 4 min on two cores).
     #[arg(long, value_name = "SECONDS")]
     relax_s: Option<f64>,
     /// Seed of the shell rotations and random placements.

@@ -2,7 +2,8 @@
 //! off by default).
 //!
 //! The force balance ([`super::balance_forces`]) moves whole shells, and the shells nearest
-//! the centre (the 12- to 108-particle ones, whose kernels reach across the hollow centre)
+//! the centre (HEALPix's coarsest, 12 to a few hundred particles, whose kernels reach across
+//! the hollow centre)
 //! do not stay where it puts them: under the run's own forces they break up into a glassy
 //! cluster within about ten kernel sound-crossing times. Eq. 7's density follows the new
 //! arrangement. The interface scheme's evolved density integrates the move instead: its
