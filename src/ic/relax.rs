@@ -3,10 +3,9 @@
 //!
 //! The force balance ([`super::balance_forces`]) moves whole shells, and the shells nearest
 //! the centre (HEALPix's coarsest, 12 to a few hundred particles, whose kernels reach across
-//! the hollow centre)
-//! do not stay where it puts them: under the run's own forces they break up into a glassy
-//! cluster within about ten kernel sound-crossing times. Eq. 7's density follows the new
-//! arrangement. The interface scheme's evolved density integrates the move instead: its
+//! the hollow centre) do not stay where it puts them: under the run's own forces they break
+//! up into a glassy cluster within about ten kernel sound-crossing times. Eq. 7's density
+//! follows the new arrangement. The interface scheme's evolved density integrates the move instead: its
 //! volume-weighted rate makes ρ_i(t)/ρ_i(0) follow Σ_j V_j W_ij(t) / Σ_j V_j W_ij(0), and
 //! the BALLIC centre starts at Σ_j V_j W_ij = 0.92 (the hollow) and relaxes to about 1, so
 //! the centre's shells of a 1e5 Earth read +6 % after 600 s (`examples/interfaces/README.md`).
