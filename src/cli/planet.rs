@@ -300,6 +300,7 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
         );
     }
     if let Some(r) = &relaxed {
+        let first = |v: &[f64]| v.first().copied().unwrap_or(f64::NAN);
         let last = |v: &[f64]| v.last().copied().unwrap_or(f64::NAN);
         println!(
             "  relaxed for {} rounds of {:.1} s (damping timescale {:.1} s): at the last round's end v_RMS {:.2} m/s, largest |ρ/ρ_profile − 1| {:.3} % (first round: {:.2} m/s, {:.3} %)",
@@ -308,8 +309,8 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
             r.damping_timescale_s,
             last(&r.v_rms_m_s),
             100.0 * last(&r.density_change),
-            r.v_rms_m_s.first().copied().unwrap_or(f64::NAN),
-            100.0 * r.density_change.first().copied().unwrap_or(f64::NAN),
+            first(&r.v_rms_m_s),
+            100.0 * first(&r.density_change),
         );
         if r.outside_layer > 0 {
             eprintln!(

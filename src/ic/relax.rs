@@ -5,10 +5,11 @@
 //! the centre (HEALPix's coarsest, 12 to a few hundred particles, whose kernels reach across
 //! the hollow centre) do not stay where it puts them: under the run's own forces they break
 //! up into a glassy cluster within about ten kernel sound-crossing times. Eq. 7's density
-//! follows the new arrangement. The interface scheme's evolved density integrates the move instead: its
-//! volume-weighted rate makes ρ_i(t)/ρ_i(0) follow Σ_j V_j W_ij(t) / Σ_j V_j W_ij(0), and
-//! the BALLIC centre starts at Σ_j V_j W_ij = 0.92 (the hollow) and relaxes to about 1, so
-//! the centre's shells of a 1e5 Earth read +6 % after 600 s (`examples/interfaces/README.md`).
+//! follows the new arrangement. The interface scheme's evolved density integrates the move
+//! instead: its volume-weighted rate makes ρ_i(t)/ρ_i(0) follow
+//! Σ_j V_j W_ij(t) / Σ_j V_j W_ij(0), and the BALLIC centre starts at Σ_j V_j W_ij = 0.92
+//! (the hollow) and relaxes to about 1, so the centre's shells of a 1e5 Earth read +6 %
+//! after 600 s (`examples/interfaces/README.md`).
 //!
 //! Here the particles run under the run's physics with their velocities damped (v ← v
 //! e^(−Δt/τ), τ the body's shortest kernel sound-crossing time H/c, which is the centre's),
@@ -70,7 +71,8 @@ pub fn relax(
         )));
     }
     let failed = |e: crate::engine::RunError| IcError::Invalid(format!("relaxation: {e}"));
-    let first = Simulation::new(particles.clone(), table, physics).map_err(failed)?;
+    // The first round's set-up evaluation also gives τ; damping acts only in the kicks.
+    let mut first = Simulation::new(particles.clone(), table, physics).map_err(failed)?;
     let tau = shortest_crossing_time(&first);
     if !(tau.is_finite() && tau > 0.0) {
         return Err(IcError::Invalid(format!(
@@ -81,6 +83,7 @@ pub fn relax(
         damping_timescale_s: Some(tau),
         ..physics
     };
+    first.state.physics = damped;
     let round_s = ROUND_TAUS * tau;
     let rounds = (duration_s / round_s).ceil() as usize;
     let mut report = Relaxation {
@@ -92,19 +95,23 @@ pub fn relax(
         outside_layer: 0,
     };
     let labels = particles.isentrope_labels_j_kg.clone();
-    let mut current = particles.clone();
-    for _ in 0..rounds {
-        let mut sim = Simulation::new(current, table, damped).map_err(failed)?;
+    let (mut sim, mut round) = (first, 1);
+    let mut current = loop {
         while sim.time_s < round_s {
             sim.step_block_within(MAX_RUNGS, round_s - sim.time_s)
                 .map_err(failed)?;
         }
-        current = sim.state.particles;
+        let mut current = sim.state.particles;
         let held = hold_profile_state(profile, &mut current);
         report.density_change.push(held.density_change);
         report.v_rms_m_s.push(held.v_rms_m_s);
         report.outside_layer = held.outside_layer;
-    }
+        if round == rounds {
+            break current;
+        }
+        round += 1;
+        sim = Simulation::new(current, table, damped).map_err(failed)?;
+    };
     let mut order: Vec<usize> = (0..current.len()).collect();
     order.sort_by_key(|&i| current.ids[i]);
     current.permute(&order);
