@@ -102,6 +102,7 @@ fn bench_engine(c: &mut Criterion) {
                             c_m_s: &c_s,
                             kernel: Kernel::WendlandC2,
                             viscosity: Some(Viscosity::default()),
+                            signal_approach_weight: Physics::default().courant_approach_weight,
                             active: None,
                         })
                     })

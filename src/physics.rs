@@ -93,8 +93,8 @@ pub enum CourantCondition {
     /// Monaghan (1992), the paper's: Δt = C h / (c + 1.2(α c + β max_j μ_ij)), h = H/2.
     Viscous,
     /// Monaghan (1997): Δt = C H / max_j v_sig,ij with the signal velocity
-    /// v_sig,ij = c_i + c_j − 3 min(0, v_ij·r̂_ij) (SWIFT's form; its CFL number 0.2 is
-    /// C = 0.4 here).
+    /// v_sig,ij = c_i + c_j − K min(0, v_ij·r̂_ij), K the physics' `courant_approach_weight`
+    /// (SWIFT's form has K = 3, and its CFL number 0.2 is C = 0.4 here).
     SignalVelocity,
 }
 
@@ -157,8 +157,15 @@ pub struct Physics {
     pub neighbours: usize,
     /// Courant factor C.
     pub courant: f64,
-    /// "viscous" (Monaghan 1992) or "signal_velocity" (Monaghan 1997).
+    /// "viscous" (Monaghan 1992, the paper's) or "signal_velocity" (Monaghan 1997).
     pub courant_condition: CourantCondition,
+    /// With the signal-velocity condition: the weight K of an approaching pair's speed in
+    /// its signal velocity. K = 3 (Monaghan 1997, SWIFT) keeps the steps stable; the
+    /// default 10 gives a strong shock about the steps of the paper's viscous condition
+    /// (whose α c and β μ terms both grow with the approach speed there), so that the
+    /// heating is integrated as accurately, while a quiet region keeps the signal
+    /// velocity's 2.8× longer steps (`examples/cost/README.md`).
+    pub courant_approach_weight: f64,
     /// With the variational force: each particle's Courant step divided by √s, s the
     /// stiffness of its density correction ([`crate::sph::variational::SupportTerms::stiffness`]).
     pub courant_stiffness: bool,
@@ -198,6 +205,7 @@ impl Default for Physics {
             neighbours: 80,
             courant: 0.3,
             courant_condition: CourantCondition::Viscous,
+            courant_approach_weight: 10.0,
             courant_stiffness: false,
             accel_eta: 0.3,
             damping_timescale_s: None,
@@ -296,6 +304,15 @@ impl Physics {
             return err("neighbours", format!("at least 8, got {}", self.neighbours));
         }
         positive("courant", self.courant)?;
+        if !(self.courant_approach_weight.is_finite() && self.courant_approach_weight >= 0.0) {
+            return err(
+                "courant_approach_weight",
+                format!(
+                    "must be finite and ≥ 0, got {}",
+                    self.courant_approach_weight
+                ),
+            );
+        }
         positive("accel_eta", self.accel_eta)?;
         if let Some(t) = self.damping_timescale_s {
             positive("damping_timescale_s", t)?;

@@ -7,9 +7,20 @@ use gi::engine::Simulation;
 use gi::scene::{bodies, LoadedScene};
 use gi_analysis::material::MaterialTable;
 
-/// Builds the scene `text` and runs it to `t_end_s` with its own time stepping; returns the
-/// simulation and its energy and momentum at the start.
-fn run(text: &str, t_end_s: f64) -> (Simulation, f64, [f64; 3], f64) {
+/// A hard case run to its end.
+struct Run {
+    sim: Simulation,
+    /// Total energy (J) and momentum (kg m/s) at the start.
+    e0: f64,
+    p0: [f64; 3],
+    /// Σ m|v| at the start (kg m/s), the scale momentum changes are measured against.
+    scale: f64,
+    /// Steps (or blocks) taken.
+    steps: u64,
+}
+
+/// Builds the scene `text` and runs it to `t_end_s` with its own time stepping.
+fn run(text: &str, t_end_s: f64) -> Run {
     let loaded = LoadedScene::from_str(text, "hard-case.toml", ".".into()).unwrap();
     let init = bodies::build(&loaded).unwrap();
     let mut sim = Simulation::new(init.particles, &init.table, loaded.scene.physics).unwrap();
@@ -23,7 +34,9 @@ fn run(text: &str, t_end_s: f64) -> (Simulation, f64, [f64; 3], f64) {
         .sum::<f64>()
         .max(1e-300);
     let block = loaded.scene.run.time_steps == gi::scene::TimeSteps::Block;
+    let mut steps = 0;
     while sim.time_s < t_end_s {
+        steps += 1;
         if block {
             sim.step_block_within(loaded.scene.run.max_rungs, t_end_s - sim.time_s)
                 .unwrap();
@@ -32,7 +45,13 @@ fn run(text: &str, t_end_s: f64) -> (Simulation, f64, [f64; 3], f64) {
             sim.step(dt).unwrap();
         }
     }
-    (sim, k + i + p, mom, scale)
+    Run {
+        sim,
+        e0: k + i + p,
+        p0: mom,
+        scale,
+        steps,
+    }
 }
 
 fn energy_change(sim: &Simulation, e0: f64) -> f64 {
@@ -75,27 +94,54 @@ fn lattice(
 
 /// Cold, expanded material (0.4 ρ0, no pressure: tension is floored) thrown at 3 km/s onto
 /// a dense target: recompression takes classic SPH below the cold curve, never ISPH.
-fn reimpact(energy: &str) -> (usize, f64) {
+/// `physics` are further `[physics]` lines. Returns the particles below the cold curve, the
+/// energy change and the steps taken.
+fn reimpact(energy: &str, physics: &str) -> (usize, f64, u64) {
     let text = format!(
-        "[run]\ntime_steps = \"global\"\n[physics]\ngravity = \"none\"\nenergy = \"{energy}\"\n{}{}",
+        "[run]\ntime_steps = \"global\"\n[physics]\ngravity = \"none\"\nenergy = \"{energy}\"\n{physics}{}{}",
         lattice("target", "shape = \"box\", size_m = [8e3, 2e4, 2e4]", 1e3, 2700.0, 1e4, [0.0; 3], [0.0; 3]),
         lattice("ejecta", "shape = \"sphere\", radius_m = 5e3", 1.36e3, 1080.0, 1e4, [1.1e4, 0.0, 0.0], [-3000.0, 0.0, 0.0]),
     );
-    let (sim, e0, _, _) = run(&text, 3.0);
+    let Run { sim, e0, steps, .. } = run(&text, 3.0);
     all_finite_and_warm(&sim);
-    (sim.state.below_cold_curve(), energy_change(&sim, e0))
+    (sim.state.below_cold_curve(), energy_change(&sim, e0), steps)
 }
 
 #[test]
 fn reimpacting_ejecta_stay_above_the_cold_curve_with_isph() {
-    let (isph_below, _) = reimpact("isph");
-    let (classic_below, classic_de) = reimpact("classic");
+    let (isph_below, _, _) = reimpact("isph", "");
+    let (classic_below, classic_de, _) = reimpact("classic", "");
     // Classic SPH's count is detected and reported (the log's below_cold_curve column); this
     // small case does not provoke it, so only ISPH's zero is asserted.
     println!("below the cold curve: ISPH {isph_below}, classic {classic_below}; classic ΔE/E {classic_de:.2e}");
     assert_eq!(isph_below, 0, "ISPH put particles below the cold curve");
     // Measured: 6.2e-5.
     assert!(classic_de.abs() < 3e-4, "classic ΔE/E {classic_de}");
+}
+
+/// The signal-velocity condition's approach weight sizes the steps in the shock: with the
+/// default weight the re-impact's heating is integrated as accurately as with the paper's
+/// condition, with SWIFT's weight of 3 it is not.
+#[test]
+fn the_approach_weight_keeps_a_shock_as_accurate_as_the_viscous_condition() {
+    let signal = "courant_condition = \"signal_velocity\"\n";
+    let (_, viscous_de, viscous_steps) = reimpact("classic", "");
+    let (_, default_de, default_steps) = reimpact("classic", signal);
+    let swift = format!("{signal}courant_approach_weight = 3.0\n");
+    let (_, swift_de, swift_steps) = reimpact("classic", &swift);
+    println!(
+        "ΔE/E: viscous {viscous_de:.2e} in {viscous_steps} steps, signal velocity {default_de:.2e} in {default_steps}, with K = 3 {swift_de:.2e} in {swift_steps}"
+    );
+    // Measured: 6.2e-5 in 110 steps, 6.3e-5 in 102, 8.1e-4 in 39.
+    assert!(
+        default_de.abs() < 1.5 * viscous_de.abs(),
+        "signal velocity ΔE/E {default_de:e} against viscous {viscous_de:e}"
+    );
+    assert!(
+        swift_de.abs() > 5.0 * viscous_de.abs(),
+        "K = 3: ΔE/E {swift_de:e} against viscous {viscous_de:e}"
+    );
+    assert!(swift_steps < default_steps && default_steps <= viscous_steps);
 }
 
 #[test]
@@ -115,7 +161,7 @@ fn hot_vapour_and_compressed_rock_expand_into_vacuum() {
                 [0.0; 3]
             )
         );
-        let (sim, e0, p0, _) = run(&text, 2.0);
+        let Run { sim, e0, p0, .. } = run(&text, 2.0);
         all_finite_and_warm(&sim);
         let (k, _, _) = sim.state.energies();
         assert!(k > 1e-3 * e0.abs(), "the ball must expand");
@@ -160,7 +206,9 @@ fn slabs_at_20_km_s_stay_stable() {
             [-1e4, 0.0, 0.0]
         ),
     );
-    let (sim, e0, p0, scale) = run(&text, 0.5);
+    let Run {
+        sim, e0, p0, scale, ..
+    } = run(&text, 0.5);
     all_finite_and_warm(&sim);
     let (de, dp) = (energy_change(&sim, e0), momentum_change(&sim, p0, scale));
     println!("20 km/s slabs: ΔE/E {de:.2e}, Δp {dp:.2e}");
@@ -218,7 +266,7 @@ fn close_particle_pairs_stay_finite() {
 #[test]
 fn iron_core_granite_mantle_planet_stays_stable() {
     let text = "[run]\ntime_steps = \"block\"\n[[body]]\nname = \"planet\"\nmass_earth = 0.1\nparticles = 3000\nlayers = [{ material = \"iron\", mass_fraction = 0.3 }, { material = \"granite\", mass_fraction = 0.7 }]\n";
-    let (sim, e0, _, _) = run(text, 900.0);
+    let Run { sim, e0, .. } = run(text, 900.0);
     all_finite_and_warm(&sim);
     let de = energy_change(&sim, e0);
     println!("core-mantle planet: ΔE/E {de:.2e} over 900 s");
@@ -268,7 +316,7 @@ fn a_bad_state_mid_run_stops_naming_the_particle() {
             |sim: &mut Simulation, k: usize| sim.state.particles.internal_energies_j_kg[k] = -1e9,
         ),
     ] {
-        let (mut sim, _, _, _) = run(&text, 0.05);
+        let Run { mut sim, .. } = run(&text, 0.05);
         let k = sim.state.particles.len() / 3;
         let id = sim.state.particles.ids[k];
         damage(&mut sim, k);

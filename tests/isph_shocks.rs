@@ -6,6 +6,7 @@
 use gi::engine::Simulation;
 use gi::eos::{Eos, MaterialTable, TillotsonEos};
 use gi::kernel::Kernel;
+use gi::physics::Physics;
 use gi::scene::{bodies, LoadedScene, TimeSteps};
 use gi::sph::forces::{hydro_forces, HydroInput, PressureForm};
 use gi::sph::surface::{SurfaceCorrection, SurfaceEstimator};
@@ -290,6 +291,7 @@ fn work_and_isentropic_rate(
             false => PressureForm::Symmetric,
         },
         viscosity: None,
+        signal_approach_weight: Physics::default().courant_approach_weight,
         active: None,
         limiter: None,
     });

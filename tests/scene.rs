@@ -164,6 +164,12 @@ fn impossible_values_name_line_and_key() {
             "physics.neighbours",
             10,
         ),
+        (
+            "gravity = \"direct\"",
+            "gravity = \"direct\"\ncourant_approach_weight = -3.0",
+            "physics.courant_approach_weight",
+            10,
+        ),
         // Closing ISPH's steps on the work needs a force whose work the isentropes take.
         (
             "energy = \"isph\"",

@@ -302,6 +302,7 @@ impl ParticleState {
             c_m_s: &self.sound_speed_m_s,
             kernel: ph.kernel,
             viscosity: ph.viscosity(),
+            signal_approach_weight: ph.courant_approach_weight,
             active,
         });
         self.ranks.count_busy(started);
@@ -393,7 +394,7 @@ impl ParticleState {
 
 /// The signal speed particle `i`'s Courant condition divides by (m/s): with the viscous
 /// condition c + 1.2(α c + β max μ) (Monaghan 1992), with the signal-velocity one the
-/// largest v_sig over its pairs (Monaghan 1997).
+/// largest v_sig over its pairs (Monaghan 1997, with the approach weight of the physics).
 fn courant_signal(ph: &Physics, c: f64, out: &HydroOutput, i: usize) -> f64 {
     match ph.courant_condition {
         CourantCondition::Viscous => {

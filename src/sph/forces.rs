@@ -93,6 +93,9 @@ pub struct HydroInput<'a> {
     pub pressure: PressureForm<'a>,
     /// `None` turns artificial viscosity off.
     pub viscosity: Option<Viscosity>,
+    /// The weight K of an approaching pair's speed in its signal velocity (see
+    /// [`HydroOutput::max_signal_m_s`]; Monaghan 1997 and SWIFT: 3).
+    pub signal_approach_weight: f64,
     /// Only these particles' forces are wanted (block time steps); `None`: all.
     pub active: Option<&'a [bool]>,
     /// Block time steps: wake the neighbours whose steps are too long for an active one's.
@@ -110,8 +113,9 @@ pub struct HydroOutput {
     pub du_dt_viscous: Vec<f64>,
     /// The largest viscous signal max_j μ_ij (m/s), for the viscous Courant condition.
     pub max_mu_m_s: Vec<f64>,
-    /// The largest signal velocity max_j (c_i + c_j − 3 min(0, v_ij·r̂_ij)) (m/s), at least
-    /// 2 c_i, for the signal-velocity Courant condition (Monaghan 1997).
+    /// The largest signal velocity max_j (c_i + c_j − K min(0, v_ij·r̂_ij)) (m/s), K the
+    /// input's `signal_approach_weight`, at least 2 c_i, for the signal-velocity Courant
+    /// condition (Monaghan 1997).
     pub max_signal_m_s: Vec<f64>,
     /// d ln ρ/dt = Σ_j V_j v_ij·∇W̄_ij (1/s), with [`PressureForm::Interface`] only.
     pub density_rate_per_s: Option<Vec<f64>>,
@@ -229,6 +233,7 @@ fn pair_sums<const FORM: u8, const LIMITER: bool>(
         None
     };
     let me = &partners[i];
+    let approach_weight = inp.signal_approach_weight;
     let (hi, pi_rho2) = (me.h, me.p_rho2);
     let inv_rho_i = if FORM == INTERFACE { 1.0 / me.rho } else { 0.0 };
     let (mut a, mut du_p, mut du_v, mut max_mu) = ([0.0; 3], 0.0, 0.0, 0.0f64);
@@ -259,8 +264,8 @@ fn pair_sums<const FORM: u8, const LIMITER: bool>(
         let mj = other.m;
         let pj_rho2 = other.p_rho2;
         let vr = dot(vij, rij);
-        // Approaching pairs (v_ij·r_ij < 0) raise the signal velocity by 3|w_ij|.
-        max_signal = max_signal.max(me.c + other.c - 3.0 * (vr / r).min(0.0));
+        // Approaching pairs (v_ij·r_ij < 0) raise the signal velocity by K|w_ij|.
+        max_signal = max_signal.max(me.c + other.c - approach_weight * (vr / r).min(0.0));
         let mut pi_ij = 0.0;
         if let Some(v) = inp.viscosity {
             if vr < 0.0 {

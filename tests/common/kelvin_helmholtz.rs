@@ -309,6 +309,8 @@ pub fn run(layer: &Layer, linear_times: f64) -> Run {
         balsara: true,
         surface_correction: false,
         courant_condition: CourantCondition::SignalVelocity,
+        // SWIFT's weight: a shear layer has no strong shock to resolve.
+        courant_approach_weight: 3.0,
         periodic_box_m: Some([lx, ly, lz]),
         ..Physics::default()
     };
