@@ -1277,6 +1277,15 @@ fn converge_reports_three_resolutions_of_the_builtin_impact_with_every_column_ex
         "one row per snapshot, in time order"
     );
     assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
+    // `gi analyze bound RUN_DIR`: the second remnant's orbit in every row. At t = 0 the
+    // impactor is on its way in, on an orbit that hits the target.
+    let bound = gi_json(&["analyze", "bound", runs[0].to_str().unwrap(), "--json"]);
+    let first = &bound[0]["mutual_orbit"];
+    assert!(first["closing"].as_bool().unwrap(), "{first}");
+    assert!(
+        first["periapsis_m"].as_f64().unwrap() < first["contact_distance_m"].as_f64().unwrap(),
+        "{first}"
+    );
     // The remnant is most of the mass at every resolution: its floor is a few particles.
     let remnant = &last["verdicts"][0];
     let floor = remnant["resolution_floor"].as_f64().unwrap();

@@ -5,7 +5,7 @@
 
 use crate::bound::{self, BoundOptions, BoundReport};
 use crate::disc::{self, DiscOptions, DiscReport};
-use crate::outcome::{self, Outcome, Regime};
+use crate::outcome::{self, MutualOrbit, Outcome, Regime};
 use crate::run_dir::RunDir;
 use crate::snapshot::{Snapshot, SnapshotError};
 use rayon::prelude::*;
@@ -50,8 +50,8 @@ pub struct TimelineRow {
     pub largest_radius_m: f64,
     /// 0 when there is no second remnant.
     pub second_mass_kg: f64,
-    /// Distance between the two remnants (m); None without a second.
-    pub separation_m: Option<f64>,
+    /// The second remnant's orbit about the largest; `None` without a second.
+    pub mutual_orbit: Option<MutualOrbit>,
     pub orbiting_mass_kg: f64,
     pub escaping_mass_kg: f64,
     pub disc_mass_kg: f64,
@@ -76,7 +76,7 @@ impl TimelineRow {
             largest_mass_kg: a.bound.largest.mass_kg,
             largest_radius_m: a.bound.largest.radius_m,
             second_mass_kg: a.bound.second.as_ref().map_or(0.0, |s| s.mass_kg),
-            separation_m: a.outcome.mutual_orbit.map(|o| o.separation_m),
+            mutual_orbit: a.outcome.mutual_orbit,
             orbiting_mass_kg: a.bound.totals.orbiting_kg,
             escaping_mass_kg: a.bound.totals.escaping_kg,
             disc_mass_kg: a.disc.disc_mass_kg,
@@ -110,4 +110,141 @@ pub fn timeline(
         .collect::<Result<Vec<_>, SnapshotError>>()?;
     rows.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
     Ok(rows)
+}
+
+/// A second remnant a run loses: present in one snapshot and absent from the next.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SecondRemnantLoss {
+    /// The last snapshot time it was seen (s).
+    pub last_seen_s: f64,
+    /// The next snapshot's time (s), without it.
+    pub gone_s: f64,
+    /// Its mass when last seen (kg).
+    pub mass_kg: f64,
+    /// Its orbit about the largest remnant when last seen.
+    pub orbit: Option<MutualOrbit>,
+    /// What its last orbit says became of it.
+    pub fate: LossFate,
+}
+
+/// What became of a second remnant between the last snapshot that has it and the next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LossFate {
+    /// Bound, on an orbit whose periapsis lies inside R_lr + R_slr: it fell back onto the
+    /// largest remnant (a re-impact), at its next periapsis if it was receding.
+    Reimpacted,
+    /// Unbound, on such an orbit and closing: the bodies' first collision.
+    Collided,
+    /// Otherwise: dispersed, escaping, or no longer found by the fit.
+    Gone,
+}
+
+/// Every second remnant the rows (in time order) lose, in order: the first collision, the
+/// re-impacts of an impactor remnant, and the bound clumps that come and go.
+pub fn second_remnant_losses(rows: &[TimelineRow]) -> Vec<SecondRemnantLoss> {
+    rows.windows(2)
+        .filter(|w| w[0].second_mass_kg > 0.0 && w[1].second_mass_kg == 0.0)
+        .map(|w| {
+            let orbit = w[0].mutual_orbit;
+            SecondRemnantLoss {
+                last_seen_s: w[0].time_s,
+                gone_s: w[1].time_s,
+                mass_kg: w[0].second_mass_kg,
+                orbit,
+                fate: match orbit {
+                    Some(o) if o.periapsis_m < o.contact_distance_m && o.bound => {
+                        LossFate::Reimpacted
+                    }
+                    Some(o) if o.periapsis_m < o.contact_distance_m && o.closing => {
+                        LossFate::Collided
+                    }
+                    _ => LossFate::Gone,
+                },
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(time_s: f64, second_mass_kg: f64, orbit: Option<MutualOrbit>) -> TimelineRow {
+        TimelineRow {
+            snapshot: PathBuf::from(format!("snap_{time_s}.h5")),
+            time_s,
+            particles: 100,
+            regime: Regime::Undetermined,
+            largest_mass_kg: 6e24,
+            largest_radius_m: 6.4e6,
+            second_mass_kg,
+            mutual_orbit: orbit,
+            orbiting_mass_kg: 0.0,
+            escaping_mass_kg: 0.0,
+            disc_mass_kg: 0.0,
+            disc_angular_momentum_kg_m2_s: 0.0,
+            disc_specific_angular_momentum_m2_s: 0.0,
+            satellite_mass_ida_kg: 0.0,
+            satellite_mass_sc12_kg: 0.0,
+            disc_vapour_fraction: None,
+            disc_impactor_fraction: None,
+            spin_period_s: None,
+            bound_angular_momentum_l_em: 0.0,
+        }
+    }
+
+    fn orbit(bound: bool, closing: bool, periapsis_m: f64) -> Option<MutualOrbit> {
+        Some(MutualOrbit {
+            separation_m: 3e7,
+            relative_speed_m_s: 2e3,
+            specific_energy_j_kg: if bound { -1e6 } else { 1e6 },
+            periapsis_m,
+            contact_distance_m: 1e7,
+            bound,
+            closing,
+        })
+    }
+
+    #[test]
+    fn a_lost_remnant_on_a_colliding_orbit_collided_or_fell_back() {
+        let rows = [
+            // The impactor on its way in, and the impact.
+            row(0.0, 1e24, orbit(false, true, 3e6)),
+            row(1800.0, 0.0, None),
+            row(3600.0, 5e23, orbit(true, true, 5e6)),
+            // Receding when last seen, but on a colliding orbit.
+            row(7200.0, 5e23, orbit(true, false, 5e6)),
+            row(10800.0, 0.0, None),
+            // A clump that is found once and then not, on an orbit that misses.
+            row(14400.0, 2e22, orbit(true, true, 2e7)),
+            row(18000.0, 0.0, None),
+            // One that leaves.
+            row(21600.0, 4e23, orbit(false, false, 8e6)),
+            row(25200.0, 0.0, None),
+        ];
+        let losses = second_remnant_losses(&rows);
+        let seen: Vec<_> = losses
+            .iter()
+            .map(|l| (l.last_seen_s, l.gone_s, l.mass_kg, l.fate))
+            .collect();
+        assert_eq!(
+            seen,
+            [
+                (0.0, 1800.0, 1e24, LossFate::Collided),
+                (7200.0, 10800.0, 5e23, LossFate::Reimpacted),
+                (14400.0, 18000.0, 2e22, LossFate::Gone),
+                (21600.0, 25200.0, 4e23, LossFate::Gone),
+            ]
+        );
+    }
+
+    #[test]
+    fn a_remnant_still_there_at_the_end_is_not_lost() {
+        let rows = [
+            row(0.0, 5e23, orbit(true, true, 5e6)),
+            row(3600.0, 5e23, orbit(true, true, 5e6)),
+        ];
+        assert!(second_remnant_losses(&rows).is_empty());
+    }
 }

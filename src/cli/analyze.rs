@@ -9,7 +9,7 @@ use gi_analysis::bound::{BoundOptions, FateMasses, OriginRule, Remnant, RemnantR
 use gi_analysis::clumps::DEFAULT_LINKING;
 use gi_analysis::composition::Composition;
 use gi_analysis::disc::{self, DiscDefinition, DiscOptions};
-use gi_analysis::impact::{ImpactAnalysis, TimelineRow};
+use gi_analysis::impact::{ImpactAnalysis, LossFate, TimelineRow};
 use gi_analysis::outcome::Outcome;
 use gi_analysis::run_dir::RunDir;
 use gi_analysis::snapshot::Snapshot;
@@ -29,7 +29,9 @@ enum What {
     /// profile, spin), their mutual orbit, the collision regime (Leinhardt & Stewart 2012)
     /// with the numbers that decide it, the angular momentum in L_EM, and the remnant,
     /// orbiting and escaping mass per material and per body of origin. Given a run
-    /// directory: these for every snapshot, against time.
+    /// directory: these for every snapshot, against time (with the second remnant's distance
+    /// and whether it is bound), and each second remnant the run loses, with what its last
+    /// orbit says of it: the first collision, a re-impact, or a clump that disperses.
     ///
     /// Iterative criterion: start from the most massive friends-of-friends clump; with its
     /// mass M and centre of mass, a particle is escaping if its two-body energy about M is
@@ -516,6 +518,31 @@ fn print_disc(path: &Path, snap: &Snapshot, d: &disc::DiscReport) {
     }
 }
 
+/// Each second remnant the run lost between two snapshots, and whether it fell back.
+fn print_second_remnant_losses(rows: &[TimelineRow]) {
+    for l in gi_analysis::impact::second_remnant_losses(rows) {
+        let orbit = l.orbit.map_or(String::new(), |o| {
+            format!(
+                ", {} with periapsis {:.1} km against R_lr + R_slr = {:.1} km",
+                if o.bound { "bound" } else { "unbound" },
+                o.periapsis_m / 1e3,
+                o.contact_distance_m / 1e3
+            )
+        });
+        let fate = match l.fate {
+            LossFate::Reimpacted => "re-impacted",
+            LossFate::Collided => "collided",
+            LossFate::Gone => "gone (dispersed, escaping, or no longer found)",
+        };
+        println!(
+            "second remnant of {:.4e} kg, last seen at {:.3} h{orbit}: {fate} by {:.3} h",
+            l.mass_kg,
+            l.last_seen_s / 3600.0,
+            l.gone_s / 3600.0
+        );
+    }
+}
+
 fn print_timeline(dir: &Path, rows: &[TimelineRow], report: Report) {
     println!("{}: {} snapshots", dir.display(), rows.len());
     let name = |r: &TimelineRow| {
@@ -526,25 +553,35 @@ fn print_timeline(dir: &Path, rows: &[TimelineRow], report: Report) {
     match report {
         Report::Bound => {
             println!(
-                "{:>14} {:>9} {:>12} {:>12} {:>12} {:>12} {:>12} {:>10} {:>9}  regime",
+                "{:>14} {:>9} {:>12} {:>12} {:>12} {:>12} {:>9} {:>12} {:>12} {:>10} {:>9}  regime",
                 "snapshot",
                 "t_h",
                 "M_lr_kg",
                 "R_lr_km",
                 "M_slr_kg",
+                "d_slr_km",
+                "slr",
                 "orbiting_kg",
                 "escaping_kg",
                 "spin_h",
                 "L_L_EM"
             );
             for r in rows {
+                let (distance, orbit) = r.mutual_orbit.map_or((f64::NAN, "-"), |o| {
+                    (
+                        o.separation_m / 1e3,
+                        if o.bound { "bound" } else { "unbound" },
+                    )
+                });
                 println!(
-                    "{:>14} {:>9.3} {:>12.4e} {:>12.1} {:>12.4e} {:>12.4e} {:>12.4e} {:>10} {:>9.4}  {}",
+                    "{:>14} {:>9.3} {:>12.4e} {:>12.1} {:>12.4e} {:>12.1} {:>9} {:>12.4e} {:>12.4e} {:>10} {:>9.4}  {}",
                     name(r),
                     r.time_s / 3600.0,
                     r.largest_mass_kg,
                     r.largest_radius_m / 1e3,
                     r.second_mass_kg,
+                    distance,
+                    orbit,
                     r.orbiting_mass_kg,
                     r.escaping_mass_kg,
                     r.spin_period_s.map_or("none".to_string(), hours),
@@ -552,6 +589,7 @@ fn print_timeline(dir: &Path, rows: &[TimelineRow], report: Report) {
                     r.regime.as_str()
                 );
             }
+            print_second_remnant_losses(rows);
         }
         Report::Disc => {
             println!(
