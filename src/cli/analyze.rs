@@ -518,7 +518,7 @@ fn print_disc(path: &Path, snap: &Snapshot, d: &disc::DiscReport) {
     }
 }
 
-/// Each second remnant the run lost between two snapshots, and whether it fell back.
+/// Each second remnant the run lost between two snapshots, and what its last orbit makes of it.
 fn print_second_remnant_losses(rows: &[TimelineRow]) {
     for l in gi_analysis::impact::second_remnant_losses(rows) {
         let orbit = l.orbit.map_or(String::new(), |o| {
