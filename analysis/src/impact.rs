@@ -153,12 +153,8 @@ pub fn second_remnant_losses(rows: &[TimelineRow]) -> Vec<SecondRemnantLoss> {
                 mass_kg: w[0].second_mass_kg,
                 orbit,
                 fate: match orbit {
-                    Some(o) if o.periapsis_m < o.contact_distance_m && o.bound => {
-                        LossFate::Reimpacted
-                    }
-                    Some(o) if o.periapsis_m < o.contact_distance_m && o.closing => {
-                        LossFate::Collided
-                    }
+                    Some(o) if o.bound && o.collides() => LossFate::Reimpacted,
+                    Some(o) if o.approaching() => LossFate::Collided,
                     _ => LossFate::Gone,
                 },
             }

@@ -79,6 +79,18 @@ pub struct MutualOrbit {
     pub closing: bool,
 }
 
+impl MutualOrbit {
+    /// Its periapsis lies inside R_lr + R_slr: the two meet at the next periapsis.
+    pub fn collides(&self) -> bool {
+        self.periapsis_m < self.contact_distance_m
+    }
+
+    /// Unbound, closing and colliding: the bodies on their way in to a first impact.
+    pub fn approaching(&self) -> bool {
+        !self.bound && self.closing && self.collides()
+    }
+}
+
 /// A remnant's rotation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Spin {
@@ -186,11 +198,9 @@ pub fn outcome(p: &Particles, bound: &BoundReport) -> Outcome {
     let survives = bound.second.is_some()
         && second_over_impactor.is_none_or(|f| f >= SURVIVING_IMPACTOR_FRACTION);
     let regime = match orbit {
-        Some(o) if survives && !o.bound && o.closing && o.periapsis_m < o.contact_distance_m => {
-            Regime::Approaching
-        }
+        Some(o) if survives && o.approaching() => Regime::Approaching,
         Some(o) if survives && !o.bound => Regime::HitAndRun,
-        Some(o) if survives && o.periapsis_m < o.contact_distance_m => Regime::GrazeAndMerge,
+        Some(o) if survives && o.collides() => Regime::GrazeAndMerge,
         Some(_) if survives => Regime::Binary,
         _ if escaping_fraction <= MERGER_ESCAPING_FRACTION => Regime::Merger,
         _ if m_lr < SUPER_CATASTROPHIC_FRACTION * total => Regime::SuperCatastrophic,

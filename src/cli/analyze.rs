@@ -10,7 +10,7 @@ use gi_analysis::clumps::DEFAULT_LINKING;
 use gi_analysis::composition::Composition;
 use gi_analysis::disc::{self, DiscDefinition, DiscOptions};
 use gi_analysis::impact::{ImpactAnalysis, LossFate, TimelineRow};
-use gi_analysis::outcome::Outcome;
+use gi_analysis::outcome::{MutualOrbit, Outcome};
 use gi_analysis::run_dir::RunDir;
 use gi_analysis::snapshot::Snapshot;
 use gi_analysis::surface::DEFAULT_SURFACE_FRACTION;
@@ -366,7 +366,7 @@ fn print_outcome(o: &Outcome) {
             m.separation_m / 1e3,
             m.relative_speed_m_s,
             m.specific_energy_j_kg,
-            if m.bound { "bound" } else { "unbound" },
+            boundness(&m),
             m.periapsis_m / 1e3,
             m.contact_distance_m / 1e3
         );
@@ -518,13 +518,21 @@ fn print_disc(path: &Path, snap: &Snapshot, d: &disc::DiscReport) {
     }
 }
 
+fn boundness(o: &MutualOrbit) -> &'static str {
+    if o.bound {
+        "bound"
+    } else {
+        "unbound"
+    }
+}
+
 /// Each second remnant the run lost between two snapshots, and what its last orbit makes of it.
 fn print_second_remnant_losses(rows: &[TimelineRow]) {
     for l in gi_analysis::impact::second_remnant_losses(rows) {
         let orbit = l.orbit.map_or(String::new(), |o| {
             format!(
                 ", {} with periapsis {:.1} km against R_lr + R_slr = {:.1} km",
-                if o.bound { "bound" } else { "unbound" },
+                boundness(&o),
                 o.periapsis_m / 1e3,
                 o.contact_distance_m / 1e3
             )
@@ -567,12 +575,9 @@ fn print_timeline(dir: &Path, rows: &[TimelineRow], report: Report) {
                 "L_L_EM"
             );
             for r in rows {
-                let (distance, orbit) = r.mutual_orbit.map_or((f64::NAN, "-"), |o| {
-                    (
-                        o.separation_m / 1e3,
-                        if o.bound { "bound" } else { "unbound" },
-                    )
-                });
+                let (distance, orbit) = r
+                    .mutual_orbit
+                    .map_or((f64::NAN, "-"), |o| (o.separation_m / 1e3, boundness(&o)));
                 println!(
                     "{:>14} {:>9.3} {:>12.4e} {:>12.1} {:>12.4e} {:>12.1} {:>9} {:>12.4e} {:>12.4e} {:>10} {:>9.4}  {}",
                     name(r),
