@@ -34,6 +34,9 @@ pub struct SesameTable {
     ln_rho: Vec<f64>,
     density_index: DensityIndex,
     t: Vec<f64>,
+    /// 1 / (ln ρ_{i+1} − ln ρ_i) of each density node but the last: the interpolation weight
+    /// without a division.
+    inverse_ln_rho_spacing: Vec<f64>,
     /// u (J/kg) of each node.
     energies: Vec<f64>,
     /// `[P, c, s]` of each node.
@@ -52,13 +55,23 @@ pub struct SesameTable {
 /// with T (ANEOS forsterite has ~190 nodes in one quarter-octave of u).
 #[derive(Debug, Clone, PartialEq)]
 struct EnergyIndex {
-    /// Per row: its u range, so that a lookup finds both without reading the row.
-    bounds: Vec<(f64, f64)>,
-    /// Per row: where its buckets start in `before`, and its last bucket.
-    rows: Vec<(u32, u32)>,
+    /// Per density row, what a lookup needs before it reads the row.
+    rows: Vec<RowBuckets>,
     /// Per bucket, and one past each row's last: how many of the row's nodes lie in earlier
     /// buckets.
     before: Vec<u32>,
+}
+
+/// One density row's entry in an [`EnergyIndex`], read with one load.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct RowBuckets {
+    /// The row's lowest and highest u (J/kg).
+    lo: f64,
+    hi: f64,
+    /// Where the row's buckets start in `before`.
+    at: u32,
+    /// The row's last bucket (that of `hi`).
+    last: u32,
 }
 
 /// Mantissa bits below the exponent that a bucket key keeps.
@@ -77,13 +90,16 @@ fn bucket(u: f64, lo: f64) -> u32 {
 impl EnergyIndex {
     fn new(energies: &[f64], nt: usize) -> Self {
         let mut rows = Vec::with_capacity(energies.len() / nt);
-        let mut bounds = Vec::with_capacity(energies.len() / nt);
         let mut before = Vec::new();
         for row in energies.chunks(nt) {
             let (lo, hi) = (row[0], row[nt - 1]);
             let last = bucket(hi, lo);
-            bounds.push((lo, hi));
-            rows.push((before.len() as u32, last));
+            rows.push(RowBuckets {
+                lo,
+                hi,
+                at: before.len() as u32,
+                last,
+            });
             let mut j = 0usize;
             for k in 0..=last + 1 {
                 while j < nt && bucket(row[j], lo) < k {
@@ -92,24 +108,22 @@ impl EnergyIndex {
                 before.push(j as u32);
             }
         }
-        EnergyIndex {
-            bounds,
-            rows,
-            before,
-        }
+        EnergyIndex { rows, before }
     }
 
     /// The last node of row `e` (row `i`) with u_j ≤ u, for u strictly inside the row's range.
+    #[inline]
     fn last_at_or_below(&self, i: usize, e: &[f64], u: f64) -> usize {
-        let ((lo, _), (at, last)) = (self.bounds[i], self.rows[i]);
-        let b = (at + bucket(u, lo).min(last)) as usize;
+        let row = self.rows[i];
+        let b = (row.at + bucket(u, row.lo).min(row.last)) as usize;
         let (first, end) = (self.before[b] as usize, self.before[b + 1] as usize);
-        // The nodes before `first` are below u, those from `end` on above it; node 0 is below
-        // u, so `first + count` ≥ 1.
+        // The nodes before `first` are below u, those from `end` on above it (a node at or
+        // below u has a bucket at or below u's), so comparing one of them as well changes
+        // nothing; node 0 is below u, so `first + count` ≥ 1.
         let count = if end - first <= SCAN_WINDOW {
+            let last_node = e.len() - 1;
             (0..SCAN_WINDOW).fold(0, |n, k| {
-                let j = (first + k).min(e.len() - 1);
-                n + usize::from((first + k < end) & (e[j] <= u))
+                n + usize::from(e[(first + k).min(last_node)] <= u)
             })
         } else {
             e[first..end].partition_point(|&x| x <= u)
@@ -166,6 +180,7 @@ impl DensityIndex {
     }
 
     /// The last node at or below ρ, for ρ strictly inside the axis.
+    #[inline]
     fn lower(&self, rho_axis: &[f64], rho: f64) -> usize {
         let b = ((rho.to_bits() >> self.shift) - self.first_key) as usize;
         let mut i = self.first[b.min(self.first.len() - 1)] as usize;
@@ -277,16 +292,17 @@ pub struct TableError {
 /// small enough that a damaged header cannot size an allocation.
 const MAX_AXIS_NODES: usize = 100_000;
 
-/// Where x lies on an increasing sequence of `n` nodes (`node(k)` the k-th, `(first, last)`
-/// the first and last): the lower node of its interval, the linear weight of the upper node,
-/// and which side it fell off (weight 0 or 1 at the edge). Inside, `lower()` finds the last
-/// node at or below x.
+/// Where x lies on an increasing sequence of `n` nodes (`(first, last)` the first and last):
+/// the lower node of its interval, the linear weight of the upper node, and which side it fell
+/// off (weight 0 or 1 at the edge). Inside, `lower()` finds the last node at or below x and
+/// `weight(i)` is (x − x_i) / (x_{i+1} − x_i), 0 on the node itself.
+#[inline]
 fn locate(
     n: usize,
     (first, last): (f64, f64),
-    node: impl Fn(usize) -> f64,
     x: f64,
     lower: impl FnOnce() -> usize,
+    weight: impl FnOnce(usize) -> f64,
 ) -> (usize, f64, Option<bool>) {
     if x.is_nan() || x <= first {
         return (0, 0.0, (x < first || x.is_nan()).then_some(false));
@@ -295,11 +311,25 @@ fn locate(
         return (n - 2, 1.0, (x > last).then_some(true));
     }
     let i = lower();
-    let (lo, hi) = (node(i), node(i + 1));
-    (i, (x - lo) / (hi - lo), None)
+    (i, weight(i), None)
+}
+
+/// The largest z = (ρ − ρ_i)/(ρ + ρ_i) for which [`ln_ratio_series`] is exact to round-off
+/// (ρ/ρ_i up to 1.062; ANEOS tables step by less than 1.006 at a solid's densities).
+const SERIES_LN_MAX_Z: f64 = 0.03;
+
+/// ln(ρ/ρ_i) = 2 artanh z for z = (ρ − ρ_i)/(ρ + ρ_i), by the series 2 (z + z³/3 + … + z⁹/9).
+/// For |z| ≤ [`SERIES_LN_MAX_Z`] the first term left out, z¹¹/11, is below 6e-17 of the sum:
+/// round-off, in five multiply-adds and one division (ρ's own ln, a call into libm, is a
+/// tenth of a lookup's instructions).
+#[inline]
+fn ln_ratio_series(z: f64) -> f64 {
+    let z2 = z * z;
+    2.0 * z * (1.0 + z2 * (1.0 / 3.0 + z2 * (1.0 / 5.0 + z2 * (1.0 / 7.0 + z2 * (1.0 / 9.0)))))
 }
 
 /// Linear interpolation, exact at both ends (w = 0 gives a, w = 1 gives b).
+#[inline]
 fn lerp(a: f64, b: f64, w: f64) -> f64 {
     (1.0 - w) * a + w * b
 }
@@ -478,6 +508,7 @@ impl SesameTable {
             }
         }
         let ln_rho: Vec<f64> = rho.iter().map(|r| r.ln()).collect();
+        let inverse_ln_rho_spacing = ln_rho.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
         let density_index = DensityIndex::new(&rho);
         let values: Vec<[f64; 3]> = (0..u.len()).map(|k| [p[k], c[k], s[k]]).collect();
         let index = EnergyIndex::new(&u, nt);
@@ -486,6 +517,7 @@ impl SesameTable {
             version_date,
             rho,
             ln_rho,
+            inverse_ln_rho_spacing,
             density_index,
             t,
             energies: u,
@@ -525,45 +557,77 @@ impl SesameTable {
     }
 
     /// The energies of density row `i_rho`, coldest first.
+    #[inline]
     fn row_energies(&self, i_rho: usize) -> &[f64] {
         let nt = self.t.len();
         &self.energies[i_rho * nt..(i_rho + 1) * nt]
     }
 
     /// `[P, c, s]` at node `i_t` of density row `i_rho`.
+    #[inline]
     fn values_at(&self, i_rho: usize, i_t: usize) -> [f64; 3] {
         self.values[i_rho * self.t.len() + i_t]
     }
 
-    /// Where density ρ (kg/m³) lies on the density axis, in ln ρ: [`locate`], from the index's
-    /// bin. ln is monotonic, so the node at or below ρ is the node at or below ln ρ.
+    /// Where density ρ (kg/m³) lies on the density axis, with its weight in ln ρ: [`locate`],
+    /// from the index's bin. ln is monotonic, so the node at or below ρ is the node at or
+    /// below ln ρ.
+    #[inline]
     fn locate_density(&self, rho_kg_m3: f64) -> (usize, f64, Option<bool>) {
-        let x = rho_kg_m3.max(f64::MIN_POSITIVE).ln();
-        let n = self.ln_rho.len();
+        let n = self.rho.len();
         locate(
             n,
-            (self.ln_rho[0], self.ln_rho[n - 1]),
-            |i| self.ln_rho[i],
-            x,
+            (self.rho[0], self.rho[n - 1]),
+            rho_kg_m3,
             || self.density_index.lower(&self.rho, rho_kg_m3),
+            |i| self.ln_ratio(rho_kg_m3, i) * self.inverse_ln_rho_spacing[i],
         )
     }
 
+    /// ln(ρ / ρ_i) for ρ at or above node i, 0 at the node itself: by [`ln_ratio_series`]
+    /// where ρ is that close to the node (in ANEOS tables, every step above ~1 kg/m³).
+    #[inline]
+    fn ln_ratio(&self, rho_kg_m3: f64, i: usize) -> f64 {
+        let node = self.rho[i];
+        let z = (rho_kg_m3 - node) / (rho_kg_m3 + node);
+        if z <= SERIES_LN_MAX_Z {
+            ln_ratio_series(z)
+        } else {
+            rho_kg_m3.ln() - self.ln_rho[i]
+        }
+    }
+
     /// Where energy u lies along density row `i`: [`locate`], from the index's bucket.
+    #[inline]
     fn locate_energy(&self, i: usize, u: f64) -> (usize, f64, Option<bool>) {
         let row = self.row_energies(i);
         let n = row.len();
         locate(
             n,
-            self.index.bounds[i],
-            |j| row[j],
+            (self.index.rows[i].lo, self.index.rows[i].hi),
             u,
             || self.index.last_at_or_below(i, row, u),
+            |j| (u - row[j]) / (row[j + 1] - row[j]),
         )
+    }
+
+    /// The `K` values `node(i_rho, i_t)` gives each node of density row `i`, interpolated at u,
+    /// and which side of the row u fell off, if it did.
+    #[inline(always)]
+    fn interpolate_along_row<const K: usize>(
+        &self,
+        i: usize,
+        u_j_kg: f64,
+        node: &impl Fn(usize, usize) -> [f64; K],
+    ) -> ([f64; K], Option<bool>) {
+        let (j, w, off) = self.locate_energy(i, u_j_kg);
+        let (a, b) = (node(i, j), node(i, j + 1));
+        (std::array::from_fn(|q| lerp(a[q], b[q], w)), off)
     }
 
     /// The `K` values `node(i_rho, i_t)` gives each node, interpolated at (ρ, u): along u on
     /// the two density rows that bracket ρ, then in ln ρ between them.
+    #[inline]
     fn interpolate<const K: usize>(
         &self,
         rho_kg_m3: f64,
@@ -571,15 +635,8 @@ impl SesameTable {
         node: impl Fn(usize, usize) -> [f64; K],
     ) -> ([f64; K], OffGrid) {
         let (i, x, density_above) = self.locate_density(rho_kg_m3);
-        let along = |k: usize| {
-            let (j, w, off) = self.locate_energy(k, u_j_kg);
-            let (a, b) = (node(k, j), node(k, j + 1));
-            (
-                std::array::from_fn::<f64, K, _>(|q| lerp(a[q], b[q], w)),
-                off,
-            )
-        };
-        let ((a, off_a), (b, off_b)) = (along(i), along(i + 1));
+        let (a, off_a) = self.interpolate_along_row(i, u_j_kg, &node);
+        let (b, off_b) = self.interpolate_along_row(i + 1, u_j_kg, &node);
         // Off in energy when off both rows on the same side (then the value is an edge value).
         let energy_above = match (off_a, off_b) {
             (Some(sa), Some(sb)) if sa == sb => Some(sa),
@@ -611,6 +668,7 @@ impl SesameTable {
 
     /// P (Pa) and c (m/s) at density ρ (kg/m³) and specific energy u (J/kg), and where the
     /// state was off the grid: [`Self::state`] without T and s, the engine's lookup.
+    #[inline]
     pub fn pressure_sound_speed(&self, rho_kg_m3: f64, u_j_kg: f64) -> (f64, f64, OffGrid) {
         let ([p, c], off_grid) = self.interpolate(rho_kg_m3, u_j_kg, |i, j| {
             let [p, c, _] = self.values_at(i, j);
@@ -825,6 +883,49 @@ mod tests {
         }
         assert!(worst <= bound * 1.01, "worst {worst:e} > {bound:e}");
         assert!(worst > bound * 0.5, "worst {worst:e} far below {bound:e}");
+    }
+
+    #[test]
+    fn the_series_logarithm_is_ln_to_round_off_where_it_is_taken() {
+        let mut worst: f64 = 0.0;
+        for k in 1..=10_000 {
+            let ratio = 1.0 + (k as f64 / 10_000.0) * 0.0618;
+            let z = (ratio - 1.0) / (ratio + 1.0);
+            assert!(z <= SERIES_LN_MAX_Z);
+            worst = worst.max((ln_ratio_series(z) / ratio.ln() - 1.0).abs());
+        }
+        // ln itself is good to half an ulp; the two differ by a few.
+        assert!(worst < 4.0 * f64::EPSILON, "worst {worst:e}");
+        assert_eq!(ln_ratio_series(0.0), 0.0);
+    }
+
+    #[test]
+    fn fine_and_coarse_density_steps_interpolate_alike_in_ln_rho() {
+        // 800 rows over five decades (ρ_{i+1}/ρ_i = 1.0145, the series' range) and 60 (1.21,
+        // ln's): P ∝ ρ at fixed u, so the interpolated P/ρ_i follows (ρ_{i+1}/ρ_i)^x with x
+        // the weight in ln ρ. Both must give the weight from ln ρ to round-off.
+        for n_rho in [800, 60] {
+            let table = SesameTable::parse(&ideal_gas_text(n_rho, 6)).unwrap();
+            for k in 0..500 {
+                let rho = 10f64.powf(-1.9 + 4.8 * (k as f64 * 0.618).fract());
+                let u = 1000.0 * 10f64.powf(1.1 + 3.8 * (k as f64 * 0.371).fract());
+                let i = table.rho.partition_point(|&r| r <= rho) - 1;
+                let x = (rho.ln() - table.ln_rho[i]) / (table.ln_rho[i + 1] - table.ln_rho[i]);
+                let (located, weight, off) = table.locate_density(rho);
+                assert_eq!((located, off), (i, None));
+                assert!(
+                    (weight - x).abs() < 1e-12,
+                    "{n_rho} rows, ρ = {rho}: {weight} {x}"
+                );
+                let p = table.state(rho, u).pressure_pa;
+                let (a, b) = (table.rho[i], table.rho[i + 1]);
+                let expected = (2.0 / 3.0) * u * ((1.0 - x) * a + x * b);
+                assert!(
+                    (p / expected - 1.0).abs() < 1e-12,
+                    "{n_rho} rows, ρ = {rho}"
+                );
+            }
+        }
     }
 
     #[test]
