@@ -749,6 +749,10 @@ fn analyze_bound_and_disc_read_swift_snapshots() {
         ]);
         let m_disc = d["disc_mass_kg"].as_f64().unwrap();
         assert!(m_disc >= 0.0 && m_disc < total);
+        assert!(
+            d["mean_temperature_k"].is_null(),
+            "SWIFT's files carry no temperature"
+        );
         let profile_mass: f64 = d["profile"]
             .as_array()
             .unwrap()
@@ -1276,6 +1280,13 @@ fn converge_reports_three_resolutions_of_the_builtin_impact_with_every_column_ex
         [0.0, 900.0, 1800.0],
         "one row per snapshot, in time order"
     );
+    // gi's snapshots carry temperatures: every row with a disc has its mean temperature.
+    for r in rows.as_array().unwrap() {
+        let has_disc = r["disc_mass_kg"].as_f64().unwrap() > 0.0;
+        let t = r["disc_mean_temperature_k"].as_f64();
+        assert_eq!(t.is_some(), has_disc, "{r}");
+        assert!(t.is_none_or(|t| t > 100.0), "{r}");
+    }
     assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
     // `gi analyze bound RUN_DIR`: the second remnant's orbit in every row. At t = 0 the
     // impactor is on its way in, on an orbit that hits the target.

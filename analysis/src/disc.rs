@@ -142,6 +142,13 @@ pub struct DiscReport {
     pub axis: [f64; 3],
     /// Mass-weighted RMS height of the whole disc (m).
     pub scale_height_m: f64,
+    /// Mass-weighted mean cylindrical radius of the disc (m).
+    pub mean_radius_m: f64,
+    /// How flat the disc is: its RMS height over its mean radius (0 without a disc).
+    pub aspect_ratio: f64,
+    /// Mass-weighted mean temperature of the disc (K), from the snapshot's temperatures;
+    /// `None` where the file has none (SWIFT's) or there is no disc.
+    pub mean_temperature_k: Option<f64>,
     pub roche_radius_m: f64,
     /// Ida et al. (1997) satellite mass (kg); negative: no satellite.
     pub predicted_satellite_mass_kg: f64,
@@ -163,13 +170,14 @@ pub struct DiscReport {
 }
 
 /// One disc particle: cylindrical radius (m), height (m), specific angular momentum along
-/// the axis (m²/s) and mass (kg).
+/// the axis (m²/s), mass (kg) and temperature (K, NaN where the file has none).
 #[derive(Debug, Clone, Copy)]
 struct DiscRow {
     r: f64,
     z: f64,
     j: f64,
     m: f64,
+    t: f64,
 }
 
 /// Mass-weighted mean of `f` over `rows` (0 for none).
@@ -277,12 +285,16 @@ pub fn analyse(
                 z,
                 j: dot(cross(dx, dv), axis),
                 m: p.masses_kg[i],
+                t: p.temperatures_k.as_ref().map_or(f64::NAN, |t| t[i]),
             }
         })
         .collect();
     let disc_mass_kg = rows.iter().fold(0.0, |a, r| a + r.m);
     let disc_l = rows.iter().fold(0.0, |a, r| a + r.m * r.j);
     let scale_height_m = mean_of(&rows, |r| r.z * r.z).sqrt();
+    let mean_radius_m = mean_of(&rows, |r| r.r);
+    let mean_temperature_k =
+        (p.temperatures_k.is_some() && disc_mass_kg > 0.0).then(|| mean_of(&rows, |r| r.t));
     let r_max = rows.iter().map(|r| r.r).fold(0.0, f64::max);
     let bins = opts.bins.max(1);
     let width = r_max / bins as f64;
@@ -332,6 +344,13 @@ pub fn analyse(
         },
         axis,
         scale_height_m,
+        mean_radius_m,
+        aspect_ratio: if mean_radius_m > 0.0 {
+            scale_height_m / mean_radius_m
+        } else {
+            0.0
+        },
+        mean_temperature_k,
         roche_radius_m,
         predicted_satellite_mass_kg: satellite(IDA_1997),
         predicted_satellite_mass_sc12_kg: satellite(SALMON_CANUP_2012),

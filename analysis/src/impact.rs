@@ -57,6 +57,11 @@ pub struct TimelineRow {
     pub disc_mass_kg: f64,
     pub disc_angular_momentum_kg_m2_s: f64,
     pub disc_specific_angular_momentum_m2_s: f64,
+    /// The disc's RMS height (m) and that over its mean radius.
+    pub disc_scale_height_m: f64,
+    pub disc_aspect_ratio: f64,
+    /// The disc's mass-weighted mean temperature (K); `None` where the file has none.
+    pub disc_mean_temperature_k: Option<f64>,
     pub satellite_mass_ida_kg: f64,
     pub satellite_mass_sc12_kg: f64,
     /// Of the disc's Tillotson mass; `None` where it has none.
@@ -82,6 +87,9 @@ impl TimelineRow {
             disc_mass_kg: a.disc.disc_mass_kg,
             disc_angular_momentum_kg_m2_s: a.disc.disc_angular_momentum_kg_m2_s,
             disc_specific_angular_momentum_m2_s: a.disc.disc_specific_angular_momentum_m2_s,
+            disc_scale_height_m: a.disc.scale_height_m,
+            disc_aspect_ratio: a.disc.aspect_ratio,
+            disc_mean_temperature_k: a.disc.mean_temperature_k,
             satellite_mass_ida_kg: a.disc.predicted_satellite_mass_kg,
             satellite_mass_sc12_kg: a.disc.predicted_satellite_mass_sc12_kg,
             disc_vapour_fraction: a.disc.vapour_fraction,
@@ -181,6 +189,9 @@ mod tests {
             disc_mass_kg: 0.0,
             disc_angular_momentum_kg_m2_s: 0.0,
             disc_specific_angular_momentum_m2_s: 0.0,
+            disc_scale_height_m: 0.0,
+            disc_aspect_ratio: 0.0,
+            disc_mean_temperature_k: None,
             satellite_mass_ida_kg: 0.0,
             satellite_mass_sc12_kg: 0.0,
             disc_vapour_fraction: None,

@@ -208,6 +208,20 @@ fn disc_angular_momentum_is_keplerian() {
         // The ring is cold (u = 1e6 J/kg, below granite's u_s): no vapour.
         assert_eq!(d.vapour_fraction, Some(0.0));
     }
+    // The ring's shape, and its temperature once the file carries one: alternating 2000 and
+    // 3000 K on equal masses.
+    let d = disc::analyse(&s.p, &b, &table, &DiscOptions::default());
+    assert!(rel(d.mean_radius_m, s.ring_radius) < 1e-6);
+    assert!(rel(d.aspect_ratio, s.ring_height / s.ring_radius) < 1e-6);
+    assert_eq!(d.mean_temperature_k, None, "the file has no temperatures");
+    let mut warm = s.p.clone();
+    let mut temperatures = vec![300.0; warm.len()];
+    for (k, &i) in s.ring.iter().enumerate() {
+        temperatures[i] = if k % 2 == 0 { 2000.0 } else { 3000.0 };
+    }
+    warm.temperatures_k = Some(temperatures);
+    let t = disc::analyse(&warm, &b, &table, &DiscOptions::default()).mean_temperature_k;
+    assert!(rel(t.unwrap(), 2500.0) < 1e-12, "{t:?}");
     // A ring of a tabulated material (ANEOS forsterite, 400) has no u_s' to test against: its
     // vapour fraction is not measured, rather than reported as zero.
     let mut tabulated = s.p.clone();

@@ -44,8 +44,9 @@ enum What {
         #[command(flatten)]
         common: Common,
     },
-    /// The disc: mass, angular momentum, j(r) against Keplerian, scale height, predicted
-    /// satellite mass (Ida et al. 1997; Salmon & Canup 2012), vapour fraction, and what
+    /// The disc: mass, angular momentum, j(r) against Keplerian, scale height and its ratio
+    /// to the mean radius, mean temperature (K, where the snapshot carries temperatures),
+    /// predicted satellite mass (Ida et al. 1997; Salmon & Canup 2012), vapour fraction, and what
     /// every class is made of (by material and origin; the disc's impactor fraction and
     /// δf_T). Given a run directory: the disc of every snapshot, against time.
     Disc {
@@ -474,6 +475,13 @@ fn print_disc(path: &Path, snap: &Snapshot, d: &disc::DiscReport) {
         d.disc_specific_angular_momentum_m2_s,
         d.scale_height_m / 1e3
     );
+    println!(
+        "disc shape: mean radius {:.1} km, RMS height / mean radius {:.4}; mean temperature {}",
+        d.mean_radius_m / 1e3,
+        d.aspect_ratio,
+        d.mean_temperature_k
+            .map_or("not in the file".to_string(), |t| format!("{t:.0} K"))
+    );
     for (source, m) in [
         (disc::IDA_1997.source, d.predicted_satellite_mass_kg),
         (
@@ -598,11 +606,14 @@ fn print_timeline(dir: &Path, rows: &[TimelineRow], report: Report) {
         }
         Report::Disc => {
             println!(
-                "{:>14} {:>9} {:>12} {:>12} {:>12} {:>12} {:>12} {:>9} {:>9}",
+                "{:>14} {:>9} {:>12} {:>12} {:>10} {:>8} {:>8} {:>12} {:>12} {:>12} {:>9} {:>9}",
                 "snapshot",
                 "t_h",
                 "M_D_kg",
                 "L_D/M_D",
+                "H_km",
+                "H/r",
+                "T_K",
                 "M_s_Ida_kg",
                 "M_s_SC12_kg",
                 "M_slr_kg",
@@ -611,11 +622,14 @@ fn print_timeline(dir: &Path, rows: &[TimelineRow], report: Report) {
             );
             for r in rows {
                 println!(
-                    "{:>14} {:>9.3} {:>12.4e} {:>12.4e} {:>12.4e} {:>12.4e} {:>12.4e} {:>9.4} {:>9.4}",
+                    "{:>14} {:>9.3} {:>12.4e} {:>12.4e} {:>10.1} {:>8.4} {:>8.0} {:>12.4e} {:>12.4e} {:>12.4e} {:>9.4} {:>9.4}",
                     name(r),
                     r.time_s / 3600.0,
                     r.disc_mass_kg,
                     r.disc_specific_angular_momentum_m2_s,
+                    r.disc_scale_height_m / 1e3,
+                    r.disc_aspect_ratio,
+                    r.disc_mean_temperature_k.unwrap_or(f64::NAN),
                     r.satellite_mass_ida_kg,
                     r.satellite_mass_sc12_kg,
                     r.second_mass_kg,

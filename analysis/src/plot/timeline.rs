@@ -1,6 +1,7 @@
 //! An impact's time series ([`crate::impact::timeline`]) as a grid of panels against time:
 //! the remnants', orbiting, escaping and disc masses; the predicted satellite masses; the
-//! disc's specific angular momentum; its vapour and impactor fractions.
+//! disc's specific angular momentum; its flatness and mean temperature; its vapour and
+//! impactor fractions.
 
 use super::series::Series;
 use super::{register_fonts, PlotError, FONT};
@@ -51,6 +52,16 @@ fn panels(rows: &[TimelineRow]) -> Vec<Panel> {
             series: vec![curve(rows, "disc", |r| {
                 Some(r.disc_specific_angular_momentum_m2_s)
             })],
+        },
+        Panel {
+            y_label: "disc RMS height / mean radius",
+            series: vec![curve(rows, "disc", |r| {
+                (r.disc_mass_kg > 0.0).then_some(r.disc_aspect_ratio)
+            })],
+        },
+        Panel {
+            y_label: "disc mean temperature (K)",
+            series: vec![curve(rows, "disc", |r| r.disc_mean_temperature_k)],
         },
         Panel {
             y_label: "fraction of the disc mass",
