@@ -315,7 +315,7 @@ fn locate(
 }
 
 /// The largest z = (ρ − ρ_i)/(ρ + ρ_i) for which [`ln_ratio_series`] is exact to round-off
-/// (ρ/ρ_i up to 1.062; ANEOS tables step by less than 1.006 at a solid's densities).
+/// (ρ/ρ_i up to 1.062; ANEOS forsterite steps by at most 1.025 above 400 kg/m³).
 const SERIES_LN_MAX_Z: f64 = 0.03;
 
 /// ln(ρ/ρ_i) = 2 artanh z for z = (ρ − ρ_i)/(ρ + ρ_i), by the series 2 (z + z³/3 + … + z⁹/9).
@@ -585,7 +585,8 @@ impl SesameTable {
     }
 
     /// ln(ρ / ρ_i) for ρ at or above node i, 0 at the node itself: by [`ln_ratio_series`]
-    /// where ρ is that close to the node (in ANEOS tables, every step above ~1 kg/m³).
+    /// where ρ is that close to the node (all of every ANEOS forsterite step above 400 kg/m³,
+    /// and of ANEOS iron's above 1200 kg/m³).
     #[inline]
     fn ln_ratio(&self, rho_kg_m3: f64, i: usize) -> f64 {
         let node = self.rho[i];
