@@ -170,14 +170,13 @@ pub struct DiscReport {
 }
 
 /// One disc particle: cylindrical radius (m), height (m), specific angular momentum along
-/// the axis (m²/s), mass (kg) and temperature (K, NaN where the file has none).
+/// the axis (m²/s) and mass (kg).
 #[derive(Debug, Clone, Copy)]
 struct DiscRow {
     r: f64,
     z: f64,
     j: f64,
     m: f64,
-    t: f64,
 }
 
 /// Mass-weighted mean of `f` over `rows` (0 for none).
@@ -285,7 +284,6 @@ pub fn analyse(
                 z,
                 j: dot(cross(dx, dv), axis),
                 m: p.masses_kg[i],
-                t: p.temperatures_k.as_ref().map_or(f64::NAN, |t| t[i]),
             }
         })
         .collect();
@@ -293,8 +291,11 @@ pub fn analyse(
     let disc_l = rows.iter().fold(0.0, |a, r| a + r.m * r.j);
     let scale_height_m = mean_of(&rows, |r| r.z * r.z).sqrt();
     let mean_radius_m = mean_of(&rows, |r| r.r);
-    let mean_temperature_k =
-        (p.temperatures_k.is_some() && disc_mass_kg > 0.0).then(|| mean_of(&rows, |r| r.t));
+    let mean_temperature_k = p
+        .temperatures_k
+        .as_deref()
+        .filter(|_| disc_mass_kg > 0.0)
+        .map(|t| members.iter().map(|&i| p.masses_kg[i] * t[i]).sum::<f64>() / disc_mass_kg);
     let r_max = rows.iter().map(|r| r.r).fold(0.0, f64::max);
     let bins = opts.bins.max(1);
     let width = r_max / bins as f64;

@@ -111,10 +111,10 @@ impl EnergyIndex {
         EnergyIndex { rows, before }
     }
 
-    /// The last node of row `e` (row `i`) with u_j ≤ u, for u strictly inside the row's range.
+    /// The last node of the row of energies `e`, indexed by `row`, with u_j ≤ u, for u
+    /// strictly inside the row's range.
     #[inline]
-    fn last_at_or_below(&self, i: usize, e: &[f64], u: f64) -> usize {
-        let row = self.rows[i];
+    fn last_at_or_below(&self, row: RowBuckets, e: &[f64], u: f64) -> usize {
         let b = (row.at + bucket(u, row.lo).min(row.last)) as usize;
         let (first, end) = (self.before[b] as usize, self.before[b + 1] as usize);
         // The nodes before `first` are below u, those from `end` on above it (a node at or
@@ -601,13 +601,12 @@ impl SesameTable {
     /// Where energy u lies along density row `i`: [`locate`], from the index's bucket.
     #[inline]
     fn locate_energy(&self, i: usize, u: f64) -> (usize, f64, Option<bool>) {
-        let row = self.row_energies(i);
-        let n = row.len();
+        let (row, buckets) = (self.row_energies(i), self.index.rows[i]);
         locate(
-            n,
-            (self.index.rows[i].lo, self.index.rows[i].hi),
+            row.len(),
+            (buckets.lo, buckets.hi),
             u,
-            || self.index.last_at_or_below(i, row, u),
+            || self.index.last_at_or_below(buckets, row, u),
             |j| (u - row[j]) / (row[j + 1] - row[j]),
         )
     }
