@@ -39,7 +39,7 @@ impl Kernel {
 
     /// The shape f(q) for q ≥ 0, zero from q = 1 on: t = 1 − q is clamped at zero rather
     /// than tested, so the hot loops have no branch at the kernel's edge to mispredict.
-    #[inline]
+    #[inline(always)]
     fn shape(self, q: f64) -> f64 {
         let t = (1.0 - q).max(0.0);
         match self {
@@ -57,7 +57,7 @@ impl Kernel {
     }
 
     /// df/dq for q ≥ 0, zero from q = 1 on (clamped like [`Kernel::shape`]).
-    #[inline]
+    #[inline(always)]
     fn shape_derivative(self, q: f64) -> f64 {
         let t = (1.0 - q).max(0.0);
         match self {
@@ -71,6 +71,18 @@ impl Kernel {
             Kernel::WendlandC2 => -20.0 * q * t.powi(3),
             Kernel::WendlandC4 => -56.0 / 3.0 * q * t.powi(5) * (1.0 + 5.0 * q),
             Kernel::WendlandC6 => -22.0 * q * t.powi(7) * (1.0 + 7.0 * q + 16.0 * q * q),
+        }
+    }
+
+    /// `f` called with this kernel as a constant in each arm, so that a lane loop inside `f`
+    /// is compiled once per kernel with no branch on the kind per pair.
+    #[inline(always)]
+    pub fn with_constant_kind<T>(self, f: impl Fn(Kernel) -> T) -> T {
+        match self {
+            Kernel::CubicSpline => f(Kernel::CubicSpline),
+            Kernel::WendlandC2 => f(Kernel::WendlandC2),
+            Kernel::WendlandC4 => f(Kernel::WendlandC4),
+            Kernel::WendlandC6 => f(Kernel::WendlandC6),
         }
     }
 
@@ -133,6 +145,68 @@ impl ScaledKernel {
     #[inline]
     pub fn dw_dr(&self, r: f64) -> f64 {
         self.dw_norm * self.kernel.shape_derivative(r * self.inv_h)
+    }
+}
+
+/// How many pairs the hot loops evaluate side by side: four f64 lanes, one AVX2 register.
+pub const LANES: usize = 4;
+
+/// [`LANES`] values side by side.
+pub type Lanes = [f64; LANES];
+
+/// [`LANES`] kernels of one kind, each at its own support radius, side by side (the lane form
+/// of [`ScaledKernel`]). Zeroed lanes give W = ∂W/∂r = 0 at every r: padding.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ScaledKernels {
+    inv_h: Lanes,
+    w_norm: Lanes,
+    dw_norm: Lanes,
+}
+
+impl ScaledKernels {
+    /// Every lane at `k`'s support radius.
+    pub fn splat(k: &ScaledKernel) -> Self {
+        ScaledKernels {
+            inv_h: [k.inv_h; LANES],
+            w_norm: [k.w_norm; LANES],
+            dw_norm: [k.dw_norm; LANES],
+        }
+    }
+
+    /// Lane `l` takes `k`'s support radius.
+    #[inline(always)]
+    pub fn set(&mut self, l: usize, k: &ScaledKernel) {
+        self.inv_h[l] = k.inv_h;
+        self.w_norm[l] = k.w_norm;
+        self.dw_norm[l] = k.dw_norm;
+    }
+
+    /// Zeroes lane `l`: W = ∂W/∂r = 0 there at every r (padding).
+    #[inline(always)]
+    pub fn clear(&mut self, l: usize) {
+        self.inv_h[l] = 0.0;
+        self.w_norm[l] = 0.0;
+        self.dw_norm[l] = 0.0;
+    }
+
+    /// W(r) (m⁻³) of lane l at r[l], for kernels of kind `kind` (as [`ScaledKernel::w`]).
+    #[inline(always)]
+    pub fn w(&self, kind: Kernel, r: &Lanes) -> Lanes {
+        let mut w = [0.0; LANES];
+        for l in 0..LANES {
+            w[l] = self.w_norm[l] * kind.shape(r[l] * self.inv_h[l]);
+        }
+        w
+    }
+
+    /// ∂W/∂r (m⁻⁴) of lane l at r[l] (as [`ScaledKernel::dw_dr`]).
+    #[inline(always)]
+    pub fn dw_dr(&self, kind: Kernel, r: &Lanes) -> Lanes {
+        let mut dw = [0.0; LANES];
+        for l in 0..LANES {
+            dw[l] = self.dw_norm[l] * kind.shape_derivative(r[l] * self.inv_h[l]);
+        }
+        dw
     }
 }
 

@@ -14,7 +14,7 @@
 //! in all three.
 
 use super::{dot, gather_within, per_group, sub, Candidates, Scratch};
-use crate::kernel::{Kernel, ScaledKernel};
+use crate::kernel::{Kernel, Lanes, ScaledKernel, ScaledKernels, LANES};
 use crate::tree::Tree;
 use multiversion::multiversion;
 use rayon::prelude::*;
@@ -213,10 +213,259 @@ struct PairContext<'a> {
     variational: Option<(&'a [f64], &'a [[f64; 3]])>,
 }
 
+/// One particle's neighbours, [`LANES`] to a block, their pair inputs side by side: the
+/// loads of the [`Partner`]s stay scalar (in [`fill_blocks`]), and the pair arithmetic
+/// (square roots, divisions, kernels) runs as vectors over the lanes.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct NeighbourBlock {
+    /// r_ij = x_i − x_j (m) and r_ij² (m²).
+    r: [Lanes; 3],
+    q2: Lanes,
+    /// v_j (m/s).
+    v: [Lanes; 3],
+    /// m_j (kg), j's P/ρ² or factor (as [`Partner::p_rho2`]), c_j (m/s), ρ_j (kg/m³), H_j (m).
+    m: Lanes,
+    p_rho2: Lanes,
+    c: Lanes,
+    rho: Lanes,
+    h: Lanes,
+    kernel: ScaledKernels,
+    /// Balsara factor f_j (1 without the switch).
+    balsara: Lanes,
+    /// The variational form's γ_j (m⁵ s⁻²) and B_j (m⁴ kg⁻¹ s⁻²); zero in the others.
+    support: Lanes,
+    b: [Lanes; 3],
+    /// Some pair of the block has B_i or B_j non-zero (the variational form at a surface).
+    imbalance: bool,
+}
+
+/// Far beyond every kernel, yet squared still finite: where padding lanes sit.
+const PADDING_DISTANCE_M: f64 = 1e30;
+
+impl NeighbourBlock {
+    /// Makes lane `l` padding for particle i moving at `v_i`: massless, at rest relative to
+    /// i, beyond every kernel, with a zeroed kernel, so each of its terms is zero (not NaN)
+    /// in every form.
+    fn pad(&mut self, l: usize, v_i: [f64; 3]) {
+        self.r[0][l] = PADDING_DISTANCE_M;
+        self.r[1][l] = 0.0;
+        self.r[2][l] = 0.0;
+        self.q2[l] = PADDING_DISTANCE_M * PADDING_DISTANCE_M;
+        for (k, &v) in v_i.iter().enumerate() {
+            self.v[k][l] = v;
+            self.b[k][l] = 0.0;
+        }
+        self.m[l] = 0.0;
+        self.p_rho2[l] = 0.0;
+        self.c[l] = 0.0;
+        self.rho[l] = 1.0;
+        self.h[l] = 0.0;
+        self.kernel.clear(l);
+        self.balsara[l] = 0.0;
+        self.support[l] = 0.0;
+    }
+}
+
+/// Particle `i`'s pairs (`near` and their squared distances `d2`, less i itself and any
+/// particle at its very position) into the first blocks of `blocks` (grown where too few;
+/// a particle's blocks overwrite the last one's), the last of them padded; returns how many
+/// it filled. With `LIMITER`, the neighbours whose steps are too long for i's are woken on
+/// the way.
+#[inline(always)]
+fn fill_blocks<const LIMITER: bool>(
+    ctx: &PairContext,
+    i: usize,
+    (near, d2): (&[usize], &[f64]),
+    blocks: &mut Vec<NeighbourBlock>,
+) -> usize {
+    let (inp, partners, x) = (ctx.inp, &ctx.partners, &ctx.inp.tree.positions);
+    let me = &partners[i];
+    let b_i = ctx.variational.map(|(_, b)| b[i]);
+    let most = near.len().div_ceil(LANES);
+    if blocks.len() < most {
+        let mut padding = NeighbourBlock::default();
+        for l in 0..LANES {
+            padding.pad(l, me.v);
+        }
+        blocks.resize(most, padding);
+    }
+    let mut n = 0;
+    for (&j, &q2) in near.iter().zip(d2) {
+        if q2 == 0.0 {
+            continue;
+        }
+        if LIMITER {
+            if let Some(l) = inp.limiter.as_ref() {
+                let need = l.rungs[i].saturating_sub(LIMITER_RUNGS);
+                if l.rungs[j] < need {
+                    l.wake[j].fetch_max(need, Ordering::Relaxed);
+                }
+            }
+        }
+        let (block, l) = (&mut blocks[n / LANES], n % LANES);
+        let other = &partners[j];
+        let rij = inp.tree.separation(x[i], x[j]);
+        for (k, &r) in rij.iter().enumerate() {
+            block.r[k][l] = r;
+            block.v[k][l] = other.v[k];
+        }
+        block.q2[l] = q2;
+        block.m[l] = other.m;
+        block.p_rho2[l] = other.p_rho2;
+        block.c[l] = other.c;
+        block.rho[l] = other.rho;
+        block.h[l] = other.h;
+        block.kernel.set(l, &other.kernel);
+        block.balsara[l] = ctx.balsara.as_ref().map_or(1.0, |f| f[j]);
+        if let (Some((support, b)), Some(b_i)) = (ctx.variational, b_i) {
+            block.support[l] = support[j];
+            for (column, &bk) in block.b.iter_mut().zip(&b[j]) {
+                column[l] = bk;
+            }
+            let imbalance = b_i != [0.0; 3] || b[j] != [0.0; 3];
+            block.imbalance = (block.imbalance && l > 0) || imbalance;
+        }
+        n += 1;
+    }
+    let (filled, used) = (n.div_ceil(LANES), n % LANES);
+    if used > 0 {
+        for l in used..LANES {
+            blocks[filled - 1].pad(l, me.v);
+        }
+    }
+    filled
+}
+
+/// A particle's sums over its pairs, lane by lane (reduced in [`pair_sums`]).
+#[derive(Clone, Copy)]
+struct LaneSums {
+    a: [Lanes; 3],
+    du_p: Lanes,
+    du_v: Lanes,
+    max_mu: Lanes,
+    max_signal: Lanes,
+}
+
+/// The sums of particle `i` over its pair `blocks` with the pressure terms of `FORM`, for
+/// kernels of kind `kind` (a constant in each of [`Kernel::with_constant_kind`]'s arms).
+// The lane loops index a block's arrays by lane, side by side, the form the vectoriser
+// turns into one register per array.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn block_sums<const FORM: u8>(
+    ctx: &PairContext,
+    i: usize,
+    kind: Kernel,
+    blocks: &[NeighbourBlock],
+) -> LaneSums {
+    let (inp, me) = (ctx.inp, &ctx.partners[i]);
+    let me_kernel = ScaledKernels::splat(&me.kernel);
+    let approach_weight = inp.signal_approach_weight;
+    let (hi, pi_rho2) = (me.h, me.p_rho2);
+    let inv_rho_i = if FORM == INTERFACE { 1.0 / me.rho } else { 0.0 };
+    let viscous = inp.viscosity.is_some();
+    let (alpha, beta) = inp.viscosity.map_or((0.0, 0.0), |v| (v.alpha, v.beta));
+    let f_i = ctx.balsara.as_ref().map_or(1.0, |f| f[i]);
+    let (support_i, b_i) = match ctx.variational {
+        Some((support, b)) if FORM == VARIATIONAL => (support[i], b[i]),
+        _ => (0.0, [0.0; 3]),
+    };
+    let mut s = LaneSums {
+        a: [[0.0; LANES]; 3],
+        du_p: [0.0; LANES],
+        du_v: [0.0; LANES],
+        max_mu: [0.0; LANES],
+        // The pair of a particle with itself: v_sig = 2 c_i (Monaghan 1997).
+        max_signal: [2.0 * me.c; LANES],
+    };
+    for block in blocks {
+        let mut r = [0.0; LANES];
+        for l in 0..LANES {
+            r[l] = block.q2[l].sqrt();
+        }
+        // ∇_i W̄_ij = ½ [W'(r, H_i) + W'(r, H_j)] r̂_ij.
+        let dwi = me_kernel.dw_dr(kind, &r);
+        let dwj = block.kernel.dw_dr(kind, &r);
+        let mut vij = [[0.0; LANES]; 3];
+        let mut vr = [0.0; LANES];
+        for l in 0..LANES {
+            for k in 0..3 {
+                vij[k][l] = me.v[k] - block.v[k][l];
+            }
+            vr[l] =
+                vij[0][l] * block.r[0][l] + vij[1][l] * block.r[1][l] + vij[2][l] * block.r[2][l];
+        }
+        for l in 0..LANES {
+            let rij = [block.r[0][l], block.r[1][l], block.r[2][l]];
+            let g = 0.5 * (dwi[l] + dwj[l]) / r[l];
+            let grad = [g * rij[0], g * rij[1], g * rij[2]];
+            let (mj, cj) = (block.m[l], block.c[l]);
+            // Approaching pairs (v_ij·r_ij < 0) raise the signal velocity by K|w_ij|.
+            s.max_signal[l] =
+                s.max_signal[l].max(me.c + cj - approach_weight * (vr[l] / r[l]).min(0.0));
+            // Monaghan (1992) for approaching pairs; h̄ is the mean of h = H/2.
+            let h_bar = 0.25 * (hi + block.h[l]);
+            let mu = if viscous && vr[l] < 0.0 {
+                h_bar * vr[l] / (block.q2[l] + 0.01 * h_bar * h_bar)
+            } else {
+                0.0
+            };
+            let c_bar = 0.5 * (me.c + cj);
+            let rho_bar = 0.5 * (me.rho + block.rho[l]);
+            let pi_ij =
+                (-alpha * c_bar * mu + beta * mu * mu) / rho_bar * (0.5 * (f_i + block.balsara[l]));
+            s.max_mu[l] = s.max_mu[l].max(-mu);
+            let vg = vij[0][l] * grad[0] + vij[1][l] * grad[1] + vij[2][l] * grad[2];
+            if FORM == VARIATIONAL {
+                // Each particle's own kernel, ∇W(r, H_i) and ∇W(r, H_j), with the support
+                // radii's shares γ.
+                let own_i = (mj * pi_rho2 + support_i) * dwi[l];
+                let sp = (own_i + mj * (block.p_rho2[l] + block.support[l] / me.m) * dwj[l]) / r[l];
+                for k in 0..3 {
+                    s.a[k][l] -= sp * rij[k] + mj * pi_ij * grad[k];
+                }
+                s.du_p[l] += own_i / r[l] * vr[l];
+            } else if FORM == INTERFACE {
+                // (P_i + P_j)/(ρ_i ρ_j) = (P_i/ρ_i)/ρ_j + (P_j/ρ_j)/ρ_i; du_p sums
+                // V_j v_ij·∇W̄_ij, which is d ln ρ_i/dt.
+                let inv_rho_j = 1.0 / block.rho[l];
+                let f = mj * (pi_rho2 * inv_rho_j + block.p_rho2[l] * inv_rho_i + pi_ij);
+                for k in 0..3 {
+                    s.a[k][l] -= f * grad[k];
+                }
+                s.du_p[l] += mj * inv_rho_j * vg;
+            } else {
+                let f = mj * (pi_rho2 + block.p_rho2[l] + pi_ij);
+                for k in 0..3 {
+                    s.a[k][l] -= f * grad[k];
+                }
+                s.du_p[l] += mj * vg;
+            }
+            s.du_v[l] += 0.5 * mj * pi_ij * vg;
+        }
+        if FORM == VARIATIONAL && block.imbalance {
+            let (wi, wj) = (me_kernel.w(kind, &r), block.kernel.w(kind, &r));
+            for l in 0..LANES {
+                let rij = [block.r[0][l], block.r[1][l], block.r[2][l]];
+                let bj = [block.b[0][l], block.b[1][l], block.b[2][l]];
+                let mj = block.m[l];
+                let radial = (dot(b_i, rij) * dwi[l] - dot(bj, rij) * dwj[l]) / r[l];
+                for k in 0..3 {
+                    s.a[k][l] += mj * (wi[l] * b_i[k] - wj[l] * bj[k] + radial * rij[k]);
+                }
+                // i's share of the pair's work: its own terms of the force against v_ij.
+                let b_vij = b_i[0] * vij[0][l] + b_i[1] * vij[1][l] + b_i[2] * vij[2][l];
+                s.du_p[l] -= mj * (wi[l] * b_vij + dot(b_i, rij) * dwi[l] * vr[l] / r[l]);
+            }
+        }
+    }
+    s
+}
+
 /// The pair sums of particle `i` over its neighbour candidates, with the pressure terms of
 /// `FORM` (one of [`SYMMETRIC`], [`VARIATIONAL`], [`INTERFACE`]), and with or without the
-/// time-step limiter. Compiled once more for AVX2, chosen at run time (the same results:
-/// see [`crate::gravity`]'s `group_fields`).
+/// time-step limiter. Compiled once more for AVX2, chosen at run time: the lanes of
+/// [`block_sums`] then run as one register (each lane rounds as the baseline build's).
 #[multiversion(targets("x86_64+avx2+fma"))]
 fn pair_sums<const FORM: u8, const LIMITER: bool>(
     ctx: &PairContext,
@@ -224,112 +473,38 @@ fn pair_sums<const FORM: u8, const LIMITER: bool>(
     cands: &Candidates,
     scratch: &mut Scratch,
 ) -> Row {
-    let (inp, partners, x) = (ctx.inp, &ctx.partners, &ctx.inp.tree.positions);
-    // Constant `None` in the monomorphised loops without these terms, so they vanish there.
-    let limiter = if LIMITER { inp.limiter.as_ref() } else { None };
-    let variational = if FORM == VARIATIONAL {
-        ctx.variational
-    } else {
-        None
-    };
-    let me = &partners[i];
-    let approach_weight = inp.signal_approach_weight;
-    let (hi, pi_rho2) = (me.h, me.p_rho2);
-    let inv_rho_i = if FORM == INTERFACE { 1.0 / me.rho } else { 0.0 };
-    let (mut a, mut du_p, mut du_v, mut max_mu) = ([0.0; 3], 0.0, 0.0, 0.0f64);
-    // The pair of a particle with itself: v_sig = 2 c_i (Monaghan 1997).
-    let mut max_signal = 2.0 * me.c;
+    let x = &ctx.inp.tree.positions;
+    let me = &ctx.partners[i];
     // The pairs within the larger support radius of the two.
-    let Scratch { a: d2, near, .. } = scratch;
-    gather_within(&x[i], hi, cands, near, d2);
-    for (&j, &q2) in near.iter().zip(d2.iter()) {
-        if q2 == 0.0 {
-            continue;
-        }
-        let other = &partners[j];
-        if let Some(l) = limiter {
-            let need = l.rungs[i].saturating_sub(LIMITER_RUNGS);
-            if l.rungs[j] < need {
-                l.wake[j].fetch_max(need, Ordering::Relaxed);
-            }
-        }
-        let rij = inp.tree.separation(x[i], x[j]);
-        let hj = other.h;
-        let r = q2.sqrt();
-        // ∇_i W̄_ij = ½ [W'(r, H_i) + W'(r, H_j)] r̂_ij.
-        let dw = 0.5 * (me.kernel.dw_dr(r) + other.kernel.dw_dr(r));
-        let vij = sub(me.v, other.v);
-        let g = dw / r;
-        let grad = [g * rij[0], g * rij[1], g * rij[2]];
-        let mj = other.m;
-        let pj_rho2 = other.p_rho2;
-        let vr = dot(vij, rij);
-        // Approaching pairs (v_ij·r_ij < 0) raise the signal velocity by K|w_ij|.
-        max_signal = max_signal.max(me.c + other.c - approach_weight * (vr / r).min(0.0));
-        let mut pi_ij = 0.0;
-        if let Some(v) = inp.viscosity {
-            if vr < 0.0 {
-                // Monaghan (1992); h̄ is the mean of h = H/2.
-                let h_bar = 0.25 * (hi + hj);
-                let mu = h_bar * vr / (q2 + 0.01 * h_bar * h_bar);
-                let c_bar = 0.5 * (me.c + other.c);
-                let rho_bar = 0.5 * (me.rho + other.rho);
-                pi_ij = (-v.alpha * c_bar * mu + v.beta * mu * mu) / rho_bar;
-                if let Some(f) = &ctx.balsara {
-                    pi_ij *= 0.5 * (f[i] + f[j]);
-                }
-                max_mu = max_mu.max(-mu);
-            }
-        }
-        let vg = dot(vij, grad);
-        if let Some((support, b)) = variational {
-            // Each particle's own kernel, ∇W(r, H_i) and ∇W(r, H_j), with the support
-            // radii's shares γ.
-            let (dwi, dwj) = (me.kernel.dw_dr(r), other.kernel.dw_dr(r));
-            let sp =
-                ((mj * pi_rho2 + support[i]) * dwi + mj * (pj_rho2 + support[j] / me.m) * dwj) / r;
-            for k in 0..3 {
-                a[k] -= sp * rij[k] + mj * pi_ij * grad[k];
-            }
-            let (bi, bj) = (b[i], b[j]);
-            if bi != [0.0; 3] || bj != [0.0; 3] {
-                let (wi, wj) = (me.kernel.w(r), other.kernel.w(r));
-                let radial = (dot(bi, rij) * dwi - dot(bj, rij) * dwj) / r;
-                for k in 0..3 {
-                    a[k] += mj * (wi * bi[k] - wj * bj[k] + radial * rij[k]);
-                }
-                // i's share of the pair's work: its own terms of the force against v_ij.
-                du_p -= mj * (wi * dot(bi, vij) + dot(bi, rij) * dwi * vr / r);
-            }
-            du_p += (mj * pi_rho2 + support[i]) * dwi / r * vr;
-        } else if FORM == INTERFACE {
-            // (P_i + P_j)/(ρ_i ρ_j) = (P_i/ρ_i)/ρ_j + (P_j/ρ_j)/ρ_i; du_p sums
-            // V_j v_ij·∇W̄_ij, which is d ln ρ_i/dt. 1/ρ_j is divided here rather than
-            // kept in `Partner`, whose size the classic loop's loads pay for (+5 % of its
-            // time with the field, `gi sim examples/cost/planet.toml` classic, perf).
-            let inv_rho_j = 1.0 / other.rho;
-            let s = mj * (pi_rho2 * inv_rho_j + pj_rho2 * inv_rho_i + pi_ij);
-            for k in 0..3 {
-                a[k] -= s * grad[k];
-            }
-            du_p += mj * inv_rho_j * vg;
-        } else {
-            let s = mj * (pi_rho2 + pj_rho2 + pi_ij);
-            for k in 0..3 {
-                a[k] -= s * grad[k];
-            }
-            du_p += mj * vg;
-        }
-        du_v += 0.5 * mj * pi_ij * vg;
-    }
+    let Scratch {
+        a: d2, near, pairs, ..
+    } = scratch;
+    gather_within(&x[i], me.h, cands, near, d2);
+    let filled = fill_blocks::<LIMITER>(ctx, i, (near, d2), pairs);
+    let blocks = &pairs[..filled];
+    let s = ctx
+        .inp
+        .kernel
+        .with_constant_kind(|kind| block_sums::<FORM>(ctx, i, kind, blocks));
+    let total = |lanes: &Lanes| lanes.iter().sum::<f64>();
+    let largest = |lanes: &Lanes| lanes.iter().copied().fold(0.0, f64::max);
+    let a = [total(&s.a[0]), total(&s.a[1]), total(&s.a[2])];
+    let du_p = total(&s.du_p);
     let rate = if FORM == INTERFACE { du_p } else { 0.0 };
     // The variational work is summed whole: i's terms of the force against v_ij.
     let du_p = if FORM == VARIATIONAL {
         du_p
     } else {
-        pi_rho2 * du_p
+        me.p_rho2 * du_p
     };
-    (a, du_p, du_v, max_mu, max_signal, rate)
+    (
+        a,
+        du_p,
+        total(&s.du_v),
+        largest(&s.max_mu),
+        largest(&s.max_signal),
+        rate,
+    )
 }
 
 /// Every active particle's row by `sums`, a monomorphised [`pair_sums`].

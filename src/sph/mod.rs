@@ -259,6 +259,8 @@ pub(crate) struct Scratch {
     pub a: Vec<f64>,
     pub b: Vec<f64>,
     pub near: Vec<usize>,
+    /// The hydro pair loop's neighbour blocks.
+    pub pairs: Vec<forces::NeighbourBlock>,
 }
 
 /// The support radius of particle at `x` holding exactly `neighbours` particles (itself
@@ -316,6 +318,7 @@ fn density_row<const SUPPORT: bool>(
         a: d2,
         b: work,
         near,
+        ..
     } = scratch;
     // Only candidates within the reach can be among the neighbours (and the midway
     // rule needs the next one inside it too): keep those, so that the selection and
@@ -342,14 +345,15 @@ fn density_row<const SUPPORT: bool>(
     };
     let k = kernel.at_support(h);
     let (mut rho, mut f) = (0.0, [0.0; 3]);
+    // Every candidate is summed, not only those inside H: W is exactly zero from H on, so
+    // the sums are the same to the bit, without a branch at the kernel's edge (a coin toss
+    // for the ~quarter of the near list that lies between H and the reach).
     for (&j, &q2) in near.iter().zip(d2.iter()) {
-        if q2 < h * h {
-            let w = masses_kg[j] * k.w(q2.sqrt());
-            rho += w;
-            let rij = tree.separation(x[i], x[j]);
-            for c in 0..3 {
-                f[c] += rij[c] * w;
-            }
+        let w = masses_kg[j] * k.w(q2.sqrt());
+        rho += w;
+        let rij = tree.separation(x[i], x[j]);
+        for c in 0..3 {
+            f[c] += rij[c] * w;
         }
     }
 
