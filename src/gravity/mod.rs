@@ -381,9 +381,9 @@ struct Multipoles {
     len: usize,
 }
 
-/// Nodes evaluated side by side: independent sums the compiler can hold in one vector
-/// register each (four f64 fill an AVX2 register).
-const LANES: usize = 4;
+// Nodes evaluated side by side: independent sums the compiler can hold in one vector
+// register each, as wide as the SPH pair loops' lanes.
+use crate::kernel::LANES;
 
 /// Where padding nodes sit (m): far enough that their (zero) field stays finite and zero.
 const PADDING_DISTANCE_M: f64 = 1e100;

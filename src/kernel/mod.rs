@@ -148,7 +148,8 @@ impl ScaledKernel {
     }
 }
 
-/// How many pairs the hot loops evaluate side by side: four f64 lanes, one AVX2 register.
+/// How many pairs (SPH) or nodes (gravity) the hot loops evaluate side by side: four f64
+/// lanes, one AVX2 register.
 pub const LANES: usize = 4;
 
 /// [`LANES`] values side by side.
