@@ -202,7 +202,13 @@ fn ballic_radii_move_within_their_room_and_keep_shell_order() {
 
 /// v_RMS (m/s) of a 1e4 BALLIC planet left alone (ISPH, tree gravity, the paper's free-surface
 /// correction, block steps), sampled every block step up to `t_end_s`.
-fn v_rms_history(p: gi_analysis::snapshot::Particles, t_end_s: f64) -> Vec<f64> {
+/// Runs `p` at rest (ISPH, the default physics otherwise) for `t_end_s`, calling `each` after
+/// every step.
+fn evolve(
+    p: gi_analysis::snapshot::Particles,
+    t_end_s: f64,
+    mut each: impl FnMut(&gi::engine::Simulation),
+) -> gi::engine::Simulation {
     use gi::engine::Simulation;
     use gi::physics::{EnergyScheme, Physics};
     let table = MaterialTable::builtin();
@@ -210,14 +216,35 @@ fn v_rms_history(p: gi_analysis::snapshot::Particles, t_end_s: f64) -> Vec<f64> 
         energy: EnergyScheme::Isph,
         ..Physics::default()
     };
-    let mass: f64 = p.masses_kg.iter().sum();
     let mut sim = Simulation::new(p, &table, physics).unwrap();
-    let mut v = Vec::new();
     while sim.time_s < t_end_s {
         sim.step_block_within(8, t_end_s - sim.time_s).unwrap();
-        v.push((2.0 * sim.state.energies().0 / mass).sqrt());
+        each(&sim);
     }
+    sim
+}
+
+fn v_rms_history(p: gi_analysis::snapshot::Particles, t_end_s: f64) -> Vec<f64> {
+    let mass: f64 = p.masses_kg.iter().sum();
+    let mut v = Vec::new();
+    evolve(p, t_end_s, |sim| {
+        v.push((2.0 * sim.state.energies().0 / mass).sqrt())
+    });
     v
+}
+
+/// The mass-weighted mean radial velocity (m/s) of the particles beyond half the largest
+/// radius: the planet's breathing.
+fn outer_mean_radial_velocity(p: &gi_analysis::snapshot::Particles) -> f64 {
+    let r = |i: usize| p.positions_m[i].iter().map(|x| x * x).sum::<f64>().sqrt();
+    let edge = (0..p.len()).map(r).fold(0.0, f64::max);
+    let (mut mv, mut m) = (0.0, 0.0);
+    for i in (0..p.len()).filter(|&i| r(i) > 0.5 * edge) {
+        let (x, v) = (p.positions_m[i], p.velocities_m_s[i]);
+        mv += p.masses_kg[i] * (x[0] * v[0] + x[1] * v[1] + x[2] * v[2]) / r(i);
+        m += p.masses_kg[i];
+    }
+    mv / m
 }
 
 #[test]
@@ -255,6 +282,50 @@ fn balanced_shell_forces_give_a_quieter_start() {
         "{} against {}",
         peak(&v1),
         peak(&v0)
+    );
+}
+
+#[test]
+fn settling_takes_out_the_breathing_mode_a_balanced_planet_falls_into() {
+    // The SPH planet's equilibrium is a few kilometres more compact than the model's, so a
+    // balanced planet still feels ⟨a_r⟩ ≈ −1 % g and contracts into its fundamental radial
+    // mode; the settling's coarse step solves for that displacement.
+    let prof = profile(&[("granite", 1.0)]);
+    let table = MaterialTable::builtin();
+    let physics = gi::physics::Physics::default();
+    let (plain, _) = generate(&prof, &opts(Method::Ballic, 10_000)).unwrap();
+    let (mut balanced, mut report) = generate(&prof, &opts(Method::Ballic, 10_000)).unwrap();
+    gi::ic::balance_forces(&prof, &mut balanced, &mut report, &table, physics).unwrap();
+    let mut settled = plain.clone();
+    let s = gi::ic::settle(
+        &prof,
+        &mut settled,
+        &table,
+        physics,
+        gi::ic::SETTLE_ITERATIONS,
+    )
+    .unwrap();
+    println!("{s:?}");
+    let (first, last) = (s.residual_m_s[0], *s.residual_m_s.last().unwrap());
+    assert_eq!(s.residual_m_s.len(), gi::ic::SETTLE_ITERATIONS + 1);
+    assert!(last < 0.3 * first, "RMS |a| H/c {first} -> {last} m/s");
+    let largest = s.coarse_step_m.iter().copied().fold(0.0, f64::max);
+    assert!(
+        *s.coarse_step_m.last().unwrap() < 0.02 * largest,
+        "coarse steps {:?} m",
+        s.coarse_step_m
+    );
+    // Masses, IDs, materials and order untouched.
+    assert_eq!(settled.ids, plain.ids);
+    assert_eq!(settled.masses_kg, plain.masses_kg);
+    assert_eq!(settled.material_ids, plain.material_ids);
+    let breathing = |p| outer_mean_radial_velocity(&evolve(p, 300.0, |_| ()).state.particles);
+    let (b, q) = (breathing(balanced), breathing(settled));
+    println!("outer half's mean v_r at 300 s: balanced {b:.1} m/s, settled {q:.1} m/s");
+    assert!(b < -5.0, "the balanced planet contracts: {b} m/s");
+    assert!(
+        q.abs() < 0.3 * b.abs(),
+        "settled {q} against balanced {b} m/s"
     );
 }
 

@@ -70,6 +70,7 @@ fn settle(n: usize, density: DensityEstimate, relax_s: Option<f64>, seconds: f64
     let refine = Refinement {
         balance_forces: Some(physics),
         match_density: false,
+        settle: None,
         relax: relax_s.map(|duration_s| RelaxFor {
             physics,
             duration_s,

@@ -101,12 +101,37 @@ fn relax_s_is_a_positive_duration_of_a_planet_body() {
         ));
         assert!(e.contains("relax_s") && e.contains("> 0"), "{bad}: {e}");
     }
+    assert!(
+        load(&file_body("")).is_ok(),
+        "a file body is read at set-up"
+    );
+    let e = err(&file_body("relax_s = 300.0"));
+    assert!(e.contains("relax_s") && e.contains("from a file"), "{e}");
+}
+
+/// SMALL with its planet read from a file instead, and `extra` (a key line) in its body.
+fn file_body(extra: &str) -> String {
     let planet_keys =
         "mass_earth = 0.1\nparticles = 500\nlayers = [{ material = \"granite\", mass_fraction = 1.0 }]";
-    let file_body = SMALL.replace(planet_keys, "file = \"ic.h5\"");
-    assert!(load(&file_body).is_ok(), "a file body is read at set-up");
-    let e = err(&file_body.replace("file = \"ic.h5\"", "file = \"ic.h5\"\nrelax_s = 300.0"));
-    assert!(e.contains("relax_s") && e.contains("from a file"), "{e}");
+    SMALL.replace(planet_keys, &format!("file = \"ic.h5\"\n{extra}"))
+}
+
+#[test]
+fn settle_iterations_is_a_positive_count_of_a_planet_body() {
+    let settled = SMALL.replace("particles = 500", "particles = 500\nsettle_iterations = 8");
+    assert_eq!(
+        load(&settled).unwrap().scene.bodies[0].settle_iterations,
+        Some(8)
+    );
+    let e = err(&SMALL.replace("particles = 500", "particles = 500\nsettle_iterations = 0"));
+    assert!(e.contains("settle_iterations") && e.contains("≥ 1"), "{e}");
+    let e = err(&SMALL.replace("particles = 500", "particles = 500\nsettle_iterations = -3"));
+    assert!(e.contains("settle_iterations"), "{e}");
+    let e = err(&file_body("settle_iterations = 8"));
+    assert!(
+        e.contains("settle_iterations") && e.contains("from a file"),
+        "{e}"
+    );
 }
 
 #[test]

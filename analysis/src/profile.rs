@@ -92,6 +92,30 @@ impl RadialProfile {
         }
     }
 
+    /// The specific energy (J/kg) the profile gives material `id` at density `rho` (kg/m³):
+    /// u against ρ interpolated linearly within the layer (an isentropic layer's isentrope;
+    /// ρ falls outwards in a hydrostatic layer), and beyond the layer's densities continued
+    /// from its nearest row along the first law, du = P/ρ² dρ.
+    pub fn energy_at_density_in_layer(&self, rho: f64, id: i32) -> f64 {
+        let rows = self.layer_rows(id);
+        let (dense, light) = (rows.start, rows.end - 1);
+        let along_first_law = |i: usize| {
+            let r0 = self.rho_kg_m3[i];
+            self.u_j_kg[i] + self.p_pa[i] / (r0 * r0) * (rho - r0)
+        };
+        if rho >= self.rho_kg_m3[dense] {
+            return along_first_law(dense);
+        }
+        if rho <= self.rho_kg_m3[light] {
+            return along_first_law(light);
+        }
+        // The first row of the layer at or below rho.
+        let k = dense + self.rho_kg_m3[rows].partition_point(|&x| x > rho);
+        let (r0, r1) = (self.rho_kg_m3[k - 1], self.rho_kg_m3[k]);
+        let w = (r0 - rho) / (r0 - r1).max(f64::MIN_POSITIVE);
+        self.u_j_kg[k - 1] + w * (self.u_j_kg[k] - self.u_j_kg[k - 1])
+    }
+
     /// The material at radius `r` (the outer layer at an interface).
     pub fn material_at(&self, r: f64) -> i32 {
         let k = self.r_m.partition_point(|&x| x <= r);
@@ -134,5 +158,41 @@ impl RadialProfile {
             )?;
         }
         f.flush()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RadialProfile;
+
+    /// Two layers of three rows each, the interface at 2 m.
+    fn two_layers() -> RadialProfile {
+        RadialProfile {
+            r_m: vec![0.0, 1.0, 2.0, 2.0, 3.0, 4.0],
+            m_kg: vec![0.0, 1.0, 2.0, 2.0, 3.0, 4.0],
+            rho_kg_m3: vec![9.0, 8.0, 7.0, 4.0, 3.0, 2.0],
+            p_pa: vec![90.0, 60.0, 40.0, 40.0, 20.0, 8.0],
+            u_j_kg: vec![30.0, 25.0, 21.0, 50.0, 44.0, 40.0],
+            t_k: vec![0.0; 6],
+            material_id: vec![1, 1, 1, 2, 2, 2],
+        }
+    }
+
+    #[test]
+    fn energy_at_density_follows_the_layer_and_the_first_law_beyond_it() {
+        let p = two_layers();
+        // At a row's density, that row's u; between rows, linear in ρ; each layer its own.
+        assert_eq!(p.energy_at_density_in_layer(8.0, 1), 25.0);
+        assert!((p.energy_at_density_in_layer(7.5, 1) - 23.0).abs() < 1e-12);
+        assert!((p.energy_at_density_in_layer(3.5, 2) - 47.0).abs() < 1e-12);
+        // Denser than the layer's densest row: u + P/ρ² Δρ from it (90/81 per kg/m³).
+        let beyond = p.energy_at_density_in_layer(9.9, 1);
+        assert!(
+            (beyond - (30.0 + 90.0 / 81.0 * 0.9)).abs() < 1e-12,
+            "{beyond}"
+        );
+        // Lighter than its lightest row: from that row (8/4 per kg/m³), downwards.
+        let below = p.energy_at_density_in_layer(1.5, 2);
+        assert!((below - (40.0 - 2.0 * 0.5)).abs() < 1e-12, "{below}");
     }
 }

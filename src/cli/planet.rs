@@ -3,7 +3,7 @@
 use crate::eos::MaterialTable;
 use crate::ic::{
     realise, write_initial_conditions, Format, IcOptions, Method, Realisation, Refinement,
-    RelaxFor, Stage, MATCH_ITERATIONS,
+    RelaxFor, SettleFor, Stage, MATCH_ITERATIONS,
 };
 use crate::physics::{DensityEstimate, Physics};
 use crate::planet::{solve, LayerSpec, PlanetSpec, Surface, Thermal, EARTH_MASS_KG};
@@ -89,6 +89,13 @@ pub struct PlanetArgs {
     /// about 4 min on two cores).
     #[arg(long, value_name = "SECONDS")]
     relax_s: Option<f64>,
+    /// After balancing or matching, move every particle towards where the engine's force on
+    /// it vanishes (those of --density), for this many force evaluations: a coarse radial
+    /// step from the linearised hydrostatic equation (the planet's breathing mode) and a
+    /// particle-scale step, with u following each particle's density adiabatically
+    /// (`src/ic/settle.rs`; 8 on a 1e5 Earth, ~6 s on two cores).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    settle_iterations: Option<u64>,
     /// Seed of the shell rotations and random placements.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -229,12 +236,17 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
             physics,
             duration_s,
         }),
+        settle: args.settle_iterations.map(|n| SettleFor {
+            physics,
+            iterations: n as usize,
+        }),
     };
     let Realisation {
         particles,
         report,
         balance,
         matched,
+        settled,
         relaxed,
     } = realise(prof, &opts, refine, &table, |stage| {
         pb.set_message(match stage {
@@ -245,6 +257,7 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
                 "matching the density: iteration {iteration}/{MATCH_ITERATIONS}, interior scatter {:.3} %",
                 100.0 * scatter
             ),
+            Stage::Settling => "settling every particle on the engine's forces".to_string(),
             Stage::Relaxing => "relaxing with the profile's state held".to_string(),
         })
     })?;
@@ -297,6 +310,22 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
             } else {
                 String::new()
             }
+        );
+    }
+    if let Some(s) = &settled {
+        let first = s.residual_m_s.first().copied().unwrap_or(f64::NAN);
+        let last = s.residual_m_s.last().copied().unwrap_or(f64::NAN);
+        println!(
+            "  settled in {} force evaluations: RMS |a| H/c {:.2} → {:.2} m/s, coarse radial steps {}",
+            s.iterations,
+            first,
+            last,
+            s.coarse_step_m
+                .iter()
+                .map(|x| format!("{:.0}", x / 1e3))
+                .collect::<Vec<_>>()
+                .join(", ")
+                + " km"
         );
     }
     if let Some(r) = &relaxed {

@@ -17,14 +17,16 @@ mod pipeline;
 pub mod quality;
 mod radii;
 mod relax;
+mod settle;
 
 pub use balance::{balance_forces, ForceBalance};
 pub use density_match::{match_density, DensityMatch, ITERATIONS as MATCH_ITERATIONS};
 pub use pipeline::{
-    realise, write_initial_conditions, Format, Realisation, Refinement, RelaxFor, Stage,
+    realise, write_initial_conditions, Format, Realisation, Refinement, RelaxFor, SettleFor, Stage,
 };
 pub use radii::{RadiiTuning, MAX_SHIFT as RADII_MAX_SHIFT};
 pub use relax::{relax, Relaxation};
+pub use settle::{settle, Settling, DEFAULT_ITERATIONS as SETTLE_ITERATIONS};
 
 use gi_analysis::profile::{ProfileState, RadialProfile};
 use gi_analysis::snapshot::Particles;

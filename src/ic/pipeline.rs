@@ -5,7 +5,7 @@
 
 use super::{
     balance_forces, generate, match_density, relax, DensityMatch, ForceBalance, IcError, IcOptions,
-    IcReport, Relaxation,
+    IcReport, Relaxation, Settling,
 };
 use crate::physics::Physics;
 use gi_analysis::material::MaterialTable;
@@ -24,6 +24,17 @@ pub struct Refinement {
     /// Run the particles, damped, under this physics (the run's) for this long with the
     /// profile's state held, last; `None`: not relaxed.
     pub relax: Option<RelaxFor>,
+    /// Settle every particle on the engine's forces under this physics (the run's) for this
+    /// many force evaluations, after balancing and matching and before relaxing; `None`: not
+    /// settled.
+    pub settle: Option<SettleFor>,
+}
+
+/// A settling's physics and iterations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SettleFor {
+    pub physics: Physics,
+    pub iterations: usize,
 }
 
 /// A relaxation's physics and length.
@@ -43,6 +54,8 @@ pub struct Realisation {
     pub balance: Option<ForceBalance>,
     /// The density matching, when asked for.
     pub matched: Option<DensityMatch>,
+    /// The settling, when asked for.
+    pub settled: Option<Settling>,
     /// The relaxation, when asked for.
     pub relaxed: Option<Relaxation>,
 }
@@ -57,6 +70,7 @@ pub enum Stage {
         iteration: usize,
         scatter: f64,
     },
+    Settling,
     Relaxing,
 }
 
@@ -97,6 +111,22 @@ pub fn realise(
     } else {
         None
     };
+    let settled = match refine.settle {
+        Some(SettleFor {
+            physics,
+            iterations,
+        }) => {
+            on_stage(Stage::Settling);
+            Some(super::settle(
+                profile,
+                &mut particles,
+                table,
+                physics,
+                iterations,
+            )?)
+        }
+        None => None,
+    };
     let relaxed = match refine.relax {
         Some(RelaxFor {
             physics,
@@ -112,6 +142,7 @@ pub fn realise(
         report,
         balance,
         matched,
+        settled,
         relaxed,
     })
 }

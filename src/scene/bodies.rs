@@ -6,7 +6,7 @@
 use super::impact::{Placement, TwoBody};
 use super::{BodySpec, LatticeShape, LatticeSpec, LoadedScene};
 use crate::eos::MaterialTable;
-use crate::ic::{realise, IcOptions, Refinement, RelaxFor};
+use crate::ic::{realise, IcOptions, Refinement, RelaxFor, SettleFor};
 use crate::planet::{solve, LayerSpec, PlanetSpec, Surface, EARTH_MASS_KG};
 use anyhow::Context;
 use gi_analysis::profile::RadialProfile;
@@ -159,6 +159,10 @@ fn body_from_planet(
         // Balanced under the forces the run will use.
         balance_forces: spec.balance_forces.then_some(loaded.scene.physics),
         match_density: spec.match_density,
+        settle: spec.settle_iterations.map(|iterations| SettleFor {
+            physics: loaded.scene.physics,
+            iterations,
+        }),
         relax: spec.relax_s.map(|duration_s| RelaxFor {
             physics: loaded.scene.physics,
             duration_s,

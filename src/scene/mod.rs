@@ -134,6 +134,11 @@ pub struct BodySpec {
     /// relaxed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub relax_s: Option<f64>,
+    /// Settle every particle on the scene's forces for this many force evaluations (`gi
+    /// planet --settle-iterations`; `src/ic/settle.rs`), after balancing or matching and
+    /// before relaxing; absent = not settled.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settle_iterations: Option<usize>,
     /// A body of uniform density and energy on a cubic lattice (test problems: slabs,
     /// uniform spheres), of the material `material`; replaces the planet keys.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -381,14 +386,15 @@ impl LoadedScene {
             || b.particles.is_some()
             || b.balance_forces
             || b.match_density
-            || b.relax_s.is_some();
+            || b.relax_s.is_some()
+            || b.settle_iterations.is_some();
         if b.file.is_some() {
             if planet_keys || b.lattice.is_some() {
                 return Err(self.value_error(
                     "body",
                     k,
                     "file",
-                    "a body from a file takes no mass_earth, layers, particles, balance_forces, match_density, relax_s or lattice".into(),
+                    "a body from a file takes no mass_earth, layers, particles, balance_forces, match_density, relax_s, settle_iterations or lattice".into(),
                 ));
             }
             return self.check_read_ids_as(k, b);
@@ -407,7 +413,7 @@ impl LoadedScene {
                     "body",
                     k,
                     "lattice",
-                    "a lattice body takes no mass_earth, layers, particles, balance_forces, match_density or relax_s"
+                    "a lattice body takes no mass_earth, layers, particles, balance_forces, match_density, relax_s or settle_iterations"
                         .into(),
                 ));
             }
@@ -482,6 +488,14 @@ impl LoadedScene {
                     format!("must be > 0 s, got {t}"),
                 ));
             }
+        }
+        if b.settle_iterations == Some(0) {
+            return Err(self.value_error(
+                "body",
+                k,
+                "settle_iterations",
+                "must be ≥ 1 (leave the key out for no settling)".into(),
+            ));
         }
         match b.particles {
             Some(n) if n >= 10 => Ok(()),
