@@ -1,5 +1,5 @@
-//! Settling on the engine's forces (`gi planet --settle N`, a body's `settle_iterations`; off
-//! by default).
+//! Settling on the engine's forces (`gi planet --settle-iterations N`, a body's
+//! `settle_iterations`; off by default).
 //!
 //! A planet released from rest rings with whatever force its particles feel at t = 0. Two
 //! parts of that force make the ringing, and each needs its own step:
@@ -23,12 +23,12 @@
 //!   moved on a Jacobi step β a H²/c² (H/c its kernel sound-crossing time, the timescale on
 //!   which its neighbours answer), limited to [`MAX_LOCAL_STEP`] H.
 //!
-//! Between evaluations each particle's u follows its density adiabatically (du = P/ρ² dρ, the
-//! first law), so the settled state is in equilibrium for the entropies a free run keeps;
-//! holding the profile's u(r) instead leaves the same −1 % g, since the SPH planet's
-//! equilibrium is a few kilometres more compact than the model's. The compression of each
-//! coarse step is predicted (Δρ/ρ = −r⁻² d(r²ξ)/dr) and added to u before the next
-//! evaluation, which then corrects it with the density measured.
+//! Before each evaluation every particle's u is put on its layer's profile u(ρ) (the
+//! isentrope, in an isentropic layer) at the density it is about to have: the one it had,
+//! times the coarse step's compression 1 − r⁻² d(r²ξ)/dr. So the settled state is in
+//! equilibrium for the entropies a free run keeps. Holding the profile's u(r) instead, as
+//! the damped relaxation ([`super::relax`]) does, brings the −1 % g back: the 1e5 Earth
+//! relaxed so for 3000 s still reads ⟨a_r⟩/g RMS 0.011.
 //!
 //! It costs one force evaluation an iteration. Masses, IDs and materials are untouched.
 
