@@ -592,12 +592,23 @@ fn balanced_forces_show_in_the_quality_report() {
         (
             f["interior_rms_per_g"].as_f64().unwrap(),
             f["interior_max_per_g"].as_f64().unwrap(),
+            f["interior_mean_per_g"].as_f64().unwrap(),
         )
     };
     let (plain, balanced) = (forces(&[]), forces(&["--balance-forces"]));
-    println!("<a_r>/g RMS, largest: mass midpoints {plain:?}, balanced {balanced:?}");
+    let settled = forces(&["--settle-iterations", "8"]);
+    println!(
+        "<a_r>/g RMS, largest, mean: mass midpoints {plain:?}, balanced {balanced:?}, settled {settled:?}"
+    );
     assert!(balanced.0 < 0.2 * plain.0, "{plain:?} → {balanced:?}");
     assert!(balanced.1 < 0.5 * plain.1, "{plain:?} → {balanced:?}");
+    // The balanced planet's shells still pull inwards together (its breathing mode); the
+    // settling's coarse step takes that out.
+    assert!(balanced.2 < -0.002, "{balanced:?}");
+    assert!(
+        settled.2.abs() < 0.2 * balanced.2.abs(),
+        "{settled:?} against {balanced:?}"
+    );
     // Without --forces the report carries no force section.
     let p = dir.path().join("p.h5");
     let v = gi_json(&["ic-quality", p.to_str().unwrap(), "--json"]);

@@ -152,8 +152,8 @@ pub fn run(args: IcQualityArgs) -> anyhow::Result<()> {
     }
     if let Some(f) = forces {
         println!(
-            "net radial acceleration of the interior shells: ⟨a_r⟩/g RMS {:.4}, largest {:.4}",
-            f.interior_rms_per_g, f.interior_max_per_g
+            "net radial acceleration of the interior shells: ⟨a_r⟩/g RMS {:.4}, largest {:.4}, mean {:+.4} (negative: the planet contracts into its breathing mode)",
+            f.interior_rms_per_g, f.interior_max_per_g, f.interior_mean_per_g
         );
     }
     Ok(())

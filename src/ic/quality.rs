@@ -345,6 +345,9 @@ pub fn measure(
 pub struct RadialForces {
     /// Particle-weighted RMS over the interior shells of ⟨a_r⟩/g, g = G m(r)/r² of the profile.
     pub interior_rms_per_g: f64,
+    /// Particle-weighted mean over the interior shells of ⟨a_r⟩/g, signed: the force that
+    /// drives the fundamental radial mode (negative: the planet contracts into it).
+    pub interior_mean_per_g: f64,
     /// Largest |⟨a_r⟩/g| of an interior shell.
     pub interior_max_per_g: f64,
     /// Every shell, innermost first: (mean radius in m, ⟨a_r⟩/g, interior).
@@ -393,9 +396,10 @@ pub fn radial_forces(
             (r, a / gravity, interior)
         })
         .collect();
-    let (mut s2, mut w, mut max) = (0.0, 0.0, 0.0f64);
+    let (mut s1, mut s2, mut w, mut max) = (0.0, 0.0, 0.0, 0.0f64);
     for (g, &(r, per_g, interior)) in groups.iter().zip(&shells) {
         if interior && r > 0.0 {
+            s1 += g.len() as f64 * per_g;
             s2 += g.len() as f64 * per_g * per_g;
             w += g.len() as f64;
             max = max.max(per_g.abs());
@@ -403,6 +407,7 @@ pub fn radial_forces(
     }
     Ok(RadialForces {
         interior_rms_per_g: (s2 / w).sqrt(),
+        interior_mean_per_g: s1 / w,
         interior_max_per_g: max,
         shells,
     })
