@@ -92,8 +92,8 @@ pub struct PlanetArgs {
     /// After balancing or matching, move every particle towards where the engine's force on
     /// it vanishes (those of --density), for this many force evaluations: a coarse radial
     /// step from the linearised hydrostatic equation (the planet's breathing mode) and a
-    /// particle-scale step, with u following each particle's density adiabatically
-    /// (`src/ic/settle.rs`; 8 on a 1e5 Earth, ~6 s on two cores).
+    /// particle-scale step, with u on each layer's isentrope at the particle's density
+    /// (`src/ic/settle.rs`; 8 on a 1e5 Earth, ~5.5 s on two cores).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     settle_iterations: Option<u64>,
     /// Seed of the shell rotations and random placements.

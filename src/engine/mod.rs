@@ -19,6 +19,7 @@ mod stepper;
 
 pub use phases::PhaseTimes;
 pub use scheme::ISPH_LABEL_MAX_FACTOR;
+pub(crate) use state::norm;
 pub use state::{energies_of, ParticleState};
 
 use crate::physics::{Physics, PhysicsError};

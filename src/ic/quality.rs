@@ -213,7 +213,7 @@ fn estimator_quality(
 }
 
 /// Each particle's distance from the origin (m).
-fn radii_of(positions_m: &[[f64; 3]]) -> Vec<f64> {
+pub(super) fn radii_of(positions_m: &[[f64; 3]]) -> Vec<f64> {
     positions_m
         .iter()
         .map(|x| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt())

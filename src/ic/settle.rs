@@ -32,8 +32,9 @@
 //!
 //! It costs one force evaluation an iteration. Masses, IDs and materials are untouched.
 
+use super::quality::radii_of;
 use super::IcError;
-use crate::engine::{forces_at_rest, ParticleState};
+use crate::engine::{forces_at_rest, norm, ParticleState};
 use crate::eos::MaterialTable;
 use crate::physics::Physics;
 use gi_analysis::profile::RadialProfile;
@@ -88,7 +89,7 @@ pub fn settle(
             adopt_evaluated_state(profile, particles, &index, &st);
             break;
         }
-        let radii: Vec<f64> = st.particles.positions_m.iter().map(|&x| norm(x)).collect();
+        let radii = radii_of(&st.particles.positions_m);
         let bins = RadialBins::of(
             &radii,
             &st.particles.material_ids,
@@ -147,10 +148,6 @@ fn adopt_evaluated_state(
             t[j] = tq[i];
         }
     }
-}
-
-fn norm(x: [f64; 3]) -> f64 {
-    (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
 }
 
 /// The mass-weighted RMS of |a_i| H_i/c_i (m/s).
