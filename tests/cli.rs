@@ -1194,6 +1194,70 @@ fn restart_continues_in_its_own_directory_and_says_so() {
 }
 
 #[test]
+fn a_run_killed_outright_resumes_from_its_wall_clock_checkpoint_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    // A run far longer than the test, with no snapshot after t = 0: only the wall-clock
+    // cadence (every step, at 0 s) writes checkpoints.
+    let scene = dir.path().join("long.toml");
+    std::fs::write(
+        &scene,
+        std::fs::read_to_string(small_planet_scene(dir.path(), 1e6))
+            .unwrap()
+            .replace("snapshot_interval_s = 300.0", "snapshot_interval_s = 1e6"),
+    )
+    .unwrap();
+    let (killed, whole) = (dir.path().join("killed"), dir.path().join("whole"));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gi"))
+        .args(["sim", scene.to_str().unwrap(), "--out"])
+        .arg(&killed)
+        .args(["--checkpoint-wall-s", "0"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let checkpoint = killed.join("checkpoint.h5");
+    let steps_kept = || {
+        gi::run::checkpoint::read(&checkpoint)
+            .map(|c| c.progress.steps)
+            .unwrap_or(0)
+    };
+    let waited = std::time::Instant::now();
+    while steps_kept() < 3 && waited.elapsed().as_secs() < 300 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL: no handler runs, nothing is flushed
+    child.wait().unwrap();
+    let kept = gi::run::checkpoint::read(&checkpoint).unwrap();
+    assert!(
+        kept.progress.steps >= 3 && kept.progress.next_snapshot == 1,
+        "checkpoints between snapshots: {:?}",
+        kept.progress
+    );
+    // Restarted, it ends where a run never killed does, bit for bit, log and particles.
+    let until = format!("{}", kept.state.time_s + 200.0);
+    gi_stdout(&[
+        "sim",
+        "--restart",
+        killed.to_str().unwrap(),
+        "--until",
+        &until,
+    ]);
+    gi_stdout(&[
+        "sim",
+        scene.to_str().unwrap(),
+        "--out",
+        whole.to_str().unwrap(),
+        "--until",
+        &until,
+    ]);
+    let log = |run: &Path| std::fs::read_to_string(run.join("log.csv")).unwrap();
+    assert_eq!(log(&killed), log(&whole), "the logs differ");
+    let end = |run: &Path| gi::run::checkpoint::read(&run.join("checkpoint.h5")).unwrap();
+    let (a, b) = (end(&killed), end(&whole));
+    assert!(a.state.time_s == b.state.time_s && a.particles == b.particles);
+}
+
+#[test]
 fn converge_reports_three_resolutions_of_the_builtin_impact_with_every_column_explained() {
     let dir = tempfile::tempdir().unwrap();
     let mut runs = Vec::new();

@@ -30,6 +30,11 @@ pub struct SimArgs {
     /// End at this simulated time (s) instead of the scene's end_time_s.
     #[arg(long, value_name = "S")]
     until: Option<f64>,
+    /// Also write a checkpoint after the first step that ends this many wall-clock seconds
+    /// after the last one (besides every snapshot), so a run killed outright (SIGKILL, a lost
+    /// machine) loses at most this much work; 0 writes one after every step.
+    #[arg(long, value_name = "S", default_value_t = 900.0)]
+    checkpoint_wall_s: f64,
     /// Stream particles (every snapshot) and conserved quantities (every step) to a running
     /// rerun viewer (start one with `rerun`).
     #[arg(long)]
@@ -47,6 +52,12 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         if !(t.is_finite() && t > 0.0) {
             bail!("--until must be a simulated time > 0 s, got {t}");
         }
+    }
+    if !(args.checkpoint_wall_s.is_finite() && args.checkpoint_wall_s >= 0.0) {
+        bail!(
+            "--checkpoint-wall-s must be a wall-clock interval ≥ 0 s, got {}",
+            args.checkpoint_wall_s
+        );
     }
     // Under mpirun (with `--features mpi`) the ranks share each evaluation; MPI stays
     // initialised until `session` is dropped, after the run.
@@ -71,6 +82,7 @@ fn run_on(args: &SimArgs, reports: bool) -> anyhow::Result<()> {
         progress: true,
         until_s: args.until,
         stop: Some(stop),
+        checkpoint_wall_s: Some(args.checkpoint_wall_s),
         rerun: match (&args.rerun_save, args.rerun) {
             (Some(path), _) => Some(RerunTarget::Save(path.clone())),
             (None, true) => Some(RerunTarget::Connect(args.rerun_url.clone())),

@@ -1,8 +1,9 @@
 //! Running a scene: the loop behind `gi sim`. It builds the bodies, steps the simulation to
 //! the scene's end time, writes `snap_NNNN.h5` at the scene's cadence (exactly on the
 //! snapshot times), logs conserved quantities every step to `log.csv`, keeps a checkpoint
-//! beside the snapshots, and stops cleanly on a request (Ctrl-C) or a bad particle state,
-//! keeping everything written before.
+//! beside the snapshots (at every snapshot, and at the end of the first step past a wall-clock
+//! interval, so a run killed outright loses at most that interval), and stops cleanly on a
+//! request (Ctrl-C) or a bad particle state, keeping everything written before.
 
 pub mod checkpoint;
 mod log;
@@ -33,6 +34,10 @@ pub struct RunOptions {
     pub stop: Option<Arc<AtomicBool>>,
     /// Stream particles (at every snapshot) and conserved quantities (every step) to rerun.
     pub rerun: Option<RerunTarget>,
+    /// Also write a checkpoint after the first step that ends this much wall-clock time (s)
+    /// after the last one; `None`: at snapshots and at the end only. A step ends with every
+    /// particle synchronised, so a restart from such a checkpoint is bit for bit.
+    pub checkpoint_wall_s: Option<f64>,
 }
 
 /// Where a run's rerun recording goes.
@@ -114,6 +119,7 @@ pub fn start(loaded: &LoadedScene, opts: &RunOptions) -> anyhow::Result<RunSumma
         dir,
         summary: RunSummary::default(),
         checkpoint_time_s: None,
+        checkpointed_at: Instant::now(),
         recorder: open_recorder(&opts.rerun, writes)?,
     };
     driver.write_snapshot()?;
@@ -163,6 +169,7 @@ pub fn restart(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
         dir: run_dir,
         summary: RunSummary::default(),
         checkpoint_time_s,
+        checkpointed_at: Instant::now(),
         recorder: open_recorder(&opts.rerun, writes)?,
     };
     driver.run()
@@ -196,6 +203,8 @@ struct Driver<'a> {
     summary: RunSummary,
     /// Simulated time (s) of the last checkpoint written.
     checkpoint_time_s: Option<f64>,
+    /// When the last checkpoint was written (wall clock).
+    checkpointed_at: Instant,
     recorder: Option<Recorder>,
 }
 
@@ -272,6 +281,8 @@ impl Driver<'_> {
                 self.write_snapshot()
                     .and_then(|()| self.write_checkpoint())
                     .map_err(|e| self.stopped(e))?;
+            } else if self.checkpoint_due() {
+                self.write_checkpoint().map_err(|e| self.stopped(e))?;
             }
             let taken = (self.progress.steps - first_step) as f64;
             bar.set_position(self.sim.time_s as u64);
@@ -297,6 +308,16 @@ impl Driver<'_> {
             self.write_checkpoint().map_err(|e| self.stopped(e))?;
         }
         Ok(())
+    }
+
+    /// The wall-clock interval since the last checkpoint has passed (on any rank: every rank
+    /// decides alike, as for a stop).
+    fn checkpoint_due(&self) -> bool {
+        let due = self
+            .opts
+            .checkpoint_wall_s
+            .is_some_and(|s| self.checkpointed_at.elapsed().as_secs_f64() >= s);
+        self.sim.state.ranks.any(due)
     }
 
     /// A run error (a bad particle state, or a snapshot or checkpoint that could not be
@@ -390,20 +411,19 @@ impl Driver<'_> {
     }
 
     fn write_checkpoint(&mut self) -> anyhow::Result<()> {
-        if !self.writes() {
-            self.checkpoint_time_s = Some(self.sim.time_s);
-            return Ok(());
+        if self.writes() {
+            self.log.flush()?;
+            checkpoint::write(
+                &self.dir.checkpoint(),
+                &self.sim,
+                &self.table,
+                &self.scene_toml,
+                self.profile.as_ref(),
+                self.progress,
+            )?;
         }
-        self.log.flush()?;
-        checkpoint::write(
-            &self.dir.checkpoint(),
-            &self.sim,
-            &self.table,
-            &self.scene_toml,
-            self.profile.as_ref(),
-            self.progress,
-        )?;
         self.checkpoint_time_s = Some(self.sim.time_s);
+        self.checkpointed_at = Instant::now();
         Ok(())
     }
 }
