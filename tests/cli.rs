@@ -838,9 +838,30 @@ fn phase_plot_and_render_write_pictures_or_say_why_not() {
         );
     }
     gi_stdout(&["render", s, "--project", "y", "--out", &out("proj.png")]);
-    let o = gi(&["render", s, "--width=-1", "--out", &out("bad.png")]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("--width"), "{}", stderr(&o));
+    // The paper's Fig. 9: density 0 to 2.7 g cm⁻³ on a linear scale, and a zoom on the arm.
+    let fig9 = ["--range", "0,2700", "--scale", "linear", "--zoom", "arm"];
+    gi_stdout(&[&["render", s, "--out", &out("arm.png")], &fig9[..]].concat());
+    assert!(std::fs::metadata(out("arm.png")).unwrap().len() > 1000);
+    // A region of one particle is framed by its support.
+    let one = fixture("gi_sample_v1.h5");
+    gi_stdout(&[
+        "render",
+        one.to_str().unwrap(),
+        "--zoom",
+        "remnant",
+        "--out",
+        &out("one.png"),
+    ]);
+    for (bad, says) in [
+        (&["--width=-1"][..], "--width"),
+        (&["--range", "0,2700"][..], "0 < LO < HI on a log scale"),
+        (&["--range", "0,2700,1"][..], "2 comma-separated numbers"),
+        (&["--centre", "1,x,2"][..], "\"x\" is not a finite number"),
+    ] {
+        let o = gi(&[&["render", s, "--out", &out("bad.png")], bad].concat());
+        assert_eq!(o.status.code(), Some(2));
+        assert!(stderr(&o).contains(says), "{bad:?}: {}", stderr(&o));
+    }
 }
 
 #[test]

@@ -200,17 +200,19 @@ pub fn render(
     })
 }
 
-/// Centre of mass (m) and the radius (m) about it holding `fraction` of the mass.
-pub fn mass_centre_and_radius(p: &Particles, fraction: f64) -> ([f64; 3], f64) {
-    let all: Vec<usize> = (0..p.len()).collect();
-    let (m, c, _) = crate::bound::centre_of_mass(p, &all);
-    let mut by_r: Vec<(f64, f64)> = p
-        .positions_m
+/// Centre of mass (m) of the particles `members` and the radius (m) about it holding
+/// `fraction` of their mass.
+pub fn mass_centre_and_radius(p: &Particles, members: &[usize], fraction: f64) -> ([f64; 3], f64) {
+    let (m, c, _) = crate::bound::centre_of_mass(p, members);
+    let mut by_r: Vec<(f64, f64)> = members
         .iter()
-        .zip(&p.masses_kg)
-        .map(|(x, &mi)| {
+        .map(|&i| {
+            let x = p.positions_m[i];
             let d = [x[0] - c[0], x[1] - c[1], x[2] - c[2]];
-            ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt(), mi)
+            (
+                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt(),
+                p.masses_kg[i],
+            )
         })
         .collect();
     by_r.sort_by(|a, b| a.0.total_cmp(&b.0));

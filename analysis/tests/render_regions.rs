@@ -168,4 +168,10 @@ fn two_bodies_and_the_arm_between_them() {
     got.sort_unstable();
     assert_eq!(got, arm, "the arm");
     assert!(!r.arm.contains(&off) && !r.planet.members.contains(&fast));
+    // `gi render --zoom arm` frames the arm: its centre of mass (the middle of the string of
+    // equal particles) and the distance to its ends, not the whole snapshot's.
+    let (centre_m, r95) = gi_analysis::render::mass_centre_and_radius(&p, &r.arm, 0.95);
+    let middle = 0.5 * (1.5 + 1.5 + 0.15 * 19.0) * R;
+    assert!((centre_m[0] - middle).abs() < 1e-9 * R && (centre_m[1] - 0.1 * R).abs() < 1e-9 * R);
+    assert!((r95 - 0.15 * 9.5 * R).abs() < 1e-9 * R, "{r95}");
 }

@@ -63,12 +63,57 @@ pub fn load_materials(file: Option<&std::path::Path>) -> anyhow::Result<crate::e
     Ok(table)
 }
 
-/// Reads a snapshot and prints what the reader had to interpret.
 /// `--impactor-ids` for clap: `FROM..TO`, `FROM..`, an ID, or `@FILE`.
 pub(crate) fn parse_origin(spec: &str) -> Result<gi_analysis::origin::OriginRule, String> {
     gi_analysis::origin::OriginRule::parse(spec).map_err(|e| e.to_string())
 }
 
+/// `N` comma-separated finite numbers in one argument (`--range 0,2700`, `--centre X,Y,Z`).
+pub(crate) fn parse_numbers<const N: usize>(spec: &str) -> Result<[f64; N], String> {
+    let values: Vec<f64> = spec
+        .split(',')
+        .map(|v| {
+            v.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("{v:?} is not a finite number"))
+        })
+        .collect::<Result<_, _>>()?;
+    values
+        .try_into()
+        .map_err(|v: Vec<f64>| format!("{N} comma-separated numbers expected, got {}", v.len()))
+}
+
+/// A part of an impact snapshot, as `gi phase-plot --region` and `gi render --zoom` name it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum RegionArg {
+    /// Material between the planet and the impactor remnant.
+    Arm,
+    /// The impactor remnant: the second most massive self-bound clump.
+    Remnant,
+    /// The disc: bound material below ρ0 (`gi analyze disc`).
+    Disc,
+    /// The planet: the most massive self-bound clump.
+    Planet,
+    /// Every particle.
+    All,
+}
+
+impl From<RegionArg> for gi_analysis::regions::Region {
+    fn from(r: RegionArg) -> Self {
+        use gi_analysis::regions::Region;
+        match r {
+            RegionArg::Arm => Region::Arm,
+            RegionArg::Remnant => Region::Remnant,
+            RegionArg::Disc => Region::Disc,
+            RegionArg::Planet => Region::Planet,
+            RegionArg::All => Region::All,
+        }
+    }
+}
+
+/// Reads a snapshot and prints what the reader had to interpret.
 pub(crate) fn read_snapshot(
     path: &std::path::Path,
 ) -> anyhow::Result<gi_analysis::snapshot::Snapshot> {

@@ -1,28 +1,13 @@
 //! `gi phase-plot`: u–ρ or T–ρ scatter of chosen particles over their material's map of the
 //! plane (the paper's Figs. 5 and 10), drawn by [`crate::reports::phase`].
 
-use super::read_snapshot;
+use super::{read_snapshot, RegionArg};
 use crate::reports::phase::{draw_region, ColourBy as Colouring, PhasePlot};
 use anyhow::Context;
 use gi_analysis::bound::{BoundOptions, OriginRule};
 use gi_analysis::clumps::DEFAULT_LINKING;
 use gi_analysis::plot::phase::Plane;
-use gi_analysis::regions::Region;
 use std::path::PathBuf;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-enum RegionArg {
-    /// Material between the planet and the impactor remnant.
-    Arm,
-    /// The impactor remnant: the second most massive self-bound clump.
-    Remnant,
-    /// The disc: bound material below ρ0 (`gi analyze disc`).
-    Disc,
-    /// The planet: the most massive self-bound clump.
-    Planet,
-    /// Every particle.
-    All,
-}
 
 /// The plane of a phase diagram.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -91,13 +76,7 @@ pub fn run(args: PhasePlotArgs) -> anyhow::Result<()> {
     anyhow::ensure!(args.linking > 0.0, "--linking must be > 0");
     let snap = read_snapshot(&args.snapshot)?;
     let plot = PhasePlot {
-        region: match args.region {
-            RegionArg::Arm => Region::Arm,
-            RegionArg::Remnant => Region::Remnant,
-            RegionArg::Disc => Region::Disc,
-            RegionArg::Planet => Region::Planet,
-            RegionArg::All => Region::All,
-        },
+        region: args.region.into(),
         plane: args.plane.into(),
         colour_by: match args.colour_by {
             ColourBy::Material => Colouring::Material,

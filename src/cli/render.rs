@@ -1,8 +1,9 @@
 //! `gi render`: slices and projections of snapshots, one picture or a movie's frames.
 
-use super::read_snapshot;
+use super::{parse_numbers, read_snapshot, RegionArg};
 use anyhow::{bail, Context};
-use gi_analysis::plot::image::{auto_range, draw_image};
+use gi_analysis::bound::BoundOptions;
+use gi_analysis::plot::image::{auto_range, draw_image, ColourScale};
 use gi_analysis::render::{mass_centre_and_radius, render, Axis, Field, View};
 use gi_analysis::run_dir::RunDir;
 use std::path::{Path, PathBuf};
@@ -14,6 +15,12 @@ enum FieldArg {
     /// Specific internal energy.
     U,
     Material,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ScaleArg {
+    Log,
+    Linear,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -29,7 +36,9 @@ enum AxisArg {
 /// A slice through the plane normal to the axis (through the centre) shows the SPH
 /// interpolant (density: the SPH sum; other fields: Shepard-normalised); a projection shows
 /// the column density (kg/m²) or mass-weighted means along the line of sight. Colours are
-/// logarithmic, from the 1st to the 99.5th percentile unless --range says otherwise.
+/// logarithmic (or --scale linear), from the 1st to the 99.5th percentile unless --range says
+/// otherwise. The paper's Fig. 9 is `--range 0,2700 --scale linear`, and its zoom on the arm
+/// `--zoom arm`.
 #[derive(Debug, clap::Args)]
 pub struct RenderArgs {
     /// Snapshot to render (gi or SWIFT); omit with --frames.
@@ -47,24 +56,47 @@ pub struct RenderArgs {
     /// Project along this axis instead of slicing.
     #[arg(long, value_enum)]
     project: Option<AxisArg>,
-    /// Image centre x,y,z (m); default the centre of mass.
-    #[arg(long, value_name = "X,Y,Z", value_delimiter = ',', num_args = 3)]
-    centre: Option<Vec<f64>>,
-    /// Image edge (m); default 2.4 × the radius holding 95 % of the mass.
+    /// Image centre x,y,z (m); default the centre of mass (of --zoom's region, if given).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_numbers::<3>)]
+    centre: Option<[f64; 3]>,
+    /// Image edge (m); default 2.4 × the radius holding 95 % of the mass (of --zoom's region,
+    /// if given), and at least 2.4 × the largest smoothing length there.
     #[arg(long, value_name = "M")]
     width: Option<f64>,
+    /// Centre and size the view on this region's particles (`gi phase-plot --region`'s
+    /// regions, friends-of-friends linking 0.5 H); every particle is still drawn.
+    #[arg(long, value_enum, value_name = "REGION")]
+    zoom: Option<RegionArg>,
     /// Pixels per edge.
     #[arg(long, default_value_t = 600)]
     pixels: usize,
-    /// Colour range LO,HI in the field's SI unit.
-    #[arg(long, value_name = "LO,HI", value_delimiter = ',', num_args = 2)]
-    range: Option<Vec<f64>>,
+    /// Colour range LO,HI in the field's SI unit (e.g. 0,2700 for density in kg/m³).
+    #[arg(long, value_name = "LO,HI", value_parser = parse_numbers::<2>)]
+    range: Option<[f64; 2]>,
+    /// Colour scale between the range's ends.
+    #[arg(long, value_enum, default_value_t = ScaleArg::Log)]
+    scale: ScaleArg,
     /// Output PNG (or directory of frames with --frames).
     #[arg(long, value_name = "FILE.png|DIR")]
     out: PathBuf,
 }
 
-fn view_for(args: &RenderArgs, p: &gi_analysis::snapshot::Particles) -> anyhow::Result<View> {
+/// The particles the view is framed on: --zoom's region, or all.
+fn framed(args: &RenderArgs, snap: &gi_analysis::snapshot::Snapshot) -> anyhow::Result<Vec<usize>> {
+    let p = &snap.particles;
+    let Some(region) = args.zoom else {
+        return Ok((0..p.len()).collect());
+    };
+    let members =
+        gi_analysis::regions::select(p, &snap.materials, region.into(), &BoundOptions::default())
+            .with_context(|| format!("--zoom {region:?}"))?;
+    if members.is_empty() {
+        bail!("--zoom {region:?}: the region holds no particles at this time");
+    }
+    Ok(members)
+}
+
+fn view_for(args: &RenderArgs, snap: &gi_analysis::snapshot::Snapshot) -> anyhow::Result<View> {
     let (axis, projection) = match (args.slice, args.project) {
         (_, Some(a)) => (a, true),
         (Some(a), None) => (a, false),
@@ -75,12 +107,16 @@ fn view_for(args: &RenderArgs, p: &gi_analysis::snapshot::Particles) -> anyhow::
         AxisArg::Y => Axis::Y,
         AxisArg::Z => Axis::Z,
     };
-    let (com, r95) = mass_centre_and_radius(p, 0.95);
-    let centre_m = match &args.centre {
-        Some(c) => [c[0], c[1], c[2]],
-        None => com,
-    };
-    let width = args.width.unwrap_or(2.4 * r95);
+    let p = &snap.particles;
+    let members = framed(args, snap)?;
+    let (com, r95) = mass_centre_and_radius(p, &members, 0.95);
+    // A region of one particle (or of particles at one place) is framed by its support.
+    let support = members
+        .iter()
+        .map(|&i| p.smoothing_lengths_m[i])
+        .fold(0.0, f64::max);
+    let centre_m = args.centre.unwrap_or(com);
+    let width = args.width.unwrap_or(2.4 * r95.max(support));
     if !(width.is_finite() && width > 0.0) {
         bail!("--width must be > 0 m, got {width}");
     }
@@ -105,12 +141,22 @@ fn field(args: &RenderArgs) -> Field {
     }
 }
 
-fn range_of(args: &RenderArgs, values: &[f64]) -> anyhow::Result<(f64, f64)> {
-    match &args.range {
-        Some(r) if r[0] > 0.0 && r[1] > r[0] => Ok((r[0], r[1])),
-        Some(r) => bail!("--range must be 0 < LO < HI, got {},{}", r[0], r[1]),
-        None => Ok(auto_range(values).unwrap_or((1.0, 10.0))),
-    }
+/// The colour range and scale: --range, or the image's own percentiles.
+fn range_of(args: &RenderArgs, values: &[f64]) -> anyhow::Result<((f64, f64), ColourScale)> {
+    let scale = match args.scale {
+        ScaleArg::Log => ColourScale::Log,
+        ScaleArg::Linear => ColourScale::Linear,
+    };
+    let range = match (args.range, scale) {
+        (Some([lo, hi]), ColourScale::Log) if lo > 0.0 && hi > lo => (lo, hi),
+        (Some([lo, hi]), ColourScale::Linear) if hi > lo => (lo, hi),
+        (Some([lo, hi]), ColourScale::Log) => {
+            bail!("--range must be 0 < LO < HI on a log scale, got {lo},{hi}")
+        }
+        (Some([lo, hi]), ColourScale::Linear) => bail!("--range must be LO < HI, got {lo},{hi}"),
+        (None, _) => auto_range(values).unwrap_or((1.0, 10.0)),
+    };
+    Ok((range, scale))
 }
 
 fn title(path: &Path, time_s: f64, v: &View) -> String {
@@ -134,7 +180,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     match (&args.snapshot, &args.frames) {
         (Some(path), _) => {
             let snap = read_snapshot(path)?;
-            let view = view_for(&args, &snap.particles)?;
+            let view = view_for(&args, &snap)?;
             let img = render(&snap.particles, field(&args), view, path)?;
             let range = range_of(&args, &img.values)?;
             draw_image(
@@ -162,7 +208,7 @@ fn frames(args: &RenderArgs, dir: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let last_snap = read_snapshot(last)?;
-    let view = view_for(args, &last_snap.particles)?;
+    let view = view_for(args, &last_snap)?;
     let range = range_of(
         args,
         &render(&last_snap.particles, field(args), view, last)?.values,

@@ -18,8 +18,45 @@ const MATERIAL_COLOURS: [RGBColor; 6] = [
     RGBColor(255, 127, 0),
 ];
 
+/// How values map to colours between the two ends of a range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ColourScale {
+    /// Logarithmic (the range must be positive).
+    #[default]
+    Log,
+    /// Linear (the paper's Fig. 9: density 0 to 2.7 g cm⁻³).
+    Linear,
+}
+
+impl ColourScale {
+    /// Where `value` lies between `lo` and `hi` on this scale, in [0, 1].
+    fn fraction(self, value: f64, (lo, hi): (f64, f64)) -> f64 {
+        let t = match self {
+            ColourScale::Log => (value.max(1e-300).ln() - lo.ln()) / (hi.ln() - lo.ln()),
+            ColourScale::Linear => (value - lo) / (hi - lo),
+        };
+        t.clamp(0.0, 1.0)
+    }
+
+    /// Where `value` lies on an axis that runs evenly on this scale.
+    fn axis_of(self, value: f64) -> f64 {
+        match self {
+            ColourScale::Log => value.log10(),
+            ColourScale::Linear => value,
+        }
+    }
+
+    /// The value at `y` on such an axis.
+    fn value_at(self, y: f64) -> f64 {
+        match self {
+            ColourScale::Log => 10f64.powf(y),
+            ColourScale::Linear => y,
+        }
+    }
+}
+
 /// The colour range of an image: from the 1st to the 99.5th percentile of its finite,
-/// positive values (log scale).
+/// positive values.
 pub fn auto_range(values: &[f64]) -> Option<(f64, f64)> {
     let mut v: Vec<f64> = values
         .iter()
@@ -35,12 +72,12 @@ pub fn auto_range(values: &[f64]) -> Option<(f64, f64)> {
     Some(if hi > lo { (lo, hi) } else { (lo, lo * 10.0) })
 }
 
-/// Draws `img` with the colour range `range` (log scale; ignored for materials).
+/// Draws `img` with the colour range `range` on `scale` (ignored for materials).
 pub fn draw_image(
     path: &Path,
     img: &Image,
     title: &str,
-    range: (f64, f64),
+    (range, scale): ((f64, f64), ColourScale),
     materials: &MaterialTable,
 ) -> Result<(), PlotError> {
     let err = PlotError::at(path);
@@ -71,13 +108,14 @@ pub fn draw_image(
     chart
         .configure_mesh()
         .disable_mesh()
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
         .x_desc(format!("{} (km)", names[ih]))
         .y_desc(format!("{} (km)", names[iv]))
         .label_style((FONT, 14))
         .axis_desc_style((FONT, 16))
         .draw()
         .map_err(|e| err(e.to_string()))?;
-    let (lo, hi) = (range.0.ln(), range.1.ln());
     let ids: Vec<i32> = materials.materials().iter().map(|m| m.id()).collect();
     let colour = |value: f64| -> Option<RGBColor> {
         if !value.is_finite() {
@@ -88,10 +126,7 @@ pub fn draw_image(
                 let k = ids.iter().position(|&i| i as f64 == value).unwrap_or(0);
                 MATERIAL_COLOURS[k % MATERIAL_COLOURS.len()]
             }
-            _ => {
-                let t = ((value.max(1e-300).ln() - lo) / (hi - lo)).clamp(0.0, 1.0);
-                ViridisRGB::get_color(t)
-            }
+            _ => ViridisRGB::get_color(scale.fraction(value, range)),
         })
     };
     let pix = (xh - xl) / n as f64;
@@ -107,7 +142,7 @@ pub fn draw_image(
         .map_err(|e| err(e.to_string()))?;
     match img.field {
         Field::Material => draw_material_legend(&bar, materials, &ids).map_err(&err)?,
-        _ => draw_colour_bar(&bar, img.field.label(v.projection), range).map_err(&err)?,
+        _ => draw_colour_bar(&bar, img.field.label(v.projection), range, scale).map_err(&err)?,
     }
     root.present().map_err(|e| err(e.to_string()))
 }
@@ -116,32 +151,34 @@ fn draw_colour_bar(
     area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
     label: &str,
     (lo, hi): (f64, f64),
+    scale: ColourScale,
 ) -> Result<(), String> {
+    // The bar's axis runs evenly on the scale (log10 of the value for a log scale), and its
+    // labels show the values themselves.
+    let (ylo, yhi) = (scale.axis_of(lo), scale.axis_of(hi));
     let mut chart = ChartBuilder::on(area)
         .margin_top(50)
         .margin_bottom(60)
         .margin_right(10)
         .y_label_area_size(90)
-        .build_cartesian_2d(0.0..1.0, (lo..hi).log_scale())
+        .build_cartesian_2d(0.0..1.0, ylo..yhi)
         .map_err(|e| e.to_string())?;
     chart
         .configure_mesh()
         .disable_mesh()
         .disable_x_axis()
         .y_desc(label)
-        .y_label_formatter(&|v| format!("{v:.1e}"))
+        .y_label_formatter(&|y| format!("{:.2e}", scale.value_at(*y)))
         .label_style((FONT, 14))
         .axis_desc_style((FONT, 16))
         .draw()
         .map_err(|e| e.to_string())?;
-    let steps: i32 = 200;
-    let ratio = (hi / lo).powf(1.0 / steps as f64);
+    let steps = 200;
+    let edge = |k: i32| ylo + (yhi - ylo) * k as f64 / steps as f64;
     chart
         .draw_series((0..steps).map(|k| {
-            let a = lo * ratio.powi(k);
-            let b = a * ratio;
             Rectangle::new(
-                [(0.0, a), (1.0, b)],
+                [(0.0, edge(k)), (1.0, edge(k + 1))],
                 ViridisRGB::get_color((k as f64 + 0.5) / steps as f64).filled(),
             )
         }))
@@ -168,4 +205,22 @@ fn draw_material_legend(
         .map_err(|e| e.to_string())?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ColourScale;
+
+    #[test]
+    fn a_linear_scale_puts_the_mean_and_a_log_scale_the_geometric_mean_half_way() {
+        let f = |scale: ColourScale, v: f64| scale.fraction(v, (100.0, 2700.0));
+        assert!((f(ColourScale::Linear, 1400.0) - 0.5).abs() < 1e-12);
+        assert!((f(ColourScale::Log, (100.0f64 * 2700.0).sqrt()) - 0.5).abs() < 1e-12);
+        // Outside the range, the ends' colours.
+        for scale in [ColourScale::Linear, ColourScale::Log] {
+            assert_eq!((f(scale, 0.0), f(scale, 1e6)), (0.0, 1.0));
+        }
+        // A linear range may start at zero.
+        assert!((ColourScale::Linear.fraction(675.0, (0.0, 2700.0)) - 0.25).abs() < 1e-12);
+    }
 }
