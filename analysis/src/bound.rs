@@ -14,12 +14,15 @@
 //! The second-largest remnant (a hit-and-run impactor, or one about to re-impact) is found
 //! the same way from the second friends-of-friends clump, among the particles that are not
 //! the largest remnant's (fitted with that clump held out, since a bound impactor on its way
-//! back would otherwise count as material falling onto the planet); its fit must keep at
+//! back would otherwise count as material falling onto the planet). Where an arm joins the
+//! second body to the planet's clump, the particles of that clump the largest remnant's fit
+//! does not keep are linked again among themselves, and their most massive clump is the
+//! seed instead. The second remnant's fit must keep at
 //! least [`BoundOptions::min_remnant_particles`] particles bound to it, and it must be
 //! centred outside the largest remnant. The largest remnant is then fitted again over every
 //! other particle.
 
-use crate::clumps::{friends_of_friends, DEFAULT_LINKING};
+use crate::clumps::{clumps_among, friends_of_friends, DEFAULT_LINKING};
 pub use crate::origin::OriginRule;
 use crate::snapshot::Particles;
 use crate::surface::{self, MeasuredRadius, DEFAULT_SURFACE_FRACTION};
@@ -233,10 +236,11 @@ fn remnant_radius(
 }
 
 /// Iterates the classification about the remnant grown from `seed`, over the particles
-/// with `eligible[i]` (the others keep `Fate::Escaping` and energy 0 and are ignored).
+/// with `eligible[i]` (the others keep `Fate::Escaping` and energy 0 and are ignored, in the
+/// seed too: a planet's clump that an arm joined to the second remnant holds it).
 fn fit_remnant(p: &Particles, seed: Vec<usize>, eligible: &[bool], radius: RemnantRadius) -> Fit {
     let n = p.len();
-    let mut members = seed;
+    let mut members: Vec<usize> = seed.into_iter().filter(|&i| eligible[i]).collect();
     let mut fates = vec![Fate::Escaping; n];
     for &i in &members {
         fates[i] = Fate::Remnant;
@@ -312,6 +316,34 @@ fn centred_apart(p: &Particles, a: &[usize], b: &[usize]) -> bool {
     dot(d, d).sqrt() >= surface::sphere_radius_m(m / rho)
 }
 
+/// The second remnant fitted from `seed`, with `seed` held out of the largest remnant's fit
+/// from `planet_clump` (a bound impactor on its way back would otherwise count as material
+/// falling onto the planet); `None` if it is too small, not centred apart or not bound.
+fn second_remnant(
+    p: &Particles,
+    planet_clump: &[usize],
+    seed: Vec<usize>,
+    opts: &BoundOptions,
+) -> Option<Fit> {
+    if seed.len() < opts.min_remnant_particles || !centred_apart(p, planet_clump, &seed) {
+        return None;
+    }
+    let mut held_out = vec![true; p.len()];
+    seed.iter().for_each(|&i| held_out[i] = false);
+    let first = fit_remnant(p, planet_clump.to_vec(), &held_out, opts.radius);
+    let outside: Vec<bool> = (0..p.len())
+        .map(|i| !held_out[i] || first.fates[i] != Fate::Remnant)
+        .collect();
+    let second = fit_remnant(p, seed, &outside, opts.radius);
+    // A body centred inside the largest remnant (a ring about it) is not a second; nor is a
+    // clump none of whose particles its fit kept (a cloud of debris that is not bound to
+    // itself: its last estimate still holds the particles it started from).
+    let d = sub(second.remnant.centre_m, first.remnant.centre_m);
+    let kept = second.fates.iter().filter(|&&f| f == Fate::Remnant).count();
+    (kept >= opts.min_remnant_particles && dot(d, d).sqrt() >= first.remnant.radius_m)
+        .then_some(second)
+}
+
 /// Classifies every particle of `p` relative to its largest and second-largest remnants.
 pub fn analyse(p: &Particles, opts: &BoundOptions) -> BoundReport {
     let n = p.len();
@@ -330,25 +362,22 @@ pub fn analyse(p: &Particles, opts: &BoundOptions) -> BoundReport {
     } else {
         Vec::new()
     };
-    let second = (seed.len() >= opts.min_remnant_particles
-        && centred_apart(p, &planet_clump, &seed))
-    .then(|| {
-        let mut held_out = everyone.clone();
-        seed.iter().for_each(|&i| held_out[i] = false);
-        let first = fit_remnant(p, planet_clump.clone(), &held_out, opts.radius);
-        let outside: Vec<bool> = (0..n)
-            .map(|i| !held_out[i] || first.fates[i] != Fate::Remnant)
+    let second = second_remnant(p, &planet_clump, seed, opts).or_else(|| {
+        // An arm whose particles are friends joins the second body to the planet's clump:
+        // the particles of that clump the largest remnant's fit does not keep, linked among
+        // themselves, seed it instead.
+        let first = fit_remnant(p, planet_clump.clone(), &everyone, opts.radius);
+        let shed: Vec<usize> = planet_clump
+            .iter()
+            .copied()
+            .filter(|&i| first.fates[i] != Fate::Remnant)
             .collect();
-        let second = fit_remnant(p, seed, &outside, opts.radius);
-        // A body centred inside the largest remnant (a ring about it) is not a second; nor
-        // is a clump none of whose particles its fit kept (a cloud of debris that is not
-        // bound to itself: its last estimate still holds the particles it started from).
-        let d = sub(second.remnant.centre_m, first.remnant.centre_m);
-        let kept = second.fates.iter().filter(|&&f| f == Fate::Remnant).count();
-        (kept >= opts.min_remnant_particles && dot(d, d).sqrt() >= first.remnant.radius_m)
-            .then_some(second)
-    })
-    .flatten();
+        let seed = clumps_among(p, &shed, opts.linking)
+            .into_iter()
+            .next()
+            .unwrap_or_default();
+        second_remnant(p, &planet_clump, seed, opts)
+    });
     // The largest remnant among every particle but the second remnant's.
     let eligible: Vec<bool> = match &second {
         Some(s) => s.fates.iter().map(|&f| f != Fate::Remnant).collect(),

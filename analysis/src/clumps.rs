@@ -33,6 +33,38 @@ impl Clumps {
             .filter(|&i| self.of_particle[i] == k)
             .collect()
     }
+
+    /// The particles of every clump, most massive first, in one pass.
+    pub fn all_members(&self) -> Vec<Vec<usize>> {
+        let mut groups = vec![Vec::new(); self.masses_kg.len()];
+        for (i, &k) in self.of_particle.iter().enumerate() {
+            groups[k].push(i);
+        }
+        groups
+    }
+}
+
+/// Friends-of-friends clumps among the particles `members` of `p` alone (indices into `p`),
+/// most massive first. Two bodies that a bridge of other particles joined into one clump
+/// (an impact's arm between the planet and the impactor remnant) come apart here once the
+/// bridge's particles are left out of `members`.
+pub fn clumps_among(
+    p: &crate::snapshot::Particles,
+    members: &[usize],
+    linking: f64,
+) -> Vec<Vec<usize>> {
+    let pick = |field: &[f64]| members.iter().map(|&i| field[i]).collect::<Vec<f64>>();
+    let positions: Vec<[f64; 3]> = members.iter().map(|&i| p.positions_m[i]).collect();
+    friends_of_friends(
+        &positions,
+        &pick(&p.smoothing_lengths_m),
+        &pick(&p.masses_kg),
+        linking,
+    )
+    .all_members()
+    .into_iter()
+    .map(|g| g.into_iter().map(|j| members[j]).collect())
+    .collect()
 }
 
 fn find(parent: &mut [usize], mut i: usize) -> usize {

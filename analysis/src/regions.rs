@@ -8,16 +8,21 @@
 //!
 //! A clump is a friends-of-friends group ([`crate::clumps`]) stripped of the particles not
 //! bound to it: with the clump's mass M and centre of mass, a particle stays while
-//! ½|Δv|² − GM/|Δx| < 0, repeated until none leaves. A clump's radius is that of a sphere of
+//! ½|Δv|² − GM/|Δx| < 0, repeated until none leaves. An arm whose particles are friends
+//! joins the remnant to the planet in one group; the particles the planet's unbinding sheds
+//! from it are then linked again among themselves, and their clumps are candidates too. A clump's radius is that of a sphere of
 //! its mass at its particles' mass-weighted mean density.
 
 use crate::bound::{centre_of_mass, G};
-use crate::clumps::friends_of_friends;
+use crate::clumps::{clumps_among, friends_of_friends, Clumps};
 use crate::snapshot::Particles;
 use crate::vector::{dot, sub};
 
 /// Iterations of the unbinding of a clump.
 const UNBIND_ITERATIONS: usize = 50;
+
+/// The most massive friends-of-friends clumps that are unbound into candidates.
+const CANDIDATE_CLUMPS: usize = 8;
 
 /// One self-bound clump.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,6 +80,31 @@ pub fn self_bound(p: &Particles, mut members: Vec<usize>) -> Option<Clump> {
     None
 }
 
+/// The self-bound clumps, centred outside `planet`, among the particles of the planet's
+/// friends-of-friends clump that are not bound to the planet.
+fn shed_clumps(p: &Particles, clumps: &Clumps, planet: &Clump, linking: f64) -> Vec<Clump> {
+    let Some(&first) = planet.members.first() else {
+        return Vec::new();
+    };
+    let group = clumps.of_particle[first];
+    let mut in_planet = vec![false; p.len()];
+    for &i in &planet.members {
+        in_planet[i] = true;
+    }
+    let shed: Vec<usize> = (0..p.len())
+        .filter(|&i| clumps.of_particle[i] == group && !in_planet[i])
+        .collect();
+    clumps_among(p, &shed, linking)
+        .into_iter()
+        .take(CANDIDATE_CLUMPS)
+        .filter_map(|g| self_bound(p, g))
+        .filter(|c| {
+            let d = sub(c.centre_m, planet.centre_m);
+            dot(d, d).sqrt() >= planet.radius_m
+        })
+        .collect()
+}
+
 /// Finds planet, remnant and arm with friends-of-friends linking `linking` × H.
 pub fn find(p: &Particles, linking: f64) -> Option<Regions> {
     let clumps = friends_of_friends(
@@ -84,7 +114,7 @@ pub fn find(p: &Particles, linking: f64) -> Option<Regions> {
         linking,
     );
     // The two most massive self-bound clumps (unbinding can reorder them).
-    let mut bound: Vec<Clump> = (0..clumps.masses_kg.len().min(8))
+    let mut bound: Vec<Clump> = (0..clumps.masses_kg.len().min(CANDIDATE_CLUMPS))
         .filter_map(|k| self_bound(p, clumps.members(k)))
         .collect();
     bound.sort_by(|a, b| b.mass_kg.total_cmp(&a.mass_kg));
@@ -106,6 +136,11 @@ pub fn find(p: &Particles, linking: f64) -> Option<Regions> {
             .collect();
         planet = self_bound(p, members)?;
     }
+    // The impactor remnant may hang on the planet's clump by the arm: linked among
+    // themselves, the particles the planet's unbinding shed from its clump give it back.
+    let mut outside = outside;
+    outside.extend(shed_clumps(p, &clumps, &planet, linking));
+    outside.sort_by(|a, b| b.mass_kg.total_cmp(&a.mass_kg));
     let remnant = outside.into_iter().next();
     let arm = match &remnant {
         None => Vec::new(),

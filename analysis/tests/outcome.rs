@@ -76,6 +76,63 @@ fn two_bodies_give_the_regime_their_mutual_orbit_implies() {
     }
 }
 
+/// An arm whose particles are friends joins the impactor remnant to the planet in one
+/// friends-of-friends clump (as in an impact's first hours); the remnant is found all the
+/// same, by the bound-mass analysis and by the regions of `gi phase-plot`.
+#[test]
+fn an_arm_of_friends_between_the_bodies_does_not_hide_the_second_remnant() {
+    let (_, m1, m2) = pair([0.0; 3]);
+    let v_esc = (2.0 * G * (m1 + m2) / (4.0 * R1)).sqrt();
+    let v = 2.0 * v_esc;
+    let (mut p, m1, m2) = pair([v, 0.0, 0.0]);
+    let impactor: Vec<usize> = (0..p.len())
+        .filter(|&i| p.ids[i] >= BODY_ID_STRIDE)
+        .collect();
+    // From the planet's surface lattice row to the impactor's, 0.25 km apart where the
+    // linking length is 0.5 km, stretched from the planet's velocity to the impactor's.
+    let (x0, x1) = (R1 - 0.05e6, 4.0 * R1 - R2 + 0.1e6);
+    let steps = ((x1 - x0) / 2.5e5) as usize;
+    for k in 0..=steps {
+        let f = k as f64 / steps as f64;
+        let x = [x0 + f * (x1 - x0), 0.03 * R1, 0.03 * R1];
+        push_particle(
+            &mut p,
+            x,
+            [f * v, 0.0, 0.0],
+            1e19,
+            10.0,
+            1e6,
+            2 * BODY_ID_STRIDE + k as u64,
+            151,
+        );
+    }
+    let clumps = gi_analysis::clumps::friends_of_friends(
+        &p.positions_m,
+        &p.smoothing_lengths_m,
+        &p.masses_kg,
+        0.5,
+    );
+    assert!(
+        impactor.iter().all(|&i| clumps.of_particle[i] == 0),
+        "the arm must join the bodies for this test to mean anything"
+    );
+    let b = bound::analyse(&p, &BoundOptions::default());
+    let s = b.second.as_ref().expect("a second remnant behind the arm");
+    assert!(rel(s.mass_kg, m2) < 3e-3, "{} against {m2}", s.mass_kg);
+    assert!(
+        rel(b.largest.mass_kg, m1) < 3e-3,
+        "{} against {m1}",
+        b.largest.mass_kg
+    );
+    assert!(impactor.iter().all(|&i| b.fates[i] == Fate::SecondRemnant));
+    assert_eq!(outcome::outcome(&p, &b).regime, Regime::HitAndRun);
+    let r = gi_analysis::regions::find(&p, 0.5).expect("clumps");
+    let remnant = r.remnant.expect("the remnant behind the arm");
+    assert!(rel(remnant.mass_kg, m2) < 3e-3, "{}", remnant.mass_kg);
+    assert!(impactor.iter().all(|i| remnant.members.contains(i)));
+    assert!(!r.arm.is_empty(), "the arm's middle lies between them");
+}
+
 /// A clump of debris beside a planet is not a second remnant unless it holds together: the
 /// impactor-sized lattice of [`pair`], at rest as a whole but its particles flying apart at
 /// 20 km/s in scattered directions (its own escape speed is 3.9 km/s), is a friends-of-friends
