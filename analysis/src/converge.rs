@@ -1,15 +1,18 @@
 //! Resolution convergence: the same scene run at several particle numbers, compared at the
 //! simulated times every run has a snapshot for. Per run and time: bound (remnant), orbiting
 //! and escaping masses, the disc's mass and angular momentum (the default, periapsis definition), the
-//! remnant's radius, the impactor remnant's mass, and the arm's density and energy
-//! distribution (median and interquartile range), with how many particles carry each.
+//! remnant's radius, the impactor remnant's mass and its target-material fraction, and the
+//! arm's density and energy distribution (median, interquartile range, the density's 90th
+//! percentile, and the mass fraction in Tillotson region IV, u ≥ u_s': the paper's Fig. 10),
+//! with how many particles carry each.
 //!
 //! Each quantity is judged on its own scale ([`judge`]):
 //! - the relative difference of the two finest runs, |Q_fine − Q_coarse| / |Q_fine|;
 //! - a resolution floor, what the coarser of the two can resolve: a few
 //!   ([`RESOLUTION_PARTICLES`]) of its particle masses for a mass, that many particles' share
 //!   of the disc's angular momentum for the disc's, one particle spacing in the remnant for its
-//!   radius, and the sampling error of a median, IQR/√n, for the arm's distribution. A
+//!   radius, the sampling error of a median, IQR/√n, for the arm's distribution, and of a
+//!   fraction f of n particles, √(f(1 − f)/n), for the two fractions. A
 //!   difference at or below the floor is "at the resolution limit", never "converged";
 //! - with three or more runs, the observed order of convergence p from the three finest
 //!   (Richardson extrapolation with the resolution length h ∝ N^(−1/3)), the extrapolated value
@@ -60,6 +63,8 @@ pub struct Measures {
     pub impactor_remnant_mass_kg: f64,
     /// Particles of the impactor remnant (the second most massive self-bound clump).
     pub impactor_remnant_particles: usize,
+    /// The impactor remnant's mass fraction from the target (body 0), 0 without a remnant.
+    pub impactor_remnant_target_fraction: f64,
     /// Particles of the largest remnant.
     pub remnant_particles: usize,
     /// Particles of the disc.
@@ -68,6 +73,10 @@ pub struct Measures {
     /// Median and interquartile range of the arm's density (kg/m³), 0 without an arm.
     pub arm_density_median_kg_m3: f64,
     pub arm_density_iqr_kg_m3: f64,
+    /// The arm's 90th-percentile density (kg/m³): how dense its densest part is.
+    pub arm_density_p90_kg_m3: f64,
+    /// The mass fraction of the arm's Tillotson particles in region IV (u ≥ u_s'), 0 without.
+    pub arm_region_iv_fraction: f64,
     /// Median and interquartile range of the arm's specific energy (J/kg).
     pub arm_energy_median_j_kg: f64,
     pub arm_energy_iqr_j_kg: f64,
@@ -79,14 +88,34 @@ pub struct Measures {
     pub arm_material: Option<i32>,
 }
 
-/// (median, interquartile range) of `v`.
-fn median_iqr(mut v: Vec<f64>) -> (f64, f64) {
+/// The quantiles `fractions` of `v` (0 for an empty `v`).
+fn quantiles<const K: usize>(mut v: Vec<f64>, fractions: [f64; K]) -> [f64; K] {
     if v.is_empty() {
-        return (0.0, 0.0);
+        return [0.0; K];
     }
     v.sort_by(f64::total_cmp);
-    let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
-    (q(0.5), q(0.75) - q(0.25))
+    fractions.map(|f| v[((v.len() - 1) as f64 * f).round() as usize])
+}
+
+/// (median, interquartile range) of `v`.
+fn median_iqr(v: Vec<f64>) -> (f64, f64) {
+    let [q1, median, q3] = quantiles(v, [0.25, 0.5, 0.75]);
+    (median, q3 - q1)
+}
+
+/// The mass fraction of `members` for which `is`, 0 for none.
+fn mass_fraction(
+    p: &crate::snapshot::Particles,
+    members: impl Iterator<Item = usize> + Clone,
+    is: impl Fn(usize) -> bool,
+) -> f64 {
+    let total: f64 = members.clone().map(|i| p.masses_kg[i]).sum();
+    let part: f64 = members.filter(|&i| is(i)).map(|i| p.masses_kg[i]).sum();
+    if total > 0.0 {
+        part / total
+    } else {
+        0.0
+    }
 }
 
 /// |Σ m (x − x_c) × (v − v_c)| about the centre of mass (kg m²/s).
@@ -126,6 +155,29 @@ pub fn measure(snap: &Snapshot, opts: &BoundOptions) -> Measures {
     let arm: Vec<usize> = r.as_ref().map(|r| r.arm.clone()).unwrap_or_default();
     let (rho_med, rho_iqr) = median_iqr(arm.iter().map(|&i| p.densities_kg_m3[i]).collect());
     let (u_med, u_iqr) = median_iqr(arm.iter().map(|&i| p.internal_energies_j_kg[i]).collect());
+    let [rho_p90] = quantiles(arm.iter().map(|&i| p.densities_kg_m3[i]).collect(), [0.9]);
+    let tillotson = |i: usize| {
+        snap.materials
+            .by_id(p.material_ids[i])
+            .ok()
+            .and_then(|m| m.tillotson("").ok())
+    };
+    let arm_region_iv_fraction = mass_fraction(
+        p,
+        arm.iter().copied().filter(|&i| tillotson(i).is_some()),
+        |i| {
+            tillotson(i).is_some_and(|m| {
+                m.region(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
+                    == crate::material::tillotson::Region::IV
+            })
+        },
+    );
+    let impactor_remnant = r.as_ref().and_then(|r| r.remnant.as_ref());
+    let impactor_remnant_target_fraction = impactor_remnant.map_or(0.0, |c| {
+        mass_fraction(p, c.members.iter().copied(), |i| {
+            opts.origin.body(p.ids[i]) == 0
+        })
+    });
     let mut mats: Vec<i32> = arm.iter().map(|&i| p.material_ids[i]).collect();
     mats.sort_unstable();
     let arm_material = mats
@@ -144,14 +196,9 @@ pub fn measure(snap: &Snapshot, opts: &BoundOptions) -> Measures {
         escaping_mass_kg: b.totals.escaping_kg,
         disc_mass_kg: d.disc_mass_kg,
         disc_angular_momentum_kg_m2_s: d.disc_angular_momentum_kg_m2_s,
-        impactor_remnant_mass_kg: r
-            .as_ref()
-            .and_then(|r| r.remnant.as_ref())
-            .map_or(0.0, |c| c.mass_kg),
-        impactor_remnant_particles: r
-            .as_ref()
-            .and_then(|r| r.remnant.as_ref())
-            .map_or(0, |c| c.members.len()),
+        impactor_remnant_mass_kg: impactor_remnant.map_or(0.0, |c| c.mass_kg),
+        impactor_remnant_particles: impactor_remnant.map_or(0, |c| c.members.len()),
+        impactor_remnant_target_fraction,
         remnant_particles: b
             .fates
             .iter()
@@ -161,6 +208,8 @@ pub fn measure(snap: &Snapshot, opts: &BoundOptions) -> Measures {
         arm_particles: arm.len(),
         arm_density_median_kg_m3: rho_med,
         arm_density_iqr_kg_m3: rho_iqr,
+        arm_density_p90_kg_m3: rho_p90,
+        arm_region_iv_fraction,
         arm_energy_median_j_kg: u_med,
         arm_energy_iqr_j_kg: u_iqr,
         arm_points: arm
@@ -339,6 +388,10 @@ enum Floor {
     ArmDensity,
     /// The sampling error of the arm's energy median or IQR.
     ArmEnergy,
+    /// The sampling error of the impactor remnant's target fraction.
+    RemnantFraction,
+    /// The sampling error of the arm's region-IV fraction.
+    ArmFraction,
 }
 
 impl Floor {
@@ -348,6 +401,8 @@ impl Floor {
             Floor::DiscAngularMomentum => "3 disc particles' share of the coarser run's disc L",
             Floor::Spacing => "one particle spacing in the coarser run's remnant",
             Floor::ArmDensity | Floor::ArmEnergy => "IQR/√n of the coarser run's arm",
+            Floor::RemnantFraction => "√(f(1 − f)/n) of the coarser run's impactor remnant",
+            Floor::ArmFraction => "√(f(1 − f)/n) of the coarser run's arm",
         }
     }
 
@@ -367,13 +422,25 @@ impl Floor {
             Floor::Spacing => 0.0,
             Floor::ArmDensity => m.arm_density_iqr_kg_m3 / (m.arm_particles.max(1) as f64).sqrt(),
             Floor::ArmEnergy => m.arm_energy_iqr_j_kg / (m.arm_particles.max(1) as f64).sqrt(),
+            Floor::RemnantFraction => sampling_error(
+                m.impactor_remnant_target_fraction,
+                m.impactor_remnant_particles,
+            ),
+            Floor::ArmFraction => sampling_error(m.arm_region_iv_fraction, m.arm_particles),
         }
     }
 }
 
+/// The binomial sampling error √(f(1 − f)/n) of a fraction `f` of `n` particles, floored at
+/// one particle's share (a fraction of 0 or 1 is not known better than that).
+fn sampling_error(f: f64, n: usize) -> f64 {
+    let n = n.max(1) as f64;
+    (f * (1.0 - f) / n).sqrt().max(1.0 / n)
+}
+
 /// Quantities judged: name, unit, floor, value.
 type Getter = fn(&Measures) -> f64;
-const QUANTITIES: [(&str, &str, Floor, Getter); 10] = [
+const QUANTITIES: [(&str, &str, Floor, Getter); 13] = [
     ("remnant mass", "kg", Floor::Mass, |m| m.remnant_mass_kg),
     ("remnant radius", "m", Floor::Spacing, |m| {
         m.remnant_radius_m
@@ -395,6 +462,12 @@ const QUANTITIES: [(&str, &str, Floor, Getter); 10] = [
     ("impactor remnant mass", "kg", Floor::Mass, |m| {
         m.impactor_remnant_mass_kg
     }),
+    (
+        "impactor remnant target fraction",
+        "1",
+        Floor::RemnantFraction,
+        |m| m.impactor_remnant_target_fraction,
+    ),
     ("arm density median", "kg/m^3", Floor::ArmDensity, |m| {
         m.arm_density_median_kg_m3
     }),
@@ -403,6 +476,15 @@ const QUANTITIES: [(&str, &str, Floor, Getter); 10] = [
     }),
     ("arm energy IQR", "J/kg", Floor::ArmEnergy, |m| {
         m.arm_energy_iqr_j_kg
+    }),
+    (
+        "arm density 90th percentile",
+        "kg/m^3",
+        Floor::ArmDensity,
+        |m| m.arm_density_p90_kg_m3,
+    ),
+    ("arm region-IV fraction", "1", Floor::ArmFraction, |m| {
+        m.arm_region_iv_fraction
     }),
 ];
 
@@ -415,10 +497,12 @@ fn verdicts(runs: &[Measures], tolerance: f64) -> Vec<Judgement> {
             // + 0.0 turns the −0.0 of an empty sum into 0.
             let values: Vec<f64> = runs.iter().map(|m| get(m) + 0.0).collect();
             let resolution_floor = floor.of(coarser);
-            let enough = !matches!(floor, Floor::ArmDensity | Floor::ArmEnergy)
-                || runs[runs.len() - 2..]
-                    .iter()
-                    .all(|m| m.arm_particles >= MIN_ARM_PARTICLES);
+            let enough = !matches!(
+                floor,
+                Floor::ArmDensity | Floor::ArmEnergy | Floor::ArmFraction
+            ) || runs[runs.len() - 2..]
+                .iter()
+                .all(|m| m.arm_particles >= MIN_ARM_PARTICLES);
             let (relative_difference, difference, rich, verdict) =
                 judge(&values, &particles, resolution_floor, enough, tolerance);
             Judgement {
@@ -508,7 +592,10 @@ pub fn markdown(reports: &[TimeReport], tolerance: f64, figures: &[(String, Stri
          The largest remnant is the bound mass about the most massive friends-of-friends clump \
          (`gi analyze bound`); the disc is its bound material below ρ0 (the paper's \
          definition); the impactor remnant is the second most massive self-bound clump; the arm \
-         is the material of neither clump lying between them (`gi phase-plot --region arm`).\n\n"
+         is the material of neither clump lying between them (`gi phase-plot --region arm`). \
+         The impactor remnant's target fraction is the share of its mass that came from the \
+         target (body 0); the arm's region-IV fraction is the share of its Tillotson mass at \
+         u ≥ u_s' (vapour, the paper's Fig. 10).\n\n"
     ));
     for r in reports {
         s.push_str(&format!(

@@ -181,3 +181,67 @@ fn verdicts_are_relative_to_the_quantity_and_its_resolution() {
     let (_, _, _, v) = judge(&[100.0, 101.0], &[8_808, 22_008], 0.5, false, 0.05);
     assert_eq!(v, Verdict::TooFewParticles);
 }
+
+/// The impactor remnant's target fraction, and the arm's densest tenth and its mass in
+/// Tillotson region IV (the paper's Fig. 10), on two bodies and an arm built to known values.
+#[test]
+fn the_remnants_make_up_and_the_arms_vapour_are_measured_as_built() {
+    let mut p = Particles::default();
+    lattice_sphere(&mut p, R, 3000.0, 10, [0.0; 3], [0.0; 3], 0);
+    let m1: f64 = p.masses_kg.iter().sum();
+    let centre = [4.0 * R, 0.0, 0.0];
+    let first_impactor = p.len();
+    let v = 2.0 * (2.0 * G * m1 / (4.0 * R)).sqrt();
+    lattice_sphere(
+        &mut p,
+        0.5 * R,
+        3000.0,
+        7,
+        centre,
+        [v, 0.0, 0.0],
+        BODY_ID_STRIDE,
+    );
+    let impactor = p.len() - first_impactor;
+    // A tenth of the impactor's particles carry target IDs (body 0).
+    let from_target = impactor / 10;
+    for (k, id) in p.ids[first_impactor..first_impactor + from_target]
+        .iter_mut()
+        .enumerate()
+    {
+        *id = 1_000_000 + k as u64;
+    }
+    // An arm of 20 granite particles too far apart to be friends, densities 10 … 200 kg/m³,
+    // every other one vapour (u = 3e7 J/kg ≥ granite's u_s' = 1.8e7) and the rest cold.
+    for k in 0..20 {
+        let x = [(1.5 + 0.1 * k as f64) * R, 0.05 * R, 0.0];
+        let rho = 10.0 * (k + 1) as f64;
+        let i = push_particle(
+            &mut p,
+            x,
+            [0.0; 3],
+            1e10,
+            rho,
+            1e3,
+            2 * BODY_ID_STRIDE + k,
+            151,
+        );
+        p.internal_energies_j_kg[i] = if k % 2 == 0 { 3e7 } else { 1e6 };
+    }
+    let snap = Snapshot::new(0.0, p, &MaterialTable::builtin());
+    let m = gi_analysis::converge::measure(&snap, &BoundOptions::default());
+    assert_eq!(m.impactor_remnant_particles, impactor);
+    let expected = from_target as f64 / impactor as f64;
+    assert!(
+        (m.impactor_remnant_target_fraction - expected).abs() < 1e-12,
+        "{} against {expected}",
+        m.impactor_remnant_target_fraction
+    );
+    assert_eq!(m.arm_particles, 20);
+    assert!(
+        (m.arm_region_iv_fraction - 0.5).abs() < 1e-12,
+        "{}",
+        m.arm_region_iv_fraction
+    );
+    // The 90th percentile of 20 values 10 … 200: the 18th, 180 kg/m³.
+    assert_eq!(m.arm_density_p90_kg_m3, 180.0);
+}
