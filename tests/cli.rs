@@ -778,6 +778,44 @@ fn analyze_bound_and_disc_read_swift_snapshots() {
             assert!(std::fs::metadata(&png).unwrap().len() > 1000);
         }
     }
+    // Two discs in one figure (the paper's Fig. 11): both reported, in order, as one array.
+    let dir = tempfile::tempdir().unwrap();
+    let (one, other) = (
+        fixture("swift_impact_n200.hdf5"),
+        dir.path().join("other.h5"),
+    );
+    // The same particles in gi's own layout: the same disc.
+    gi_analysis::snapshot::Snapshot::read(&one)
+        .unwrap()
+        .write(&other, &Default::default())
+        .unwrap();
+    let png = dir.path().join("discs.png");
+    let both = gi_json(&[
+        "analyze",
+        "disc",
+        one.to_str().unwrap(),
+        "--compare",
+        other.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+        "--json",
+    ]);
+    let both = both.as_array().expect("one report per snapshot");
+    assert_eq!(both.len(), 2);
+    assert!(both[0]["disc_mass_kg"].as_f64().unwrap() > 0.0);
+    assert_eq!(both[0], both[1], "one disc read from two layouts");
+    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+    let o = gi(&[
+        "analyze",
+        "disc",
+        one.to_str().unwrap(),
+        "--compare",
+        dir.path().to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("is a run directory"), "{}", stderr(&o));
     // A reader that has gone (`| head -1`) ends gi quietly, without a panic: the read end is
     // closed before gi (which first reads the snapshot) prints.
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_gi"))

@@ -66,6 +66,11 @@ enum What {
         /// directory: every quantity against time).
         #[arg(long, value_name = "FILE.png")]
         plot: Option<PathBuf>,
+        /// Another snapshot whose disc is reported too and drawn beside the first in --plot's
+        /// figure, each against its own planet's Keplerian j (the paper's Fig. 11: ISPH's disc
+        /// against classic SPH's at one time); repeat for more.
+        #[arg(long, value_name = "SNAPSHOT", requires = "plot")]
+        compare: Vec<PathBuf>,
     },
     /// The conserved quantities of runs: v_RMS = √(2 E_kin/M) and the energy drift against
     /// time, from each run's log.csv (M from its first snapshot); with --plot, v_RMS(t) of
@@ -215,12 +220,15 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
     match args.what {
         What::Log { runs, plot, json } => run_logs(&runs, plot.as_deref(), json),
         What::Slabs { run, plot, json } => super::slabs::run(&run, plot.as_deref(), json),
-        What::Bound { common } => impact(&common, &DiscOptions::default(), None, Report::Bound),
+        What::Bound { common } => {
+            impact(&common, &DiscOptions::default(), (None, &[]), Report::Bound)
+        }
         What::Disc {
             common,
             definition,
             bins,
             plot,
+            compare,
         } => {
             anyhow::ensure!(bins > 0, "--bins must be at least 1");
             let disc = DiscOptions {
@@ -231,7 +239,7 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
                 bins,
                 origin: common.options()?.origin,
             };
-            impact(&common, &disc, plot.as_deref(), Report::Disc)
+            impact(&common, &disc, (plot.as_deref(), &compare), Report::Disc)
         }
     }
 }
@@ -243,15 +251,23 @@ enum Report {
     Disc,
 }
 
-/// `gi analyze bound|disc` on a snapshot or, for a directory, on each of its snapshots.
+/// `gi analyze bound|disc` on a snapshot or, for a directory, on each of its snapshots; with
+/// `plot` a figure, with the discs of the snapshots `compare` beside the first.
 fn impact(
     common: &Common,
     disc: &DiscOptions,
-    plot: Option<&Path>,
+    (plot, compare): (Option<&Path>, &[PathBuf]),
     report: Report,
 ) -> anyhow::Result<()> {
     let opts = common.options()?;
     let path = &common.snapshot;
+    if let Some(dir) = std::iter::once(path).chain(compare).find(|p| p.is_dir()) {
+        anyhow::ensure!(
+            compare.is_empty(),
+            "--compare takes snapshots, and {} is a run directory",
+            dir.display()
+        );
+    }
     if path.is_dir() {
         let rows = gi_analysis::impact::timeline(path, &opts, disc)?;
         if common.json {
@@ -267,28 +283,39 @@ fn impact(
         }
         return Ok(());
     }
-    let snap = read_snapshot(path)?;
-    let a = gi_analysis::impact::analyse(&snap, &opts, disc);
-    match (report, common.json) {
-        (Report::Bound, true) => println!(
-            "{}",
-            serde_json::to_string_pretty(&serde_json::json!({
+    let (mut discs, mut json) = (Vec::new(), Vec::new());
+    for path in std::iter::once(path).chain(compare) {
+        let snap = read_snapshot(path)?;
+        let a = gi_analysis::impact::analyse(&snap, &opts, disc);
+        match (report, common.json) {
+            (Report::Bound, true) => json.push(serde_json::json!({
                 "time_s": a.time_s,
                 "bound": a.bound,
                 "outcome": a.outcome,
-            }))?
-        ),
-        (Report::Disc, true) => println!("{}", serde_json::to_string_pretty(&a.disc)?),
-        (Report::Bound, false) => print_bound(path, &snap, &a),
-        (Report::Disc, false) => print_disc(path, &snap, &a.disc),
+            })),
+            (Report::Disc, true) => json.push(serde_json::to_value(&a.disc)?),
+            (Report::Bound, false) => print_bound(path, &snap, &a),
+            (Report::Disc, false) => print_disc(path, &snap, &a.disc),
+        }
+        discs.push((
+            format!("{} at t = {:.2} h", path.display(), snap.time_s / 3600.0),
+            a.disc,
+        ));
+    }
+    // One snapshot's report alone, several (--compare) as an array in their order.
+    match json.as_slice() {
+        [] => {}
+        [one] => println!("{}", serde_json::to_string_pretty(one)?),
+        _ => println!("{}", serde_json::to_string_pretty(&json)?),
     }
     if let Some(png) = plot {
-        let title = format!(
-            "{}: disc at t = {:.2} h",
-            path.display(),
-            snap.time_s / 3600.0
-        );
-        gi_analysis::plot::disc::draw_disc(png, &a.disc, &title)
+        let title = match discs.as_slice() {
+            [(only, _)] => format!("disc of {only}"),
+            _ => "discs".to_string(),
+        };
+        let labelled: Vec<(&str, &gi_analysis::disc::DiscReport)> =
+            discs.iter().map(|(l, d)| (l.as_str(), d)).collect();
+        gi_analysis::plot::disc::draw_discs(png, &labelled, &title)
             .with_context(|| "drawing the disc")?;
         eprintln!("wrote {}", png.display());
     }
