@@ -100,6 +100,23 @@ fn snapshots_on_cadence_and_a_restart_is_bit_for_bit() {
     );
     let log_b = std::fs::read_to_string(b.join("log.csv")).unwrap();
     assert_eq!(log, log_b, "the logs differ");
+    // The run's time is kept across its invocations: at least their steps' wall time, and
+    // what the last checkpoint holds.
+    let steps_wall = first.wall_s + second.wall_s + last.wall_s;
+    assert!(
+        last.run_wall_s >= steps_wall,
+        "{} < {steps_wall}",
+        last.run_wall_s
+    );
+    assert!(
+        last.run_wall_s < steps_wall + 60.0,
+        "set-up is seconds here"
+    );
+    assert!(last.run_cpu_s > 0.0 && last.run_cpu_s.is_finite());
+    let kept = gi::run::checkpoint::read(&RunDir::new(&b).checkpoint())
+        .unwrap()
+        .progress;
+    assert_eq!((kept.wall_s, kept.cpu_s), (last.run_wall_s, last.run_cpu_s));
 
     // An --until past the scene's end goes on at the scene's cadence, and stops there.
     let longer = restart(

@@ -115,13 +115,15 @@ fn run_on(args: &SimArgs, reports: bool) -> anyhow::Result<()> {
 
 fn report(s: &RunSummary, out_dir: &std::path::Path) {
     println!(
-        "{}: t = {:.1} s after {} steps in {:.1} s wall; {} snapshots written, energy drift {:+.3e}; log {}",
+        "{}: t = {:.1} s after {} steps in {:.1} s wall; {} snapshots written, energy drift {:+.3e}; the whole run to its checkpoint {:.1} s wall, {:.1} CPU-s (set-up and every invocation); log {}",
         if s.interrupted { "interrupted" } else { "done" },
         s.time_s,
         s.steps,
         s.wall_s,
         s.snapshots.len(),
         s.energy_drift,
+        s.run_wall_s,
+        s.run_cpu_s,
         gi_analysis::run_dir::RunDir::new(out_dir).log().display()
     );
     if s.steps > 0 {

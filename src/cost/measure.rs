@@ -18,22 +18,6 @@ use std::time::Instant;
 /// Most particles whose tree force is compared with direct summation (each costs O(N)).
 pub const FORCE_ERROR_SAMPLES: usize = 5_000;
 
-/// (user + system) CPU seconds of this process so far.
-fn cpu_seconds() -> f64 {
-    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
-        return f64::NAN;
-    };
-    // Fields after the command name in parentheses: utime and stime are the 12th and 13th.
-    let rest = stat.rsplit_once(')').map_or("", |r| r.1);
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ticks = |i: usize| {
-        f.get(i)
-            .and_then(|s| s.parse::<f64>().ok())
-            .unwrap_or(f64::NAN)
-    };
-    (ticks(11) + ticks(12)) / 100.0
-}
-
 /// Returns the allocator's free pages to the system (glibc's `malloc_trim`; elsewhere nothing).
 fn release_freed_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
@@ -98,7 +82,7 @@ pub(super) fn measure_run(
         pool = pool.num_threads(n);
     }
     let pool = pool.build().context("building the thread pool")?;
-    let (wall, cpu0) = (Instant::now(), cpu_seconds());
+    let (wall, cpu0) = (Instant::now(), crate::run::process_cpu_seconds());
     let summary = pool
         .install(|| {
             start(
@@ -112,7 +96,7 @@ pub(super) fn measure_run(
         .with_context(|| format!("setting {name}"))?;
     let (wall_s, cpu_s, peak) = (
         wall.elapsed().as_secs_f64(),
-        cpu_seconds() - cpu0,
+        crate::run::process_cpu_seconds() - cpu0,
         peak_memory_mb(),
     );
     let log = RunDir::new(dir).read_log()?;

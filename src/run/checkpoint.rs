@@ -19,12 +19,17 @@ const DENSITY_RATES: &str = "DensityRates";
 const STEP_WORK: &str = "StepWork";
 
 /// Where the loop stands.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Progress {
     /// Steps taken (block steps or global steps).
     pub steps: u64,
     /// Index of the next snapshot to write.
     pub next_snapshot: u32,
+    /// Wall-clock and CPU time (s) the run has taken to reach here, set-up included, summed
+    /// over every invocation (what a killed one did after its last checkpoint is not
+    /// counted: it is done again). 0 in checkpoints written before they were kept.
+    pub wall_s: f64,
+    pub cpu_s: f64,
 }
 
 /// A checkpoint read back.
@@ -93,11 +98,20 @@ pub fn write(
         scalar("MinSoundSpeedEvents", state.floors.min_sound_speed)?;
         scalar("SurfaceFallbackEvents", state.floors.surface_fallback)?;
         scalar("OffTableEvents", state.floors.off_table)?;
-        g.new_attr::<f64>()
-            .create("Time")?
-            .write_scalar(&state.time_s)
+        let real = |name: &str, v: f64| -> hdf5::Result<()> {
+            g.new_attr::<f64>().create(name)?.write_scalar(&v)
+        };
+        real("WallSeconds", progress.wall_s)?;
+        real("CpuSeconds", progress.cpu_s)?;
+        real("Time", state.time_s)
     })?;
     Ok(())
+}
+
+/// The scalar attribute `name` of `g`, or zero where an older checkpoint has none.
+fn optional<T: hdf5::H5Type + Default>(g: &Group, name: &str) -> hdf5::Result<T> {
+    g.attr(name)
+        .map_or(Ok(T::default()), |a| a.read_scalar::<T>())
 }
 
 fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> {
@@ -142,18 +156,17 @@ fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> 
                 pressure_floor: scalar("PressureFloorEvents")?,
                 min_sound_speed: scalar("MinSoundSpeedEvents")?,
                 // Checkpoints written before the linear surface estimator have none.
-                surface_fallback: g
-                    .attr("SurfaceFallbackEvents")
-                    .map_or(Ok(0), |a| a.read_scalar::<u64>())?,
+                surface_fallback: optional(g, "SurfaceFallbackEvents")?,
                 // Checkpoints written before tabulated materials have none.
-                off_table: g
-                    .attr("OffTableEvents")
-                    .map_or(Ok(0), |a| a.read_scalar::<u64>())?,
+                off_table: optional(g, "OffTableEvents")?,
             },
         },
         Progress {
             steps: scalar("Steps")?,
             next_snapshot: scalar("NextSnapshot")? as u32,
+            // Checkpoints written before the run's time was kept have none.
+            wall_s: optional(g, "WallSeconds")?,
+            cpu_s: optional(g, "CpuSeconds")?,
         },
     ))
 }

@@ -59,14 +59,34 @@ fn open_recorder(target: &Option<RerunTarget>, writes: bool) -> anyhow::Result<O
     })
 }
 
+/// (user + system) CPU seconds of this process so far.
+pub fn process_cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the command name in parentheses: utime and stime are the 12th and 13th.
+    let rest = stat.rsplit_once(')').map_or("", |r| r.1);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| {
+        f.get(i)
+            .and_then(|s| s.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
+    (ticks(11) + ticks(12)) / 100.0
+}
+
 /// What a run did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSummary {
     pub steps: u64,
     /// Simulated time reached (s).
     pub time_s: f64,
-    /// Wall-clock time of this invocation (s).
+    /// Wall-clock time of this invocation's steps (s).
     pub wall_s: f64,
+    /// Wall-clock and CPU time (s) of the whole run to its last checkpoint, set-up included,
+    /// over every invocation (the checkpoint's [`Progress`]).
+    pub run_wall_s: f64,
+    pub run_cpu_s: f64,
     /// Snapshots written by this invocation.
     pub snapshots: Vec<PathBuf>,
     /// Stopped on request before the end time.
@@ -81,6 +101,7 @@ pub struct RunSummary {
 
 /// Runs a scene from t = 0 into `opts.out_dir`.
 pub fn start(loaded: &LoadedScene, opts: &RunOptions) -> anyhow::Result<RunSummary> {
+    let invoked = Invocation::now();
     std::fs::create_dir_all(&opts.out_dir)
         .with_context(|| format!("creating {}", opts.out_dir.display()))?;
     let init = bodies::build(loaded)?;
@@ -111,7 +132,10 @@ pub fn start(loaded: &LoadedScene, opts: &RunOptions) -> anyhow::Result<RunSumma
         progress: Progress {
             steps: 0,
             next_snapshot: 0,
+            wall_s: 0.0,
+            cpu_s: 0.0,
         },
+        invoked,
         log: match writes {
             true => log::Log::create(&dir.log(), scene.run.max_rungs)?,
             false => log::Log::unwritten(&dir.log(), scene.run.max_rungs),
@@ -130,6 +154,7 @@ pub fn start(loaded: &LoadedScene, opts: &RunOptions) -> anyhow::Result<RunSumma
 
 /// Continues the run in `dir` from its checkpoint.
 pub fn restart(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
+    let invoked = Invocation::now();
     let run_dir = RunDir::new(dir);
     let path = run_dir.checkpoint();
     let cp = checkpoint::read(&path)?;
@@ -165,6 +190,7 @@ pub fn restart(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
         sim,
         opts: &opts,
         progress: cp.progress,
+        invoked: invoked.after(&cp.progress),
         log,
         dir: run_dir,
         summary: RunSummary::default(),
@@ -181,12 +207,50 @@ impl Default for RunSummary {
             steps: 0,
             time_s: 0.0,
             wall_s: 0.0,
+            run_wall_s: 0.0,
+            run_cpu_s: 0.0,
             snapshots: Vec::new(),
             interrupted: false,
             energy_drift: 0.0,
             phases: Default::default(),
             ranks: Default::default(),
         }
+    }
+}
+
+/// When this invocation began, by the wall clock and the process's CPU time, and the run's
+/// times before it (from its checkpoint).
+#[derive(Debug, Clone, Copy)]
+struct Invocation {
+    at: Instant,
+    cpu_s: f64,
+    /// The run's wall and CPU time (s) before this invocation.
+    before_s: (f64, f64),
+}
+
+impl Invocation {
+    fn now() -> Self {
+        Invocation {
+            at: Instant::now(),
+            cpu_s: process_cpu_seconds(),
+            before_s: (0.0, 0.0),
+        }
+    }
+
+    /// Continuing a run that had taken `progress`'s times.
+    fn after(self, progress: &Progress) -> Self {
+        Invocation {
+            before_s: (progress.wall_s, progress.cpu_s),
+            ..self
+        }
+    }
+
+    /// The run's wall and CPU time (s) up to now.
+    fn run_times_s(&self) -> (f64, f64) {
+        (
+            self.before_s.0 + self.at.elapsed().as_secs_f64(),
+            self.before_s.1 + (process_cpu_seconds() - self.cpu_s),
+        )
     }
 }
 
@@ -197,7 +261,9 @@ struct Driver<'a> {
     profile: Option<gi_analysis::profile::RadialProfile>,
     sim: Simulation,
     opts: &'a RunOptions,
+    /// Its times at the start of this invocation are those of the checkpoint it began from.
     progress: Progress,
+    invoked: Invocation,
     log: log::Log,
     dir: RunDir,
     summary: RunSummary,
@@ -244,6 +310,8 @@ impl Driver<'_> {
         self.summary.time_s = self.sim.time_s;
         self.summary.steps = self.progress.steps;
         self.summary.energy_drift = self.log.energy_drift();
+        self.summary.run_wall_s = self.progress.wall_s;
+        self.summary.run_cpu_s = self.progress.cpu_s;
         self.summary.phases = self.sim.phases;
         self.summary.ranks = self.sim.state.ranks.clone();
         result.map(|()| self.summary.clone())
@@ -411,6 +479,7 @@ impl Driver<'_> {
     }
 
     fn write_checkpoint(&mut self) -> anyhow::Result<()> {
+        (self.progress.wall_s, self.progress.cpu_s) = self.invoked.run_times_s();
         if self.writes() {
             self.log.flush()?;
             checkpoint::write(
