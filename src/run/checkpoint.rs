@@ -27,7 +27,9 @@ pub struct Progress {
     pub next_snapshot: u32,
     /// Wall-clock and CPU time (s) the run has taken to reach here, set-up included, summed
     /// over every invocation (what a killed one did after its last checkpoint is not
-    /// counted: it is done again). 0 in checkpoints written before they were kept.
+    /// counted: it is done again). 0 in checkpoints written before they were kept. The CPU
+    /// time is the process's: runs sharing one process (`gi cost`'s settings run one after
+    /// another and are unaffected; concurrent tests are not) count each other's.
     pub wall_s: f64,
     pub cpu_s: f64,
 }
