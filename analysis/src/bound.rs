@@ -362,6 +362,9 @@ pub fn analyse(p: &Particles, opts: &BoundOptions) -> BoundReport {
     } else {
         Vec::new()
     };
+    // The largest remnant's fit over every particle, where the search for a second made it
+    // and found none: the final fit is the same.
+    let mut fit_over_everyone = None;
     let second = second_remnant(p, &planet_clump, seed, opts).or_else(|| {
         // An arm whose particles are friends joins the second body to the planet's clump:
         // the particles of that clump the largest remnant's fit does not keep, linked among
@@ -376,7 +379,11 @@ pub fn analyse(p: &Particles, opts: &BoundOptions) -> BoundReport {
             .into_iter()
             .next()
             .unwrap_or_default();
-        second_remnant(p, &planet_clump, seed, opts)
+        let second = second_remnant(p, &planet_clump, seed, opts);
+        if second.is_none() {
+            fit_over_everyone = Some(first);
+        }
+        second
     });
     // The largest remnant among every particle but the second remnant's.
     let eligible: Vec<bool> = match &second {
@@ -384,7 +391,10 @@ pub fn analyse(p: &Particles, opts: &BoundOptions) -> BoundReport {
         None => everyone,
     };
     drop(clumps);
-    let first = fit_remnant(p, planet_clump, &eligible, opts.radius);
+    let first = match fit_over_everyone {
+        Some(fit) => fit,
+        None => fit_remnant(p, planet_clump, &eligible, opts.radius),
+    };
     let mut fates = first.fates;
     if second.is_some() {
         for (f, &e) in fates.iter_mut().zip(&eligible) {
