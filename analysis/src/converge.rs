@@ -75,7 +75,8 @@ pub struct Measures {
     pub arm_density_iqr_kg_m3: f64,
     /// The arm's 90th-percentile density (kg/m³): how dense its densest part is.
     pub arm_density_p90_kg_m3: f64,
-    /// The mass fraction of the arm's Tillotson particles in region IV (u ≥ u_s'), 0 without.
+    /// The mass fraction of the arm's Tillotson particles in region IV, u ≥ u_s' (the disc's
+    /// vapour fraction, `disc::vapour_fractions`), 0 without.
     pub arm_region_iv_fraction: f64,
     /// Median and interquartile range of the arm's specific energy (J/kg).
     pub arm_energy_median_j_kg: f64,
@@ -97,20 +98,18 @@ fn quantiles<const K: usize>(mut v: Vec<f64>, fractions: [f64; K]) -> [f64; K] {
     fractions.map(|f| v[((v.len() - 1) as f64 * f).round() as usize])
 }
 
-/// (median, interquartile range) of `v`.
-fn median_iqr(v: Vec<f64>) -> (f64, f64) {
-    let [q1, median, q3] = quantiles(v, [0.25, 0.5, 0.75]);
-    (median, q3 - q1)
-}
-
 /// The mass fraction of `members` for which `is`, 0 for none.
 fn mass_fraction(
     p: &crate::snapshot::Particles,
-    members: impl Iterator<Item = usize> + Clone,
+    members: &[usize],
     is: impl Fn(usize) -> bool,
 ) -> f64 {
-    let total: f64 = members.clone().map(|i| p.masses_kg[i]).sum();
-    let part: f64 = members.filter(|&i| is(i)).map(|i| p.masses_kg[i]).sum();
+    let total: f64 = members.iter().map(|&i| p.masses_kg[i]).sum();
+    let part: f64 = members
+        .iter()
+        .filter(|&&i| is(i))
+        .map(|&i| p.masses_kg[i])
+        .sum();
     if total > 0.0 {
         part / total
     } else {
@@ -153,30 +152,20 @@ pub fn measure(snap: &Snapshot, opts: &BoundOptions) -> Measures {
     masses.sort_by(f64::total_cmp);
     let r = regions::find(p, opts.linking);
     let arm: Vec<usize> = r.as_ref().map(|r| r.arm.clone()).unwrap_or_default();
-    let (rho_med, rho_iqr) = median_iqr(arm.iter().map(|&i| p.densities_kg_m3[i]).collect());
-    let (u_med, u_iqr) = median_iqr(arm.iter().map(|&i| p.internal_energies_j_kg[i]).collect());
-    let [rho_p90] = quantiles(arm.iter().map(|&i| p.densities_kg_m3[i]).collect(), [0.9]);
-    let tillotson = |i: usize| {
-        snap.materials
-            .by_id(p.material_ids[i])
-            .ok()
-            .and_then(|m| m.tillotson("").ok())
-    };
-    let arm_region_iv_fraction = mass_fraction(
-        p,
-        arm.iter().copied().filter(|&i| tillotson(i).is_some()),
-        |i| {
-            tillotson(i).is_some_and(|m| {
-                m.region(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
-                    == crate::material::tillotson::Region::IV
-            })
-        },
+    let [rho_q1, rho_med, rho_q3, rho_p90] = quantiles(
+        arm.iter().map(|&i| p.densities_kg_m3[i]).collect(),
+        [0.25, 0.5, 0.75, 0.9],
     );
+    let [u_q1, u_med, u_q3] = quantiles(
+        arm.iter().map(|&i| p.internal_energies_j_kg[i]).collect(),
+        [0.25, 0.5, 0.75],
+    );
+    // The disc's vapour fraction, of the arm: its Tillotson mass at u ≥ u_s'.
+    let arm_region_iv_fraction =
+        disc::vapour_fractions(p, &arm, &snap.materials).map_or(0.0, |(full, _)| full);
     let impactor_remnant = r.as_ref().and_then(|r| r.remnant.as_ref());
     let impactor_remnant_target_fraction = impactor_remnant.map_or(0.0, |c| {
-        mass_fraction(p, c.members.iter().copied(), |i| {
-            opts.origin.body(p.ids[i]) == 0
-        })
+        mass_fraction(p, &c.members, |i| opts.origin.body(p.ids[i]) == 0)
     });
     let mut mats: Vec<i32> = arm.iter().map(|&i| p.material_ids[i]).collect();
     mats.sort_unstable();
@@ -207,11 +196,11 @@ pub fn measure(snap: &Snapshot, opts: &BoundOptions) -> Measures {
         disc_particles: d.members.len(),
         arm_particles: arm.len(),
         arm_density_median_kg_m3: rho_med,
-        arm_density_iqr_kg_m3: rho_iqr,
+        arm_density_iqr_kg_m3: rho_q3 - rho_q1,
         arm_density_p90_kg_m3: rho_p90,
         arm_region_iv_fraction,
         arm_energy_median_j_kg: u_med,
-        arm_energy_iqr_j_kg: u_iqr,
+        arm_energy_iqr_j_kg: u_q3 - u_q1,
         arm_points: arm
             .iter()
             .filter(|&&i| arm_material == Some(p.material_ids[i]))

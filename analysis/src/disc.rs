@@ -226,7 +226,7 @@ fn classes(
 
 /// Mass fractions of `members` at or above u_s' and at or above u_s of their materials, of
 /// the members whose material is Tillotson; `None` when none is.
-fn vapour_fractions(
+pub(crate) fn vapour_fractions(
     p: &Particles,
     members: &[usize],
     materials: &MaterialTable,

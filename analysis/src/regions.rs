@@ -10,8 +10,9 @@
 //! bound to it: with the clump's mass M and centre of mass, a particle stays while
 //! ½|Δv|² − GM/|Δx| < 0, repeated until none leaves. An arm whose particles are friends
 //! joins the remnant to the planet in one group; the particles the planet's unbinding sheds
-//! from it are then linked again among themselves, and their clumps are candidates too. A clump's radius is that of a sphere of
-//! its mass at its particles' mass-weighted mean density.
+//! from it are then linked again among themselves, and their clumps are candidates too. A
+//! clump's radius is that of a sphere of its mass at its particles' mass-weighted mean
+//! density.
 
 use crate::bound::{centre_of_mass, G};
 use crate::clumps::{clumps_among, friends_of_friends, Clumps};

@@ -14,6 +14,7 @@
 //! any snapshot without the simulator; it is the one formula both share.
 
 use crate::snapshot::{Particles, SnapshotError};
+use crate::vector::{dot, sub};
 use std::collections::BTreeMap;
 
 /// What to show.
@@ -207,12 +208,8 @@ pub fn mass_centre_and_radius(p: &Particles, members: &[usize], fraction: f64) -
     let mut by_r: Vec<(f64, f64)> = members
         .iter()
         .map(|&i| {
-            let x = p.positions_m[i];
-            let d = [x[0] - c[0], x[1] - c[1], x[2] - c[2]];
-            (
-                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt(),
-                p.masses_kg[i],
-            )
+            let d = sub(p.positions_m[i], c);
+            (dot(d, d).sqrt(), p.masses_kg[i])
         })
         .collect();
     by_r.sort_by(|a, b| a.0.total_cmp(&b.0));

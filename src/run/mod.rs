@@ -143,7 +143,6 @@ pub fn start(loaded: &LoadedScene, opts: &RunOptions) -> anyhow::Result<RunSumma
         dir,
         summary: RunSummary::default(),
         checkpoint_time_s: None,
-        checkpointed_at: Instant::now(),
         recorder: open_recorder(&opts.rerun, writes)?,
     };
     driver.write_snapshot()?;
@@ -195,7 +194,6 @@ pub fn restart(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
         dir: run_dir,
         summary: RunSummary::default(),
         checkpoint_time_s,
-        checkpointed_at: Instant::now(),
         recorder: open_recorder(&opts.rerun, writes)?,
     };
     driver.run()
@@ -245,10 +243,15 @@ impl Invocation {
         }
     }
 
+    /// The run's wall time (s) up to now.
+    fn run_wall_s(&self) -> f64 {
+        self.before_s.0 + self.at.elapsed().as_secs_f64()
+    }
+
     /// The run's wall and CPU time (s) up to now.
     fn run_times_s(&self) -> (f64, f64) {
         (
-            self.before_s.0 + self.at.elapsed().as_secs_f64(),
+            self.run_wall_s(),
             self.before_s.1 + (process_cpu_seconds() - self.cpu_s),
         )
     }
@@ -269,8 +272,6 @@ struct Driver<'a> {
     summary: RunSummary,
     /// Simulated time (s) of the last checkpoint written.
     checkpoint_time_s: Option<f64>,
-    /// When the last checkpoint was written (wall clock).
-    checkpointed_at: Instant,
     recorder: Option<Recorder>,
 }
 
@@ -378,13 +379,13 @@ impl Driver<'_> {
         Ok(())
     }
 
-    /// The wall-clock interval since the last checkpoint has passed (on any rank: every rank
-    /// decides alike, as for a stop).
+    /// The wall-clock interval since the last checkpoint (whose run time `progress` holds)
+    /// has passed (on any rank: every rank decides alike, as for a stop).
     fn checkpoint_due(&self) -> bool {
         let due = self
             .opts
             .checkpoint_wall_s
-            .is_some_and(|s| self.checkpointed_at.elapsed().as_secs_f64() >= s);
+            .is_some_and(|s| self.invoked.run_wall_s() - self.progress.wall_s >= s);
         self.sim.state.ranks.any(due)
     }
 
@@ -492,7 +493,6 @@ impl Driver<'_> {
             )?;
         }
         self.checkpoint_time_s = Some(self.sim.time_s);
-        self.checkpointed_at = Instant::now();
         Ok(())
     }
 }

@@ -23,13 +23,13 @@ pub fn draw_discs(
     title: &str,
 ) -> Result<(), PlotError> {
     let err = PlotError::at(path);
+    if discs.is_empty() {
+        return Err(err("no disc to draw".into()));
+    }
     if let Some((label, _)) = discs.iter().find(|(_, d)| d.profile.is_empty()) {
         return Err(err(format!(
             "the disc of {label} is empty: nothing to draw"
         )));
-    }
-    if discs.is_empty() {
-        return Err(err("no disc to draw".into()));
     }
     register_fonts();
     let root = BitMapBackend::new(path, (1000, 900)).into_drawing_area();

@@ -31,17 +31,15 @@ pub enum ColourScale {
 impl ColourScale {
     /// Where `value` lies between `lo` and `hi` on this scale, in [0, 1].
     fn fraction(self, value: f64, (lo, hi): (f64, f64)) -> f64 {
-        let t = match self {
-            ColourScale::Log => (value.max(1e-300).ln() - lo.ln()) / (hi.ln() - lo.ln()),
-            ColourScale::Linear => (value - lo) / (hi - lo),
-        };
-        t.clamp(0.0, 1.0)
+        let a = |v: f64| self.axis_of(v);
+        ((a(value) - a(lo)) / (a(hi) - a(lo))).clamp(0.0, 1.0)
     }
 
-    /// Where `value` lies on an axis that runs evenly on this scale.
+    /// Where `value` lies on an axis that runs evenly on this scale (a log scale takes a
+    /// value ≤ 0 as its smallest positive one).
     fn axis_of(self, value: f64) -> f64 {
         match self {
-            ColourScale::Log => value.log10(),
+            ColourScale::Log => value.max(1e-300).log10(),
             ColourScale::Linear => value,
         }
     }
