@@ -47,46 +47,32 @@ impl Log {
 
     /// The log of a restarted run: the rows up to `steps` (those the checkpoint knows) are
     /// kept, later ones (written after the checkpoint, before the interruption) dropped; a
-    /// missing log starts afresh.
+    /// missing log starts afresh. The kept rows are written to a temporary file that then
+    /// replaces the log, so a run killed while restarting still has every row its checkpoint
+    /// knows (a log truncated in place holds them only in a buffer until the first flush).
     pub fn reopen(path: &Path, rungs: u32, steps: u64) -> anyhow::Result<Log> {
         if !path.exists() {
             // A run directory without its log (moved away) continues with a new one.
             return Log::create(path, rungs);
         }
-        let text =
-            std::fs::File::open(path).with_context(|| format!("opening {}", path.display()))?;
-        let mut kept = Vec::new();
-        let mut lines = std::io::BufReader::new(text).lines();
-        let first = lines.next().transpose()?.unwrap_or_default();
-        if first != header(rungs) {
-            anyhow::bail!(
-                "{}: its columns are not the ones this gi writes (another version or max_rungs); move it away to restart",
-                path.display()
-            );
-        }
-        for line in lines {
-            let line = line?;
-            let step: u64 = line
-                .split(',')
-                .nth(STEP_COLUMN)
-                .and_then(|s| s.parse().ok())
-                .with_context(|| format!("{}: malformed row '{line}'", path.display()))?;
-            if step <= steps {
-                kept.push(line);
-            }
-        }
-        let mut log = Log::create(path, rungs)?;
-        for line in &kept {
-            writeln!(log.out, "{line}")?;
-        }
+        let kept = rows_up_to(path, rungs, steps)?;
+        replace_with_rows(path, rungs, &kept)?;
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .with_context(|| format!("opening {} to append", path.display()))?;
         let total = |line: &str| {
             line.split(',')
                 .nth(TOTAL_ENERGY_COLUMN)
                 .and_then(|s| s.parse::<f64>().ok())
         };
-        log.first_total_j = kept.first().and_then(|l| total(l));
-        log.last_total_j = kept.last().and_then(|l| total(l)).unwrap_or(0.0);
-        Ok(log)
+        Ok(Log {
+            path: path.into(),
+            out: BufWriter::new(Box::new(file)),
+            rungs,
+            first_total_j: kept.first().and_then(|l| total(l)),
+            last_total_j: kept.last().and_then(|l| total(l)).unwrap_or(0.0),
+        })
     }
 
     /// One row after step `step` of length `dt_s`; returns what it logged.
@@ -136,5 +122,86 @@ impl Log {
     pub fn energy_drift(&self) -> f64 {
         self.first_total_j
             .map_or(0.0, |e0| (self.last_total_j - e0) / e0.abs())
+    }
+}
+
+/// The rows of the log at `path` with a step ≤ `steps`, checked against this gi's columns.
+fn rows_up_to(path: &Path, rungs: u32, steps: u64) -> anyhow::Result<Vec<String>> {
+    let text = std::fs::File::open(path).with_context(|| format!("opening {}", path.display()))?;
+    let mut lines = std::io::BufReader::new(text).lines();
+    let first = lines.next().transpose()?.unwrap_or_default();
+    if first != header(rungs) {
+        anyhow::bail!(
+            "{}: its columns are not the ones this gi writes (another version or max_rungs); move it away to restart",
+            path.display()
+        );
+    }
+    let mut kept = Vec::new();
+    for line in lines {
+        let line = line?;
+        let step: u64 = line
+            .split(',')
+            .nth(STEP_COLUMN)
+            .and_then(|s| s.parse().ok())
+            .with_context(|| format!("{}: malformed row '{line}'", path.display()))?;
+        if step <= steps {
+            kept.push(line);
+        }
+    }
+    Ok(kept)
+}
+
+/// Replaces the log at `path` by its header and `rows`, through a synced temporary file
+/// renamed into place (the old log survives any failure before the rename).
+fn replace_with_rows(path: &Path, rungs: u32, rows: &[String]) -> anyhow::Result<()> {
+    let name = path
+        .file_name()
+        .map_or_else(|| "log.csv".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let written = (|| -> std::io::Result<()> {
+        let mut out = BufWriter::new(std::fs::File::create(&tmp)?);
+        writeln!(out, "{}", header(rungs))?;
+        for row in rows {
+            writeln!(out, "{row}")?;
+        }
+        out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written.with_context(|| format!("rewriting {} through {}", path.display(), tmp.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_reopened_log_holds_the_checkpointed_rows_on_disk_before_any_flush() {
+        let dir = std::env::temp_dir().join(format!("gi-log-reopen-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("log.csv");
+        let row = |step: u64| format!("{step},{}.0,1.0,1,2,3,-{}.5", 10 * step, step);
+        let mut text = header(2) + "\n";
+        for step in 1..=5 {
+            text += &(row(step) + "\n");
+        }
+        std::fs::write(&path, text).unwrap();
+
+        // Kept alive: a run killed now must still find rows 1 to 3 in the file.
+        let log = Log::reopen(&path, 2, 3).unwrap();
+        let on_disk = std::fs::read_to_string(&path).unwrap();
+        let expected: Vec<String> = std::iter::once(header(2)).chain((1..=3).map(row)).collect();
+        assert_eq!(on_disk.lines().collect::<Vec<_>>(), expected);
+        assert_eq!(log.last_total_j, -3.5);
+        let leftovers: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name() != "log.csv")
+            .collect();
+        assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+        drop(log);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
