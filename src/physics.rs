@@ -30,8 +30,9 @@ pub enum Gravity {
 /// The gravity solver the engine runs, with its parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum GravitySolver {
-    /// Barnes–Hut tree at opening angle θ.
-    Tree { theta: f64 },
+    /// Barnes–Hut tree at opening angle θ, and with a relative force error ε where the
+    /// error-controlled criterion is on ([`crate::gravity::RelativeError`]).
+    Tree { theta: f64, tolerance: Option<f64> },
     /// Direct summation.
     Direct,
 }
@@ -124,8 +125,15 @@ impl Softening {
 pub struct Physics {
     /// "tree", "direct" or "none".
     pub gravity: Gravity,
-    /// Tree opening angle θ (radians of the cell's size over its distance).
+    /// Tree opening angle θ (radians of the cell's size over its distance); with
+    /// `gravity_tolerance`, the cap on a node's size beside the error criterion.
     pub opening_angle: f64,
+    /// The relative force error ε (dimensionless) a node taken whole may bring, against the
+    /// particle's gravitational acceleration at its last evaluation (Salmon & Warren's
+    /// bound, as SWIFT's adaptive opening criterion and Gadget-2's relative one use it;
+    /// `gravity::RelativeError`); absent = θ alone.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gravity_tolerance: Option<f64>,
     /// Softening support as a fraction of each particle's kernel support H ...
     pub softening_fraction_of_h: f64,
     /// ... or one fixed softening support for all particles (m), overriding the fraction.
@@ -188,6 +196,7 @@ impl Default for Physics {
         Physics {
             gravity: Gravity::Tree,
             opening_angle: DEFAULT_OPENING_ANGLE,
+            gravity_tolerance: None,
             softening_fraction_of_h: 0.5,
             softening_m: None,
             hydro: true,
@@ -229,6 +238,7 @@ impl Physics {
         match self.gravity {
             Gravity::Tree => Some(GravitySolver::Tree {
                 theta: self.opening_angle,
+                tolerance: self.gravity_tolerance,
             }),
             Gravity::Direct => Some(GravitySolver::Direct),
             Gravity::None => None,
@@ -291,6 +301,15 @@ impl Physics {
                     self.opening_angle
                 ),
             );
+        }
+        if let Some(tolerance) = self.gravity_tolerance {
+            positive("gravity_tolerance", tolerance)?;
+            if self.gravity != Gravity::Tree {
+                return err(
+                    "gravity_tolerance",
+                    "the error-controlled opening criterion is the tree's: set gravity = \"tree\" or remove it".into(),
+                );
+            }
         }
         positive("softening_fraction_of_h", self.softening_fraction_of_h)?;
         if let Some(e) = self.softening_m {

@@ -1,9 +1,11 @@
 //! Tree gravity against direct summation on a planet, and the tree's neighbour search
 //! against brute force.
 
+use gi::engine::Simulation;
 use gi::eos::MaterialTable;
-use gi::gravity::{direct, GravityTree, DEFAULT_OPENING_ANGLE};
+use gi::gravity::{direct, GravityTree, Opening, RelativeError, DEFAULT_OPENING_ANGLE};
 use gi::ic::{generate, IcOptions, Method};
+use gi::physics::Physics;
 use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use gi::tree::Tree;
 use gi_analysis::snapshot::Particles;
@@ -24,17 +26,31 @@ fn planet(n: usize) -> Particles {
     generate(&profile, &opts).unwrap().0
 }
 
-fn rms_relative_error(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
-    let sum: f64 = a
+/// |a − b| / |b| of each particle, sorted.
+fn relative_errors(a: &[[f64; 3]], b: &[[f64; 3]]) -> Vec<f64> {
+    let mut e: Vec<f64> = a
         .iter()
         .zip(b)
-        .map(|(x, y)| {
-            let d2: f64 = (0..3).map(|k| (x[k] - y[k]).powi(2)).sum();
-            let y2: f64 = (0..3).map(|k| y[k] * y[k]).sum();
-            d2 / y2
-        })
-        .sum();
-    (sum / a.len() as f64).sqrt()
+        .map(|(x, y)| magnitude(&[x[0] - y[0], x[1] - y[1], x[2] - y[2]]) / magnitude(y))
+        .collect();
+    e.sort_by(f64::total_cmp);
+    e
+}
+
+fn rms(e: &[f64]) -> f64 {
+    (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
+}
+
+fn rms_relative_error(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    rms(&relative_errors(a, b))
+}
+
+fn magnitude(a: &[f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+fn magnitudes(a: &[[f64; 3]]) -> Vec<f64> {
+    a.iter().map(magnitude).collect()
 }
 
 #[test]
@@ -69,6 +85,94 @@ fn tree_gravity_matches_direct_summation_and_improves_as_theta_falls() {
         err < 0.003,
         "default θ = {DEFAULT_OPENING_ANGLE}: RMS force error {err:e}"
     );
+}
+
+#[test]
+fn the_relative_error_criterion_tightens_with_its_tolerance_and_cuts_the_worst_errors() {
+    let p = planet(10_000);
+    let soft: Vec<f64> = p.smoothing_lengths_m.iter().map(|h| 0.5 * h).collect();
+    let (a_ref, _) = direct(&p.positions_m, &p.masses_kg, &soft);
+    let tree = Tree::build(&p.positions_m);
+    let g = GravityTree::new(&tree, &p.masses_kg, &soft);
+    let theta = 0.9;
+    // The last evaluation's field, as a run has it: θ alone, then the criterion's own.
+    let alone = g.accelerations(theta, None).0;
+    let errors_alone = relative_errors(&alone, &a_ref);
+    let worst_alone = errors_alone[errors_alone.len() - 1];
+    let mut previous = magnitudes(&alone);
+    let mut last = f64::INFINITY;
+    let mut first = None;
+    for tolerance in [1e-2, 3e-3, 1e-3] {
+        let opening = |previous_m_s2: &[f64]| {
+            let relative = Some(RelativeError {
+                tolerance,
+                previous_m_s2,
+            });
+            g.accelerations(Opening { theta, relative }, None).0
+        };
+        previous = magnitudes(&opening(&previous));
+        let a = opening(&previous);
+        let e = relative_errors(&a, &a_ref);
+        let rms = rms(&e);
+        let worst = e[e.len() - 1];
+        println!(
+            "θ ≤ {theta}, ε = {tolerance:e}: RMS {rms:.3e}, 99th percentile {:.3e}, worst {worst:.3e} (θ alone: RMS {:.3e}, worst {worst_alone:.3e})",
+            e[e.len() * 99 / 100],
+            rms_relative_error(&alone, &a_ref),
+        );
+        // Measured at 1e4: RMS 1.2e-3, 7.4e-4 and 4.0e-4, the worst 6.6e-3 to 2.1e-3
+        // against θ alone's 4.0e-2.
+        assert!(rms < last, "ε = {tolerance:e}: RMS {rms:e} after {last:e}");
+        assert!(rms < tolerance, "ε = {tolerance:e}: RMS {rms:e}");
+        assert!(
+            worst < 0.3 * worst_alone,
+            "ε = {tolerance:e}: worst {worst:e} against θ alone's {worst_alone:e}"
+        );
+        first.get_or_insert(rms);
+        last = rms;
+    }
+    assert!(
+        last < 0.5 * first.unwrap(),
+        "a decade in ε took the RMS from {first:?} to {last:e}"
+    );
+    // Unknown fields (a fresh start's zeros) leave θ alone, to the bit.
+    let zeros = vec![0.0; p.len()];
+    let fresh = Opening {
+        theta,
+        relative: Some(RelativeError {
+            tolerance: 1e-3,
+            previous_m_s2: &zeros,
+        }),
+    };
+    assert_eq!(g.accelerations(fresh, None).0, alone);
+}
+
+#[test]
+fn a_fresh_run_under_the_relative_criterion_starts_on_the_criterions_own_forces() {
+    // The first walk has no last field and opens by θ alone; the set-up walks again on that
+    // field, so the first step's forces (and the potential energy the drift is measured
+    // from) are the criterion's.
+    let (theta, tolerance, softening_m) = (0.9, 3e-3, 2e5);
+    let physics = Physics {
+        hydro: false,
+        opening_angle: theta,
+        gravity_tolerance: Some(tolerance),
+        softening_m: Some(softening_m),
+        ..Physics::default()
+    };
+    let sim = Simulation::new(planet(3000), &MaterialTable::builtin(), physics).unwrap();
+    let p = &sim.state.particles;
+    let tree = Tree::build(&p.positions_m);
+    let g = GravityTree::new(&tree, &p.masses_kg, &vec![softening_m; p.len()]);
+    let alone = g.accelerations(theta, None).0;
+    let previous_m_s2 = magnitudes(&alone);
+    let relative = Some(RelativeError {
+        tolerance,
+        previous_m_s2: &previous_m_s2,
+    });
+    let criterion = g.accelerations(Opening { theta, relative }, None).0;
+    assert_ne!(criterion, alone, "the criterion changes no node here");
+    assert_eq!(sim.state.acc_m_s2, criterion);
 }
 
 #[test]

@@ -195,6 +195,19 @@ fn impossible_values_name_line_and_key() {
             "physics.courant_approach_weight",
             10,
         ),
+        // The error-controlled opening criterion is the tree's, and a positive error.
+        (
+            "gravity = \"direct\"",
+            "gravity = \"direct\"\ngravity_tolerance = 1e-3",
+            "physics.gravity_tolerance",
+            10,
+        ),
+        (
+            "gravity = \"direct\"",
+            "gravity = \"tree\"\ngravity_tolerance = 0.0",
+            "physics.gravity_tolerance",
+            10,
+        ),
         // Closing ISPH's steps on the work needs a force whose work the isentropes take.
         (
             "energy = \"isph\"",

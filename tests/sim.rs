@@ -164,6 +164,13 @@ fn a_restart_with_an_evolved_density_is_bit_for_bit() {
     restart_mid_collision_is_bit_for_bit("density = \"evolved\"\n");
 }
 
+#[test]
+fn a_restart_with_the_relative_opening_criterion_is_bit_for_bit() {
+    // Each particle's last |a| from gravity, which its next walk opens nodes against, is in
+    // the checkpoint (/Checkpoint/GravityAccelerations).
+    restart_mid_collision_is_bit_for_bit("opening_angle = 0.9\ngravity_tolerance = 0.003\n");
+}
+
 /// Two small planets meeting head-on with the `[physics]` lines `physics`, so that the
 /// block steps span several rungs: a run stopped mid-collision and restarted ends where the
 /// uninterrupted one does, bit for bit.

@@ -5,6 +5,8 @@ set -euo pipefail
 gi=${GI:-target/release/gi}
 scene=examples/cost/planet.toml
 "$gi" cost "$scene" --vary opening_angle=0.3,0.5,0.7,0.9 --reference opening_angle=0.3 --until 600 --out out/cost/theta
+# The relative-error opening criterion under θ ≤ 0.9, against the θ sweep above.
+"$gi" cost "$scene" --vary opening_angle=0.9 --vary physics.gravity_tolerance=0.001,0.003,0.01 --reference opening_angle=0.3 --until 600 --out out/cost/gravity_tolerance
 "$gi" cost "$scene" --vary neighbours=40,60,80,120 --reference neighbours=120 --until 600 --out out/cost/neighbours
 "$gi" cost "$scene" --vary energy=classic,isph --vary surface_correction=true,false --reference energy=isph,surface_correction=true --until 600 --out out/cost/isph_correction
 # Scaling of the cost per step with N and threads (global steps, so every step moves all).
@@ -23,7 +25,7 @@ scene=examples/cost/planet.toml
 "$gi" cost examples/sim1/scene.toml --vary particles=0.1,0.3,1,3,10 --reference particles=10 --until 120 --out out/cost/sim1_n
 "$gi" cost examples/sim1/scene.toml --vary particles=0.1,0.3 --reference particles=0.3 --until 3600 --out out/cost/sim1_first_hour
 mkdir -p examples/cost/results
-for s in theta neighbours isph_correction scaling scaling_large memory_1e7 slabs courant courant_slabs sim1_n sim1_first_hour; do
+for s in theta gravity_tolerance neighbours isph_correction scaling scaling_large memory_1e7 slabs courant courant_slabs sim1_n sim1_first_hour; do
   cp "out/cost/$s/report.md" "examples/cost/results/$s.md"
   cp "out/cost/$s/cost.json" "examples/cost/results/$s.json"
   for png in out/cost/$s/*_vs_wall.png; do cp "$png" "examples/cost/results/${s}_$(basename "$png")"; done

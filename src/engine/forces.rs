@@ -7,10 +7,10 @@
 
 use super::phases::{Phase, PhaseTimes};
 use super::scheme::StepEnd;
-use super::state::ParticleState;
+use super::state::{norm, ParticleState};
 use super::{FloorCounts, RunError};
 use crate::eos::Eos;
-use crate::gravity::{direct, GravityTree};
+use crate::gravity::{direct, GravityTree, Opening, RelativeError};
 use crate::physics::{CourantCondition, GravitySolver, Physics, Softening};
 use crate::sph::forces::{hydro_forces, HydroInput, HydroOutput, Limiter, PressureForm};
 use crate::sph::{smoothing_lengths_and_densities, Densities, DensityOptions};
@@ -371,10 +371,19 @@ impl ParticleState {
             .map(|&h| softening.length(h))
             .collect();
         let (a, phi) = match solver {
-            GravitySolver::Tree { theta } => {
+            GravitySolver::Tree { theta, tolerance } => {
                 let started = Instant::now();
+                let opening = Opening {
+                    theta,
+                    relative: tolerance.zip(self.gravity_m_s2.as_deref()).map(
+                        |(tolerance, previous_m_s2)| RelativeError {
+                            tolerance,
+                            previous_m_s2,
+                        },
+                    ),
+                };
                 let (mut a, mut phi) =
-                    GravityTree::new(tree, &p.masses_kg, &soft).accelerations(theta, active);
+                    GravityTree::new(tree, &p.masses_kg, &soft).accelerations(opening, active);
                 self.ranks.count_busy(started);
                 self.ranks.sum_vectors(&mut a);
                 self.ranks.sum(&mut phi);
@@ -388,6 +397,11 @@ impl ParticleState {
                 acc[i][k] += a[i][k];
             }
             pot[i] = phi[i];
+        }
+        if let Some(g) = self.gravity_m_s2.as_mut() {
+            for i in (0..n).filter(|&i| mask[i]) {
+                g[i] = norm(a[i]);
+            }
         }
     }
 }

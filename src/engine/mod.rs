@@ -108,6 +108,10 @@ pub struct IntegratorState {
     /// work at its last evaluation (J/kg/s), on which it closes its next step
     /// (`engine::scheme`'s ISPH); `None` otherwise, and at a fresh start.
     pub step_work_j_kg_s: Option<Vec<f64>>,
+    /// With the relative opening criterion (`physics.gravity_tolerance`): each particle's
+    /// |a| from gravity at its last evaluation (m/s²), which its next walk is accurate
+    /// against; `None` otherwise, and at a fresh start.
+    pub gravity_m_s2: Option<Vec<f64>>,
     pub floors: FloorCounts,
 }
 
@@ -122,6 +126,7 @@ impl IntegratorState {
             courant_signal_m_s: vec![0.0; n],
             evolved_density: None,
             step_work_j_kg_s: None,
+            gravity_m_s2: None,
             floors: FloorCounts::default(),
         }
     }
@@ -140,6 +145,13 @@ fn evaluated_state(
     particles.isentrope_labels_j_kg = None;
     let mut sim = Simulation::assemble(particles, table, physics, IntegratorState::at_rest(n))?;
     sim.compute_forces()?;
+    if physics.gravity_tolerance.is_some() {
+        // The first walk has no last field and opens by θ alone; a second, on that field,
+        // starts the run on the criterion's forces and potentials. Otherwise the potential
+        // energy the drift is measured from carries θ alone's error (+1.2e-4 of |E| at
+        // θ = 0.9 on the 1e4 planet of `examples/cost`, against −1.3e-5 under ε = 3e-3).
+        sim.compute_forces()?;
+    }
     Ok(sim)
 }
 
@@ -179,6 +191,7 @@ impl Simulation {
             courant_signal_m_s: st.courant_signal_m_s.clone(),
             evolved_density: st.evolved_density.clone(),
             step_work_j_kg_s: st.scheme.step_work().map(<[f64]>::to_vec),
+            gravity_m_s2: st.gravity_m_s2.clone(),
             floors: st.floors,
         }
     }
@@ -204,6 +217,7 @@ impl Simulation {
                 .as_ref()
                 .map_or(n, |e| e.rate_per_s.len()),
             state.step_work_j_kg_s.as_ref().map_or(n, Vec::len),
+            state.gravity_m_s2.as_ref().map_or(n, Vec::len),
         ];
         if lengths.iter().any(|&l| l != n) {
             return Err(RunError::Checkpoint(format!(

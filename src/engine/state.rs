@@ -37,6 +37,9 @@ pub struct ParticleState {
     pub(crate) courant_signal_m_s: Vec<f64>,
     /// The interface scheme's evolved densities (`None` with eq. 7's).
     pub(crate) evolved_density: Option<EvolvedDensity>,
+    /// With the relative opening criterion: |a| from gravity at each particle's last
+    /// evaluation (m/s²; 0 before the first); `None` with θ alone.
+    pub(crate) gravity_m_s2: Option<Vec<f64>>,
     pub floors: FloorCounts,
     /// The ranks the force passes share their work among (one: this process alone).
     pub ranks: Ranks,
@@ -123,6 +126,13 @@ impl ParticleState {
                 })?,
             ),
         };
+        // A checkpoint of a run with θ alone resumes under the error criterion from θ alone
+        // (zeros), and one with the criterion resumes under θ alone without it.
+        let gravity_m_s2 = physics.gravity_tolerance.map(|_| {
+            state
+                .gravity_m_s2
+                .unwrap_or_else(|| vec![0.0; particles.len()])
+        });
         Ok(ParticleState {
             particles,
             physics,
@@ -135,6 +145,7 @@ impl ParticleState {
             sound_speed_m_s: state.sound_speed_m_s,
             courant_signal_m_s: state.courant_signal_m_s,
             evolved_density,
+            gravity_m_s2,
             floors: state.floors,
             ranks: Ranks::joined(),
         })
@@ -155,6 +166,9 @@ impl ParticleState {
         self.courant_signal_m_s = permute(&self.courant_signal_m_s, order);
         if let Some(e) = self.evolved_density.as_mut() {
             e.permute(order);
+        }
+        if let Some(g) = self.gravity_m_s2.as_mut() {
+            *g = permute(g, order);
         }
         self.scheme.permute(order);
     }

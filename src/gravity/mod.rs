@@ -1,20 +1,21 @@
 //! Self-gravity: a Barnes–Hut walk of the [`Tree`] with monopole and quadrupole moments, and
 //! direct summation as the reference it is tested against.
 //!
-//! A node of size l at distance d from the particle (to the node's centre of mass) is
-//! accepted when l < θ d and the particle lies outside the node's bounding sphere about its
-//! centre of mass; otherwise it is opened, and leaves are summed particle by particle. The
-//! walk is made once per group of up to 64 particles, from the nearest point of the group's
-//! cell. An accepted node far from the group beside the group's own size enters one local
-//! (Taylor) expansion about the group's centre, evaluated at each particle (cell–group
-//! interactions, as in PKDGRAV and Dehnen's FMM, but one-sided: each group walks the tree,
-//! which keeps the walk parallel and the force on a particle independent of the others'
-//! activity); the other accepted nodes are evaluated as multipoles at each particle. The
-//! multipole and pair sums run over lists copied side by side so they evaluate as vectors.
-//! Softening is the cubic-spline kernel of Hernquist & Katz (1989) with compact support
-//! ε = max(ε_i, ε_j) (the form Gadget-2 uses): exactly Newtonian beyond ε, so a node is
-//! only accepted as a multipole when all its particles lie beyond the softening, and tree and
-//! direct summation then agree to the multipole error alone. Pairs are symmetric.
+//! A node of size l at distance d from the particle (to the node's centre of mass) is accepted
+//! when l < θ d and the particle lies outside the node's bounding sphere about its centre of
+//! mass, and, under the relative-error criterion ([`RelativeError`]), when its first neglected
+//! term is small beside the particle's field; otherwise it is opened, and leaves are summed
+//! particle by particle. The walk is made once per group of up to 64 particles, from the
+//! nearest point of the group's cell. An accepted node far from the group beside the group's
+//! own size enters one local (Taylor) expansion about the group's centre, evaluated at each
+//! particle (cell–group interactions, as in PKDGRAV and Dehnen's FMM, but one-sided: each group
+//! walks the tree, which keeps the walk parallel and the force on a particle independent of the
+//! others' activity); the other accepted nodes are evaluated as multipoles at each particle.
+//! The multipole and pair sums run over lists copied side by side so they evaluate as vectors.
+//! Softening is the cubic-spline kernel of Hernquist & Katz (1989) with compact support ε =
+//! max(ε_i, ε_j) (the form Gadget-2 uses): exactly Newtonian beyond ε, so a node is only
+//! accepted as a multipole when all its particles lie beyond the softening, and tree and direct
+//! summation then agree to the multipole error alone. Pairs are symmetric.
 
 use crate::tree::Tree;
 use multiversion::multiversion;
@@ -25,6 +26,41 @@ pub use crate::planet::G;
 
 /// The default opening angle θ (see the tests for the force error it gives).
 pub const DEFAULT_OPENING_ANGLE: f64 = 0.7;
+
+/// When the walk takes a node as a multipole rather than opening it.
+#[derive(Debug, Clone, Copy)]
+pub struct Opening<'a> {
+    /// The node's edge must be less than θ times its distance from the group (radians).
+    pub theta: f64,
+    /// An error-controlled criterion besides θ, or `None` for θ alone.
+    pub relative: Option<RelativeError<'a>>,
+}
+
+/// The relative-error opening criterion (Salmon & Warren 1994's error bound, as Gadget-2 and
+/// SWIFT's adaptive criterion use it): the node's first neglected term, the octupole's
+/// G M b³ / d⁵ (b the node's extent about its centre of mass, d its distance from the
+/// group), must stay below `tolerance` times the group's smallest gravitational acceleration
+/// of the last evaluation. Small nearby nodes, whose fields are small beside a particle's
+/// whole field, are then taken whole where θ would open them, and large distant ones opened
+/// further; θ stays as the cap on a node's size.
+#[derive(Debug, Clone, Copy)]
+pub struct RelativeError<'a> {
+    /// ε, the relative force error a node may bring (dimensionless).
+    pub tolerance: f64,
+    /// Each particle's |a| from gravity at its last evaluation (m/s², original order); 0
+    /// where unknown (the first evaluation), where the group's walk falls back to θ alone.
+    pub previous_m_s2: &'a [f64],
+}
+
+impl From<f64> for Opening<'_> {
+    /// θ alone.
+    fn from(theta: f64) -> Self {
+        Opening {
+            theta,
+            relative: None,
+        }
+    }
+}
 
 /// Mass moments of one tree node.
 #[derive(Debug, Clone, Copy, Default)]
@@ -118,7 +154,12 @@ impl<'a> GravityTree<'a> {
     /// directly.
     /// With `active` (tree order), only those particles' fields are computed (the others
     /// get zeros) and leaves without one are not walked.
-    pub fn accelerations(&self, theta: f64, active: Option<&[bool]>) -> (Vec<[f64; 3]>, Vec<f64>) {
+    pub fn accelerations<'o>(
+        &self,
+        opening: impl Into<Opening<'o>>,
+        active: Option<&[bool]>,
+    ) -> (Vec<[f64; 3]>, Vec<f64>) {
+        let opening = opening.into();
         let t = self.tree;
         let chunks: Vec<Vec<([f64; 3], f64)>> = t
             .groups()
@@ -131,7 +172,7 @@ impl<'a> GravityTree<'a> {
                         NearParticles::default(),
                     )
                 },
-                |lists, &group| group_fields(self, group, theta, active, lists),
+                |lists, &group| group_fields(self, group, &opening, active, lists),
             )
             .collect();
         let mut acc = vec![[0.0; 3]; t.positions.len()];
@@ -150,7 +191,7 @@ impl<'a> GravityTree<'a> {
     fn interaction_lists(
         &self,
         group: usize,
-        theta: f64,
+        (theta, error_bound): (f64, Option<f64>),
         whole: &mut Multipoles,
         far: &mut Multipoles,
         near: &mut NearParticles,
@@ -176,7 +217,13 @@ impl<'a> GravityTree<'a> {
                 .sum();
             let d = d2.sqrt();
             let encloses = node.start <= l.start && l.end <= node.end;
-            if !encloses && 2.0 * node.half < theta * d && d > m.bmax + eps_group.max(m.eps_max) {
+            let small_error =
+                || error_bound.is_none_or(|bound| m.mass * m.bmax.powi(3) <= bound * d2 * d2 * d);
+            if !encloses
+                && 2.0 * node.half < theta * d
+                && d > m.bmax + eps_group.max(m.eps_max)
+                && small_error()
+            {
                 // The expansion about the centre is truncated at third order in the offset:
                 // its error, (reach/r)³ of the node's field, stays below the multipole's own
                 // (its octupole) where the group is small beside the node's distance r.
@@ -227,7 +274,7 @@ impl<'a> GravityTree<'a> {
 fn group_fields(
     g: &GravityTree,
     group: usize,
-    theta: f64,
+    opening: &Opening,
     active: Option<&[bool]>,
     (whole, far, near): &mut (Multipoles, Multipoles, NearParticles),
 ) -> Vec<([f64; 3], f64)> {
@@ -239,7 +286,17 @@ fn group_fields(
     if !range.clone().any(is_active) {
         return fields;
     }
-    g.interaction_lists(group, theta, whole, far, near);
+    // The relative criterion in units of G (M b³ ≤ ε a_min d⁵ / G), from the group's active
+    // particles; unknown (0) anywhere in the group leaves θ alone.
+    let error_bound = opening.relative.and_then(|r| {
+        let a_min = range
+            .clone()
+            .filter(|&s| is_active(s))
+            .map(|s| r.previous_m_s2[t.order[s]])
+            .fold(f64::INFINITY, f64::min);
+        (a_min > 0.0 && a_min.is_finite()).then(|| r.tolerance * a_min / G)
+    });
+    g.interaction_lists(group, (opening.theta, error_bound), whole, far, near);
     let local = whole.local_at(node.centre);
     // A plain loop, not an iterator adapter: the adapter's `fold` is a generic function of
     // its own, compiled for the baseline, and the sums would run there.
@@ -646,7 +703,8 @@ fn direct_field(
     ([G * a[0], G * a[1], G * a[2]], G * phi)
 }
 
-/// RMS of |a_tree − a_direct| / |a_direct| at opening angle `theta`: what the tree's
+/// RMS of |a_tree − a_direct| / |a_direct| at opening angle `theta` (and relative error
+/// `tolerance`, against the field of θ alone as the last evaluation's): what the tree's
 /// approximation costs in accuracy. Direct summation is O(N) a particle, so the RMS is taken
 /// over every k-th particle, k chosen so that at most `samples` are compared (all of them
 /// when N ≤ `samples`); the tree field is computed for all, as in a run.
@@ -655,13 +713,23 @@ pub fn tree_force_error(
     masses: &[f64],
     softening: &[f64],
     theta: f64,
+    tolerance: Option<f64>,
     samples: usize,
 ) -> f64 {
     let n = positions.len();
     let stride = n.div_ceil(samples.max(1)).max(1);
     let sampled: Vec<usize> = (0..n).step_by(stride).collect();
     let tree = Tree::build(positions);
-    let (approx, _) = GravityTree::new(&tree, masses, softening).accelerations(theta, None);
+    let g = GravityTree::new(&tree, masses, softening);
+    let mut approx = g.accelerations(theta, None).0;
+    if let Some(tolerance) = tolerance {
+        let previous_m_s2: Vec<f64> = approx.iter().map(|&a| norm(a)).collect();
+        let relative = Some(RelativeError {
+            tolerance,
+            previous_m_s2: &previous_m_s2,
+        });
+        approx = g.accelerations(Opening { theta, relative }, None).0;
+    }
     let sum: f64 = sampled
         .par_iter()
         .map(|&i| {

@@ -17,6 +17,9 @@ const EVOLVED_DENSITIES: &str = "EvolvedDensities";
 const DENSITY_RATES: &str = "DensityRates";
 /// ISPH's pressure work of each particle's last evaluation (J/kg/s).
 const STEP_WORK: &str = "StepWork";
+/// |a| from gravity at each particle's last evaluation (m/s²), for the relative opening
+/// criterion.
+const GRAVITY_ACCELERATIONS: &str = "GravityAccelerations";
 
 /// Where the loop stands.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -86,10 +89,15 @@ pub fn write(
                     .create(name)?;
             }
         }
-        if let Some(w) = &state.step_work_j_kg_s {
-            g.new_dataset_builder()
-                .with_data(&Array1::from(w.clone()))
-                .create(STEP_WORK)?;
+        for (name, values) in [
+            (STEP_WORK, &state.step_work_j_kg_s),
+            (GRAVITY_ACCELERATIONS, &state.gravity_m_s2),
+        ] {
+            if let Some(v) = values {
+                g.new_dataset_builder()
+                    .with_data(&Array1::from(v.clone()))
+                    .create(name)?;
+            }
         }
         let scalar = |name: &str, v: u64| -> hdf5::Result<()> {
             g.new_attr::<u64>().create(name)?.write_scalar(&v)
@@ -152,6 +160,11 @@ fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> 
             // ISPH closed its steps on the work resumes without (its next step unclosed).
             step_work_j_kg_s: match g.link_exists(STEP_WORK) {
                 true => Some(vec(STEP_WORK)?),
+                false => None,
+            },
+            // Only runs with the relative opening criterion have them.
+            gravity_m_s2: match g.link_exists(GRAVITY_ACCELERATIONS) {
+                true => Some(vec(GRAVITY_ACCELERATIONS)?),
                 false => None,
             },
             floors: FloorCounts {
