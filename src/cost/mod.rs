@@ -124,7 +124,7 @@ pub fn knob(scene: &Scene, name: &str) -> anyhow::Result<Knob> {
         match tables.as_slice() {
             [t] => vec![t.to_string(), name.to_string()],
             _ => bail!(
-                "unknown knob '{name}' (knobs: particles, threads, or a scene key by its TOML path: {})",
+                "unknown knob '{name}' (knobs: particles, threads, or a scene key by its TOML path: {}; a key that is off unless set, such as physics.gravity_tolerance, takes its full path)",
                 scene_keys(&resolved).join(", ")
             ),
         }
