@@ -1235,6 +1235,31 @@ fn half_run(dir: &Path) -> std::path::PathBuf {
 }
 
 #[test]
+fn a_run_whose_output_is_not_a_terminal_reports_each_snapshot_on_a_line() {
+    // Under nohup or a batch system the progress bar draws nothing; a line per snapshot
+    // shows how far the run has come.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = small_planet_scene(dir.path(), 600.0);
+    let run = dir.path().join("run");
+    let o = gi(&[
+        "sim",
+        scene.to_str().unwrap(),
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    for (k, t) in [(1, "3.000000e2"), (2, "6.000000e2")] {
+        let snapshot = run.join(format!("snap_000{k}.h5")).display().to_string();
+        assert!(
+            err.lines()
+                .any(|l| l.starts_with(&format!("t = {t} s after ")) && l.ends_with(&snapshot)),
+            "no line for {snapshot}:\n{err}"
+        );
+    }
+}
+
+#[test]
 fn restart_continues_in_its_own_directory_and_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let run = half_run(dir.path());

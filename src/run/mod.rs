@@ -16,6 +16,7 @@ use gi_analysis::material::MaterialTable;
 use gi_analysis::recording::{Colouring, Recorder};
 use gi_analysis::run_dir::RunDir;
 use gi_analysis::snapshot::{Snapshot, WriteOptions};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -350,8 +351,15 @@ impl Driver<'_> {
                 self.write_snapshot()
                     .and_then(|()| self.write_checkpoint())
                     .map_err(|e| self.stopped(e))?;
+                let written = self
+                    .summary
+                    .snapshots
+                    .last()
+                    .map(|p| p.display().to_string());
+                self.report_progress(&written.unwrap_or_default());
             } else if self.checkpoint_due() {
                 self.write_checkpoint().map_err(|e| self.stopped(e))?;
+                self.report_progress("checkpoint");
             }
             let taken = (self.progress.steps - first_step) as f64;
             bar.set_position(self.sim.time_s as u64);
@@ -411,6 +419,20 @@ impl Driver<'_> {
             self.sim.time_s,
             self.progress.steps,
         )
+    }
+
+    /// Where the run stands, as one line on standard error after `written` (a snapshot or
+    /// checkpoint), where the progress bar cannot be drawn: standard error not a terminal,
+    /// as under nohup or a batch system, where the bar shows nothing.
+    fn report_progress(&self, written: &str) {
+        if self.opts.progress && self.writes() && !std::io::stderr().is_terminal() {
+            eprintln!(
+                "t = {:.6e} s after {} steps, {:.0} s of the run's wall: wrote {written}",
+                self.sim.time_s,
+                self.progress.steps,
+                self.invoked.run_wall_s()
+            );
+        }
     }
 
     fn progress_bar(&self, end: f64) -> indicatif::ProgressBar {
