@@ -5,6 +5,7 @@ use crate::engine::Simulation;
 use anyhow::Context;
 use gi_analysis::recording::Conserved;
 use gi_analysis::runlog::{header, LogRow, STEP_COLUMN, TOTAL_ENERGY_COLUMN};
+use gi_analysis::snapshot::temporary_name;
 use std::io::{BufRead, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
@@ -154,10 +155,7 @@ fn rows_up_to(path: &Path, rungs: u32, steps: u64) -> anyhow::Result<Vec<String>
 /// Replaces the log at `path` by its header and `rows`, through a synced temporary file
 /// renamed into place (the old log survives any failure before the rename).
 fn replace_with_rows(path: &Path, rungs: u32, rows: &[String]) -> anyhow::Result<()> {
-    let name = path
-        .file_name()
-        .map_or_else(|| "log.csv".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let tmp = temporary_name(path);
     let written = (|| -> std::io::Result<()> {
         let mut out = BufWriter::new(std::fs::File::create(&tmp)?);
         writeln!(out, "{}", header(rungs))?;

@@ -30,7 +30,7 @@ use std::path::PathBuf;
 
 pub use fields::{Column, ColumnMut, Particles, FIELDS};
 pub use swift_ics::{write_swift_ics, SWIFT_WENDLAND_C2_GAMMA};
-pub use write::WriteOptions;
+pub use write::{temporary_name, WriteOptions};
 
 impl Particles {
     /// Checks that every field has one entry per particle, every float is finite, masses are

@@ -67,7 +67,9 @@ pub(super) fn atomically(
     result
 }
 
-pub(super) fn temporary_name(path: &Path) -> PathBuf {
+/// The hidden, per-process name beside `path` that a file is written under before it is
+/// renamed into place (an atomic replacement).
+pub fn temporary_name(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
