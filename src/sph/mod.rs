@@ -80,24 +80,24 @@ pub(crate) fn per_group<T: Send + Default>(
                 return;
             }
             let reach = group_reach(range.clone());
-            tree.near_node(group, reach, neighbour_reach.map(|r| r.0), cands);
+            // The search is from the box bounding the group's active particles, not from
+            // its cell: with a few of its particles active (the deep rungs of a block step)
+            // that box is far smaller, and so are the candidates every active particle scans.
+            // The candidates within reach of each particle, and their order, are the same.
+            let (lo, hi) = bounding_box(range.clone().filter(|&i| is_active(i)).map(|i| &x[i]));
+            let centre: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+            let half = (0..3).map(|k| 0.5 * (hi[k] - lo[k])).fold(0.0, f64::max);
+            tree.near_cell(centre, half, reach, neighbour_reach.map(|r| r.0), cands);
             // The walk takes whole leaves, many of whose particles are out of reach: one
             // test per candidate here saves one per candidate and particle in the sums.
-            let (lo, hi) = bounding_box(&x[range.clone()]);
             let own_reach = neighbour_reach.map(|r| r.1);
             near.clear();
             near.append_near_box(cands, x, [0.0; 3], own_reach, &lo, &hi, reach);
             if let Some(p) = tree.periodic_box() {
                 p.image_shifts(&lo, &hi, widest(reach), shifts);
                 for &s in shifts.iter() {
-                    let centre = std::array::from_fn(|k| node.centre[k] + s[k]);
-                    tree.near_cell(
-                        centre,
-                        node.half,
-                        reach,
-                        neighbour_reach.map(|r| r.0),
-                        cands,
-                    );
+                    let centre = std::array::from_fn(|k| centre[k] + s[k]);
+                    tree.near_cell(centre, half, reach, neighbour_reach.map(|r| r.0), cands);
                     near.append_near_box(cands, x, s, own_reach, &lo, &hi, reach);
                 }
             }
@@ -225,8 +225,8 @@ pub(crate) fn gather_within(
 }
 
 /// The corners of the box bounding `points`.
-fn bounding_box(points: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
-    points.iter().fold(
+fn bounding_box<'a>(points: impl Iterator<Item = &'a [f64; 3]>) -> ([f64; 3], [f64; 3]) {
+    points.fold(
         ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
         |(mut lo, mut hi), p| {
             for k in 0..3 {

@@ -234,22 +234,11 @@ impl Tree {
         &self.groups
     }
 
-    /// Tree-order indices of the particles in every leaf whose cell comes within
-    /// `reach` (+ `node_reach[n]` of the visited node, when given) of node `group`'s cell,
-    /// into `out` (cleared first). One walk serves all the group's particles.
-    pub fn near_node(
-        &self,
-        group: usize,
-        reach: f64,
-        node_reach: Option<&[f64]>,
-        out: &mut Vec<usize>,
-    ) {
-        let l = &self.nodes[group];
-        self.near_cell(l.centre, l.half, reach, node_reach, out);
-    }
-
-    /// [`Tree::near_node`] for the cube of centre `centre` and half edge `half` (m), which
-    /// need not be a node of the tree (a node's image through a periodic box's faces).
+    /// Tree-order indices of the particles in every leaf whose cell comes within `reach`
+    /// (+ `node_reach[n]` of the visited node, when given) of the cube of centre `centre`
+    /// and half edge `half` (m), into `out` (cleared first). The cube need not be a node of
+    /// the tree: a walk group's active particles, or their image through a periodic box's
+    /// faces. One walk serves all the cube's particles.
     pub fn near_cell(
         &self,
         centre: [f64; 3],
