@@ -104,6 +104,7 @@ fn bench_engine(c: &mut Criterion) {
                             viscosity: Some(Viscosity::default()),
                             signal_approach_weight: Physics::default().courant_approach_weight,
                             active: None,
+                            balsara: None,
                         })
                     })
                 })

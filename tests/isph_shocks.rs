@@ -294,6 +294,7 @@ fn work_and_isentropic_rate(
         signal_approach_weight: Physics::default().courant_approach_weight,
         active: None,
         limiter: None,
+        balsara: None,
     });
     let acc = &out.acc_m_s2;
     let work: f64 = (0..m.len())

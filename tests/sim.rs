@@ -171,6 +171,13 @@ fn a_restart_with_the_relative_opening_criterion_is_bit_for_bit() {
     restart_mid_collision_is_bit_for_bit("opening_angle = 0.9\ngravity_tolerance = 0.003\n");
 }
 
+#[test]
+fn a_restart_with_the_balsara_switch_is_bit_for_bit() {
+    // Each particle's Balsara factor from its last evaluation, which its pairs read while it
+    // is inactive, is in the checkpoint (/Checkpoint/BalsaraFactors).
+    restart_mid_collision_is_bit_for_bit("balsara = true\n");
+}
+
 /// Two small planets meeting head-on with the `[physics]` lines `physics`, so that the
 /// block steps span several rungs: a run stopped mid-collision and restarted ends where the
 /// uninterrupted one does, bit for bit.

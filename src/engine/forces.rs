@@ -12,7 +12,9 @@ use super::{FloorCounts, RunError};
 use crate::eos::Eos;
 use crate::gravity::{direct, GravityTree, Opening, RelativeError};
 use crate::physics::{CourantCondition, GravitySolver, Physics, Softening};
-use crate::sph::forces::{hydro_forces, HydroInput, HydroOutput, Limiter, PressureForm};
+use crate::sph::forces::{
+    balsara_factors, hydro_forces, HydroInput, HydroOutput, Limiter, PressureForm,
+};
 use crate::sph::{smoothing_lengths_and_densities, Densities, DensityOptions};
 use crate::tree::Tree;
 use rayon::prelude::*;
@@ -282,7 +284,7 @@ impl ParticleState {
             None => Vec::new(),
         };
         let started = Instant::now();
-        let mut out = hydro_forces(&HydroInput {
+        let mut input = HydroInput {
             limiter: sel.rungs.map(|rungs| Limiter { rungs, wake: &wake }),
             pressure: match (&factors, ph.evolved_density()) {
                 (Some(f), _) => PressureForm::Variational {
@@ -304,7 +306,23 @@ impl ParticleState {
             viscosity: ph.viscosity(),
             signal_approach_weight: ph.courant_approach_weight,
             active,
-        });
+            balsara: None,
+        };
+        if ph.viscosity().is_some_and(|v| v.balsara) {
+            // The selection's factors, on every rank (as the EOS pass): the pairs of every
+            // rank's share read them. The first evaluation computes every particle's.
+            let fresh = balsara_factors(&input, self.balsara_factors.is_some().then_some(sel.mask));
+            match self.balsara_factors.as_mut() {
+                Some(kept) => {
+                    for i in (0..fresh.len()).filter(|&i| sel.mask[i]) {
+                        kept[i] = fresh[i];
+                    }
+                }
+                None => self.balsara_factors = Some(fresh),
+            }
+            input.balsara = self.balsara_factors.as_deref();
+        }
+        let mut out = hydro_forces(&input);
         self.ranks.count_busy(started);
         let mut wake: Vec<u32> = wake.into_iter().map(AtomicU32::into_inner).collect();
         self.gather_hydro(&mut out, &mut wake);

@@ -112,6 +112,9 @@ pub struct IntegratorState {
     /// |a| from gravity at its last evaluation (m/s²), which its next walk is accurate
     /// against; `None` otherwise, and at a fresh start.
     pub gravity_m_s2: Option<Vec<f64>>,
+    /// With the Balsara switch: each particle's factor from its last evaluation, which its
+    /// pairs read while it is inactive; `None` otherwise, and at a fresh start.
+    pub balsara_factors: Option<Vec<f64>>,
     pub floors: FloorCounts,
 }
 
@@ -127,6 +130,7 @@ impl IntegratorState {
             evolved_density: None,
             step_work_j_kg_s: None,
             gravity_m_s2: None,
+            balsara_factors: None,
             floors: FloorCounts::default(),
         }
     }
@@ -192,6 +196,7 @@ impl Simulation {
             evolved_density: st.evolved_density.clone(),
             step_work_j_kg_s: st.scheme.step_work().map(<[f64]>::to_vec),
             gravity_m_s2: st.gravity_m_s2.clone(),
+            balsara_factors: st.balsara_factors.clone(),
             floors: st.floors,
         }
     }
@@ -218,6 +223,7 @@ impl Simulation {
                 .map_or(n, |e| e.rate_per_s.len()),
             state.step_work_j_kg_s.as_ref().map_or(n, Vec::len),
             state.gravity_m_s2.as_ref().map_or(n, Vec::len),
+            state.balsara_factors.as_ref().map_or(n, Vec::len),
         ];
         if lengths.iter().any(|&l| l != n) {
             return Err(RunError::Checkpoint(format!(

@@ -40,6 +40,10 @@ pub struct ParticleState {
     /// With the relative opening criterion: |a| from gravity at each particle's last
     /// evaluation (m/s²; 0 before the first); `None` with θ alone.
     pub(crate) gravity_m_s2: Option<Vec<f64>>,
+    /// With the Balsara switch: each particle's factor from its last evaluation, which the
+    /// pairs of later substeps read while it is inactive; `None` before the first
+    /// evaluation (and from a checkpoint without them), which computes every particle's.
+    pub(crate) balsara_factors: Option<Vec<f64>>,
     pub floors: FloorCounts,
     /// The ranks the force passes share their work among (one: this process alone).
     pub ranks: Ranks,
@@ -146,6 +150,7 @@ impl ParticleState {
             courant_signal_m_s: state.courant_signal_m_s,
             evolved_density,
             gravity_m_s2,
+            balsara_factors: state.balsara_factors.filter(|_| physics.balsara),
             floors: state.floors,
             ranks: Ranks::joined(),
         })
@@ -167,8 +172,10 @@ impl ParticleState {
         if let Some(e) = self.evolved_density.as_mut() {
             e.permute(order);
         }
-        if let Some(g) = self.gravity_m_s2.as_mut() {
-            *g = permute(g, order);
+        for v in [&mut self.gravity_m_s2, &mut self.balsara_factors] {
+            if let Some(v) = v.as_mut() {
+                *v = permute(v, order);
+            }
         }
         self.scheme.permute(order);
     }

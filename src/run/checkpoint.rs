@@ -20,6 +20,8 @@ const STEP_WORK: &str = "StepWork";
 /// |a| from gravity at each particle's last evaluation (m/s²), for the relative opening
 /// criterion.
 const GRAVITY_ACCELERATIONS: &str = "GravityAccelerations";
+/// Each particle's Balsara factor from its last evaluation.
+const BALSARA_FACTORS: &str = "BalsaraFactors";
 
 /// Where the loop stands.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -92,6 +94,7 @@ pub fn write(
         for (name, values) in [
             (STEP_WORK, &state.step_work_j_kg_s),
             (GRAVITY_ACCELERATIONS, &state.gravity_m_s2),
+            (BALSARA_FACTORS, &state.balsara_factors),
         ] {
             if let Some(v) = values {
                 g.new_dataset_builder()
@@ -165,6 +168,12 @@ fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> 
             // Only runs with the relative opening criterion have them.
             gravity_m_s2: match g.link_exists(GRAVITY_ACCELERATIONS) {
                 true => Some(vec(GRAVITY_ACCELERATIONS)?),
+                false => None,
+            },
+            // Only runs with the Balsara switch have them; a checkpoint written before they
+            // were kept resumes with every particle's computed at its next evaluation.
+            balsara_factors: match g.link_exists(BALSARA_FACTORS) {
+                true => Some(vec(BALSARA_FACTORS)?),
                 false => None,
             },
             floors: FloorCounts {

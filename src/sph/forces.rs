@@ -100,6 +100,9 @@ pub struct HydroInput<'a> {
     pub active: Option<&'a [bool]>,
     /// Block time steps: wake the neighbours whose steps are too long for an active one's.
     pub limiter: Option<Limiter<'a>>,
+    /// With the Balsara switch (`viscosity.balsara`): every particle's factor
+    /// ([`balsara_factors`]), or `None` to have them all computed here.
+    pub balsara: Option<&'a [f64]>,
 }
 
 /// Outputs of one force evaluation.
@@ -122,15 +125,17 @@ pub struct HydroOutput {
 }
 
 /// Balsara factors f_i = |∇·v| / (|∇·v| + |∇×v| + 1e-4 c_i/h_i), with the SPH divergence and
-/// curl of the particle's own kernel and h = H/2.
-pub fn balsara_factors(inp: &HydroInput) -> Vec<f64> {
+/// curl of the particle's own kernel and h = H/2, of the particles `only` selects (all with
+/// `None`; 0 for the others). A pair's Π_ij reads both particles' factors: with block steps
+/// the engine keeps each particle's factor from its last evaluation, as it keeps its ρ, P
+/// and c, so that a substep computes the factors of its active particles alone.
+pub fn balsara_factors(inp: &HydroInput, only: Option<&[bool]>) -> Vec<f64> {
     let x = &inp.tree.positions;
     per_group(
         inp.tree,
         |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
         None,
-        // Neighbours' switches enter Π_ij, so every particle's factor is needed.
-        None,
+        only,
         |i, cands, scratch| {
             let hi = inp.h_m[i];
             let (mut div, mut curl) = (0.0, [0.0; 3]);
@@ -208,7 +213,7 @@ type Row = ([f64; 3], f64, f64, f64, f64, f64);
 struct PairContext<'a> {
     inp: &'a HydroInput<'a>,
     partners: Vec<Partner>,
-    balsara: Option<Vec<f64>>,
+    balsara: Option<&'a [f64]>,
     /// The variational form's γ and B.
     variational: Option<(&'a [f64], &'a [[f64; 3]])>,
 }
@@ -526,8 +531,13 @@ fn evaluate(
 /// Evaluates the hydrodynamic accelerations and heating rates.
 pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
     let node_h = inp.tree.node_max(inp.h_m);
-    let balsara = match inp.viscosity {
-        Some(v) if v.balsara => Some(balsara_factors(inp)),
+    let computed;
+    let balsara = match (inp.viscosity, inp.balsara) {
+        (Some(v), Some(f)) if v.balsara => Some(f),
+        (Some(v), None) if v.balsara => {
+            computed = balsara_factors(inp, None);
+            Some(&computed[..])
+        }
         _ => None,
     };
     let ctx = PairContext {
