@@ -31,9 +31,9 @@ pub struct DensityEstimate {
 
 /// Runs `per_particle(i, candidates)` for every particle i in tree order, walking the tree
 /// once per group of particles ([`Tree::groups`]): `candidates` are the tree-order indices of
-/// the particles within `group_reach(group's particles)` of the box bounding the group, or, with
-/// `neighbour_reach = (per node, per particle)`, within the larger of that and the
-/// particle's own reach (gather–scatter pairs). Results come back in tree order. Particle
+/// the particles within `group_reach(group's particles)` of the box bounding the group's
+/// active particles, or, with `neighbour_reach = (per node, per particle)`, within the
+/// larger of that and the particle's own reach (gather–scatter pairs). Results come back in tree order. Particle
 /// arrays must be in tree order. With `active`, only the active particles are computed (the
 /// others get `T::default()`) and leaves without one are not walked.
 pub(crate) fn per_group<T: Send + Default>(
