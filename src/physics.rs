@@ -254,6 +254,11 @@ impl Physics {
         })
     }
 
+    /// Whether the Balsara switch scales the viscosity: asked for, with a viscosity to scale.
+    pub fn balsara_switch(&self) -> bool {
+        self.viscosity().is_some_and(|v| v.balsara)
+    }
+
     /// The free-surface estimator that corrects the density the EOS reads, or `None` when
     /// the EOS reads the plain SPH density (no correction, or no hydro to read it) or an
     /// evolved one (which has no kernel deficit to correct).

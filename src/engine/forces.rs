@@ -308,7 +308,7 @@ impl ParticleState {
             active,
             balsara: None,
         };
-        if ph.viscosity().is_some_and(|v| v.balsara) {
+        if ph.balsara_switch() {
             // The selection's factors, on every rank (as the EOS pass): the pairs of every
             // rank's share read them. The first evaluation computes every particle's.
             let fresh = balsara_factors(&input, self.balsara_factors.is_some().then_some(sel.mask));

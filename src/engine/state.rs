@@ -150,7 +150,7 @@ impl ParticleState {
             courant_signal_m_s: state.courant_signal_m_s,
             evolved_density,
             gravity_m_s2,
-            balsara_factors: state.balsara_factors.filter(|_| physics.balsara),
+            balsara_factors: state.balsara_factors.filter(|_| physics.balsara_switch()),
             floors: state.floors,
             ranks: Ranks::joined(),
         })

@@ -33,9 +33,10 @@ pub struct DensityEstimate {
 /// once per group of particles ([`Tree::groups`]): `candidates` are the tree-order indices of
 /// the particles within `group_reach(group's particles)` of the box bounding the group's
 /// active particles, or, with `neighbour_reach = (per node, per particle)`, within the
-/// larger of that and the particle's own reach (gather–scatter pairs). Results come back in tree order. Particle
-/// arrays must be in tree order. With `active`, only the active particles are computed (the
-/// others get `T::default()`) and leaves without one are not walked.
+/// larger of that and the particle's own reach (gather–scatter pairs). Results come back in
+/// tree order. Particle arrays must be in tree order. With `active`, only the active
+/// particles are computed (the others get `T::default()`) and leaves without one are not
+/// walked.
 pub(crate) fn per_group<T: Send + Default>(
     tree: &Tree,
     group_reach: impl Fn(std::ops::Range<usize>) -> f64 + Sync,
