@@ -407,26 +407,132 @@ impl NearParticles {
     }
 
     /// The softened field at tree particle `s` (position `x`, softening `eps_s`) of every
-    /// particle but itself, in units of G: each lane keeps its own sums, and the pair's
-    /// branches are selections, so the block runs as vectors.
+    /// particle but itself, in units of G: each lane keeps its own sums. Where the processor
+    /// has AVX2 the blocks run through [`Self::field_at_avx2`], with the same result to the bit.
     #[inline(always)]
     fn field_at(&self, s: usize, x: [f64; 3], eps_s: f64) -> ([f64; 3], f64) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked just above.
+            return unsafe { self.field_at_avx2(s, x, eps_s) };
+        }
+        self.field_at_portable(s, x, eps_s)
+    }
+
+    /// [`Self::field_at`] in plain Rust, which the compiler vectorises as it can.
+    #[inline(always)]
+    fn field_at_portable(&self, s: usize, x: [f64; 3], eps_s: f64) -> ([f64; 3], f64) {
         let mut sums = [[0.0; LANES]; 4];
         for b in &self.blocks {
-            #[allow(clippy::needless_range_loop)]
+            let terms = b.softened_terms(s, x, eps_s);
+            for (sum, term) in sums.iter_mut().zip(&terms).take(3) {
+                for l in 0..LANES {
+                    sum[l] -= term[l];
+                }
+            }
             for l in 0..LANES {
-                let r = [x[0] - b.x[0][l], x[1] - b.x[1][l], x[2] - b.x[2][l]];
-                let m = if b.index[l] == s { 0.0 } else { b.mass[l] };
-                let (fac, pot) = softened(r, eps_s.max(b.softening[l]));
-                sums[0][l] -= m * fac * r[0];
-                sums[1][l] -= m * fac * r[1];
-                sums[2][l] -= m * fac * r[2];
-                sums[3][l] += m * pot;
+                sums[3][l] += terms[3][l];
             }
         }
-        let total = |c: usize| sums[c].iter().sum::<f64>();
-        ([total(0), total(1), total(2)], total(3))
+        lane_totals(sums)
     }
+
+    /// [`Self::field_at`] in explicit AVX2 vectors, so that a block whose four pairs all lie
+    /// beyond their softening takes the Newtonian field alone (one square root and one
+    /// division for four pairs). Beside a group, almost every block of its near list is such
+    /// a block (97 % of the pairs of the 1e5 granite planet lie beyond the softening). The
+    /// compiler does not find this path by itself: written as a branch per block in plain
+    /// Rust, it scalarises the Newtonian lanes. The other blocks take the softened sums of
+    /// [`ParticleBlock::softened_terms`]. Each lane's operations are the portable path's, in
+    /// its order and without fused multiply–adds, so the result is the same to the bit.
+    /// (`std::arch` rather than a vector crate: `wide` fixes its width when it is compiled,
+    /// which the portable build makes SSE2, and `std::simd` is not stable.)
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn field_at_avx2(&self, s: usize, x: [f64; 3], eps_s: f64) -> ([f64; 3], f64) {
+        use std::arch::x86_64::*;
+        let load = |v: &[f64; LANES]| {
+            // SAFETY: `v` holds four f64 values; the load takes no alignment.
+            unsafe { _mm256_loadu_pd(v.as_ptr()) }
+        };
+        let target = x.map(|c| _mm256_set1_pd(c));
+        let eps_target = _mm256_set1_pd(eps_s);
+        let one = _mm256_set1_pd(1.0);
+        let mut sums = [_mm256_setzero_pd(); 4];
+        for b in &self.blocks {
+            let r: [__m256d; 3] = std::array::from_fn(|k| _mm256_sub_pd(target[k], load(&b.x[k])));
+            let r2 = _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(r[0], r[0]), _mm256_mul_pd(r[1], r[1])),
+                _mm256_mul_pd(r[2], r[2]),
+            );
+            let d = _mm256_sqrt_pd(r2);
+            let eps = _mm256_max_pd(eps_target, load(&b.softening));
+            // Beyond the softening, and not the target itself (d = 0 where ε = 0).
+            let newtonian = _mm256_and_pd(
+                _mm256_cmp_pd::<_CMP_GE_OQ>(d, eps),
+                _mm256_cmp_pd::<_CMP_GT_OQ>(d, _mm256_setzero_pd()),
+            );
+            if _mm256_movemask_pd(newtonian) == 0b1111 {
+                let inv = _mm256_div_pd(one, d);
+                let m = load(&b.mass);
+                let mf = _mm256_mul_pd(m, _mm256_mul_pd(_mm256_mul_pd(inv, inv), inv));
+                for k in 0..3 {
+                    sums[k] = _mm256_sub_pd(sums[k], _mm256_mul_pd(mf, r[k]));
+                }
+                // φ = −m/r: adding m·(−1/r) rounds as subtracting m/r.
+                sums[3] = _mm256_sub_pd(sums[3], _mm256_mul_pd(m, inv));
+            } else {
+                let terms = b.softened_terms(s, x, eps_s);
+                for k in 0..3 {
+                    sums[k] = _mm256_sub_pd(sums[k], load(&terms[k]));
+                }
+                sums[3] = _mm256_add_pd(sums[3], load(&terms[3]));
+            }
+        }
+        let mut lanes = [[0.0; LANES]; 4];
+        for (lane, sum) in lanes.iter_mut().zip(sums) {
+            // SAFETY: `lane` has room for four f64 values; the store takes no alignment.
+            unsafe { _mm256_storeu_pd(lane.as_mut_ptr(), sum) };
+        }
+        lane_totals(lanes)
+    }
+}
+
+impl ParticleBlock {
+    /// Each lane's softened field at tree particle `s` (position `x`, softening `eps_s`) in
+    /// units of G, as the terms m f r (three axes) and m φ that the sums take; zero for `s`
+    /// itself. The pair's branches are selections, so the block runs as vectors.
+    #[inline(always)]
+    fn softened_terms(&self, s: usize, x: [f64; 3], eps_s: f64) -> [[f64; LANES]; 4] {
+        let mut terms = [[0.0; LANES]; 4];
+        #[allow(clippy::needless_range_loop)]
+        for l in 0..LANES {
+            let r = [
+                x[0] - self.x[0][l],
+                x[1] - self.x[1][l],
+                x[2] - self.x[2][l],
+            ];
+            let m = if self.index[l] == s {
+                0.0
+            } else {
+                self.mass[l]
+            };
+            let (fac, pot) = softened(r, eps_s.max(self.softening[l]));
+            terms[0][l] = m * fac * r[0];
+            terms[1][l] = m * fac * r[1];
+            terms[2][l] = m * fac * r[2];
+            terms[3][l] = m * pot;
+        }
+        terms
+    }
+}
+
+/// The acceleration and potential summed over lanes, from per-lane sums of the three
+/// axes and the potential.
+#[inline(always)]
+fn lane_totals(sums: [[f64; LANES]; 4]) -> ([f64; 3], f64) {
+    let total = |c: usize| sums[c].iter().sum::<f64>();
+    ([total(0), total(1), total(2)], total(3))
 }
 
 /// The nodes a walk group takes as multipoles, their moments copied side by side in blocks
@@ -613,8 +719,7 @@ impl Multipoles {
                 sums[3][l] += -m * inv - 0.5 * rqr * inv5;
             }
         }
-        let total = |c: usize| sums[c].iter().sum::<f64>();
-        ([total(0), total(1), total(2)], total(3))
+        lane_totals(sums)
     }
 }
 
@@ -750,6 +855,41 @@ mod tests {
         let (mut a, mut phi) = ([0.0; 3], 0.0);
         pair([d, 0.0, 0.0], 1.0, eps, &mut a, &mut phi);
         (G * a[0], G * phi)
+    }
+
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn the_avx2_near_field_is_the_portable_one_to_the_bit() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("SKIPPED: this processor has no AVX2, so only the portable path runs");
+            return;
+        }
+        // Sources on a spiral around the target at the origin, from well inside the
+        // softening (ε = 1 m) to far beyond it, with the target itself among them: blocks
+        // of four Newtonian pairs, mixed blocks, and the padded last block.
+        let mut near = NearParticles::default();
+        let n = 203;
+        for j in 0..n {
+            let (r, t) = (0.05 * j as f64, 0.7 * j as f64);
+            let x = [r * t.cos(), r * t.sin(), 0.3 * r * (1.3 * t).cos()];
+            near.push(j, x, 1.0 + 0.01 * j as f64, 0.5 + 0.005 * j as f64);
+        }
+        near.push(n, [0.0; 3], 2.0, 1.0);
+        let newtonian_blocks = near
+            .blocks
+            .iter()
+            .filter(|b| (0..LANES).all(|l| norm([b.x[0][l], b.x[1][l], b.x[2][l]]) >= 1.5))
+            .count();
+        assert!(newtonian_blocks > 10 && newtonian_blocks < near.blocks.len() - 2);
+        for target in [n, 0, n + 1] {
+            let x = [0.0; 3];
+            // SAFETY: the processor has AVX2, checked above.
+            let fast = unsafe { near.field_at_avx2(target, x, 1.0) };
+            let portable = near.field_at_portable(target, x, 1.0);
+            assert_eq!(fast.0.map(f64::to_bits), portable.0.map(f64::to_bits));
+            assert_eq!(fast.1.to_bits(), portable.1.to_bits());
+            assert!(fast.1 < 0.0 && fast.1.is_finite());
+        }
     }
 
     #[test]
