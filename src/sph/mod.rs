@@ -180,7 +180,8 @@ impl Candidates {
 /// Into `near` and `d2` (cleared first): the candidates j within max(`reach_i`, j's own
 /// reach) of `x_i` (the particle itself among them when a candidate), and their squared
 /// distances (tree order). Written without a branch on the distance, which near the
-/// kernel's edge is a coin toss the processor would keep mispredicting.
+/// kernel's edge is a coin toss the processor would keep mispredicting. Where the processor
+/// has AVX2 this runs as [`gather_within_avx2`], with the same result to the bit.
 #[inline(always)]
 pub(crate) fn gather_within(
     x_i: &[f64; 3],
@@ -189,8 +190,25 @@ pub(crate) fn gather_within(
     near: &mut Vec<usize>,
     d2: &mut Vec<f64>,
 ) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2, checked just above.
+        return unsafe { gather_within_avx2(x_i, reach_i, c, near, d2) };
+    }
+    gather_within_portable(x_i, reach_i, c, near, d2);
+}
+
+/// [`gather_within`] in plain Rust: the squared distances in a loop the compiler vectorises,
+/// then a compaction one candidate at a time.
+#[inline(always)]
+fn gather_within_portable(
+    x_i: &[f64; 3],
+    reach_i: f64,
+    c: &Candidates,
+    near: &mut Vec<usize>,
+    d2: &mut Vec<f64>,
+) {
     let len = c.idx.len();
-    // First every squared distance, in a loop the compiler vectorises; then the compaction.
     d2.clear();
     d2.extend(
         c.x[0]
@@ -223,6 +241,100 @@ pub(crate) fn gather_within(
     }
     near.truncate(n);
     d2.truncate(n);
+}
+
+/// For each mask of four 64-bit lanes (bit l set where lane l is kept), the 32-bit lane
+/// indices of `_mm256_permutevar8x32` that move the kept lanes to the front, in order.
+#[cfg(target_arch = "x86_64")]
+const LEFT_PACK: [[i32; 8]; 16] = {
+    let mut table = [[0; 8]; 16];
+    let mut mask = 0;
+    while mask < 16 {
+        let (mut kept, mut lane) = (0, 0);
+        while lane < 4 {
+            if mask & (1 << lane) != 0 {
+                table[mask][2 * kept] = 2 * lane;
+                table[mask][2 * kept + 1] = 2 * lane + 1;
+                kept += 1;
+            }
+            lane += 1;
+        }
+        mask += 1;
+    }
+    table
+};
+
+/// [`gather_within`] four candidates at a time in AVX2 vectors: their squared distances,
+/// the mask of those within reach, and one permutation that packs the kept indices and
+/// distances to the front of the output (a left-pack). The one-at-a-time compaction was
+/// half of a density row's time on the 1e5 granite planet (`perf annotate`): every particle
+/// of a walk group scans the group's whole candidate list. The distances round as the
+/// portable path's ((x − x_i)² + (y − y_i)²) + (z − z_i)², and the reach test is its
+/// comparison, so the same candidates are kept in the same order. (`std::arch`, not a vector
+/// crate: see `gravity`'s near field.)
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn gather_within_avx2(
+    x_i: &[f64; 3],
+    reach_i: f64,
+    c: &Candidates,
+    near: &mut Vec<usize>,
+    d2: &mut Vec<f64>,
+) {
+    use std::arch::x86_64::*;
+    const WIDTH: usize = 4;
+    let len = c.idx.len();
+    assert!(c.x.iter().all(|col| col.len() == len) && c.reach.len() == len);
+    near.clear();
+    d2.clear();
+    near.reserve(len);
+    d2.reserve(len);
+    let (out, dist) = (near.as_mut_ptr(), d2.as_mut_ptr());
+    let centre = x_i.map(|v| _mm256_set1_pd(v));
+    let reach = _mm256_set1_pd(reach_i);
+    let mut n = 0;
+    let mut k = 0;
+    while k + WIDTH <= len {
+        // SAFETY: the loads read lanes k..k + 4 ≤ len of slices `len` long (asserted); the
+        // stores write four lanes from n ≤ k, within the capacity of at least `len` reserved
+        // above, and the first n of them are the kept ones.
+        unsafe {
+            let offset = |axis: usize| {
+                let d = _mm256_sub_pd(_mm256_loadu_pd(c.x[axis].as_ptr().add(k)), centre[axis]);
+                _mm256_mul_pd(d, d)
+            };
+            let q2 = _mm256_add_pd(_mm256_add_pd(offset(0), offset(1)), offset(2));
+            // max(r_k, r_i) as the portable path's `if r_k > r_i { r_k } else { r_i }`.
+            let r = _mm256_max_pd(_mm256_loadu_pd(c.reach.as_ptr().add(k)), reach);
+            let keep = _mm256_cmp_pd::<_CMP_LT_OQ>(q2, _mm256_mul_pd(r, r));
+            let mask = _mm256_movemask_pd(keep) as usize;
+            let pack = _mm256_loadu_si256(LEFT_PACK[mask].as_ptr().cast());
+            let packed_q2 = _mm256_permutevar8x32_ps(_mm256_castpd_ps(q2), pack);
+            _mm256_storeu_pd(dist.add(n), _mm256_castps_pd(packed_q2));
+            let idx = _mm256_loadu_si256(c.idx.as_ptr().add(k).cast());
+            _mm256_storeu_si256(out.add(n).cast(), _mm256_permutevar8x32_epi32(idx, pack));
+            n += mask.count_ones() as usize;
+        }
+        k += WIDTH;
+    }
+    for k in k..len {
+        let q2 = (0..3)
+            .map(|axis| (c.x[axis][k] - x_i[axis]).powi(2))
+            .fold(0.0, |sum, sq| sum + sq);
+        let rk = c.reach[k];
+        let r = if rk > reach_i { rk } else { reach_i };
+        // SAFETY: n ≤ k < len, within the capacity reserved above.
+        unsafe {
+            *out.add(n) = c.idx[k];
+            *dist.add(n) = q2;
+        }
+        n += (q2 < r * r) as usize;
+    }
+    // SAFETY: the first n lanes of both were written above.
+    unsafe {
+        near.set_len(n);
+        d2.set_len(n);
+    }
 }
 
 /// The corners of the box bounding `points`.
@@ -620,5 +732,58 @@ pub fn gather_density(
         h_m: back(d.h_m),
         f_imb: back(d.f_imb),
         surface_fallbacks: d.surface_fallbacks,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn the_avx2_gather_is_the_portable_one_to_the_bit() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("SKIPPED: this processor has no AVX2, so only the portable path runs");
+            return;
+        }
+        // Candidates on a spiral about the particle, some with reaches of their own, one
+        // exactly at the particle's reach (kept only strictly inside), and list lengths that
+        // leave every remainder of four.
+        let x_i = [0.25, -0.5, 1.0];
+        for len in [0, 3, 4, 37, 203] {
+            let mut c = Candidates::default();
+            for k in 0..len {
+                let (r, t) = (0.02 * k as f64, 0.9 * k as f64);
+                let p = [r * t.cos(), r * t.sin(), 0.5 * r * (1.7 * t).sin()];
+                c.idx.push(1000 + 7 * k);
+                for (col, (&pc, &xc)) in c.x.iter_mut().zip(p.iter().zip(&x_i)) {
+                    col.push(xc + pc);
+                }
+                c.reach.push(if k % 5 == 0 { 3.0 } else { 0.0 });
+            }
+            if len > 11 {
+                c.x[0][11] = x_i[0] + 1.5;
+                c.x[1][11] = x_i[1];
+                c.x[2][11] = x_i[2];
+            }
+            let (mut near_fast, mut d2_fast) = (vec![5; 3], vec![1.0; 7]);
+            let (mut near, mut d2) = (Vec::new(), Vec::new());
+            // SAFETY: the processor has AVX2, checked above.
+            unsafe { gather_within_avx2(&x_i, 1.5, &c, &mut near_fast, &mut d2_fast) };
+            gather_within_portable(&x_i, 1.5, &c, &mut near, &mut d2);
+            assert_eq!(near_fast, near, "{len} candidates");
+            assert_eq!(
+                d2_fast.iter().map(|q| q.to_bits()).collect::<Vec<_>>(),
+                d2.iter().map(|q| q.to_bits()).collect::<Vec<_>>()
+            );
+            if len > 100 {
+                assert!(
+                    near.len() > 20 && near.len() < len - 20,
+                    "{} kept",
+                    near.len()
+                );
+                assert!(!near.contains(&1077), "the candidate at the reach is kept");
+            }
+        }
     }
 }
