@@ -160,14 +160,13 @@ impl Candidates {
         for &j in idx {
             let p = [x[j][0] - shift[0], x[j][1] - shift[1], x[j][2] - shift[2]];
             let rj = own_reach.map_or(0.0, |r| r[j]);
-            let r = if rj > reach { rj } else { reach };
             // n ≤ the candidates seen so far < len: these writes stay in bounds.
             self.idx[n] = j;
             for (col, &pc) in self.x.iter_mut().zip(&p) {
                 col[n] = pc;
             }
             self.reach[n] = rj;
-            n += (box_dist2(&p, lo, hi) < r * r) as usize;
+            n += within_reach(box_dist2(&p, lo, hi), rj, reach) as usize;
         }
         self.idx.truncate(n);
         for col in self.x.iter_mut() {
@@ -175,6 +174,16 @@ impl Candidates {
         }
         self.reach.truncate(n);
     }
+}
+
+/// Whether a candidate at squared distance `q2` (m²) lies within the larger of its own
+/// reach `own` and the particle's `reach` (m): the one test of the neighbour gathers.
+/// Reaches are finite and non-negative, so the larger is a plain comparison, not f64::max's
+/// NaN handling.
+#[inline(always)]
+fn within_reach(q2: f64, own: f64, reach: f64) -> bool {
+    let r = if own > reach { own } else { reach };
+    q2 < r * r
 }
 
 /// Into `near` and `d2` (cleared first): the candidates j within max(`reach_i`, j's own
@@ -230,13 +239,9 @@ fn gather_within_portable(
         // three quarters of this function's time (perf, 1e5 planet).
         unsafe {
             let q2 = *dist.get_unchecked(k);
-            let rk = *reach.get_unchecked(k);
-            // Reaches are finite and non-negative: a plain comparison, not f64::max's NaN
-            // handling.
-            let r = if rk > reach_i { rk } else { reach_i };
             *out.get_unchecked_mut(n) = *idx.get_unchecked(k);
             *dist.get_unchecked_mut(n) = q2;
-            n += (q2 < r * r) as usize;
+            n += within_reach(q2, *reach.get_unchecked(k), reach_i) as usize;
         }
     }
     near.truncate(n);
@@ -304,7 +309,7 @@ fn gather_within_avx2(
                 _mm256_mul_pd(d, d)
             };
             let q2 = _mm256_add_pd(_mm256_add_pd(offset(0), offset(1)), offset(2));
-            // max(r_k, r_i) as the portable path's `if r_k > r_i { r_k } else { r_i }`.
+            // max(r_k, r_i) as `within_reach` takes it.
             let r = _mm256_max_pd(_mm256_loadu_pd(c.reach.as_ptr().add(k)), reach);
             let keep = _mm256_cmp_pd::<_CMP_LT_OQ>(q2, _mm256_mul_pd(r, r));
             let mask = _mm256_movemask_pd(keep) as usize;
@@ -321,14 +326,12 @@ fn gather_within_avx2(
         let q2 = (0..3)
             .map(|axis| (c.x[axis][k] - x_i[axis]).powi(2))
             .fold(0.0, |sum, sq| sum + sq);
-        let rk = c.reach[k];
-        let r = if rk > reach_i { rk } else { reach_i };
         // SAFETY: n ≤ k < len, within the capacity reserved above.
         unsafe {
             *out.add(n) = c.idx[k];
             *dist.add(n) = q2;
         }
-        n += (q2 < r * r) as usize;
+        n += within_reach(q2, c.reach[k], reach_i) as usize;
     }
     // SAFETY: the first n lanes of both were written above.
     unsafe {
