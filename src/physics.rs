@@ -49,6 +49,24 @@ pub enum EnergyScheme {
     Isph,
 }
 
+/// What becomes of a classic-SPH particle whose kick leaves its internal energy below a
+/// floor. Classic SPH's energy equation does not keep u on the material's isentropes, so
+/// recompressed or re-expanded material can reach states below the cold curve and then
+/// negative u, where the run stops (the paper's §1 crash, which ISPH cannot reach). A floor
+/// lets such a run go on; every raise is counted and its energy booked (`log.csv`'s
+/// `energy_floor_events` and `energy_floor_added_j`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EnergyFloor {
+    /// No floor: a negative u stops the run, naming the particle.
+    None,
+    /// u is raised to 0 J/kg, the edge of the EOS's domain: the least that lets the run go on.
+    Zero,
+    /// u is raised to the material's cold curve u_c(ρ) at the particle's density from its
+    /// last evaluation: no state below zero temperature.
+    ColdCurve,
+}
+
 /// How ISPH moves a particle that viscosity heats in a step to another isentrope.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -153,6 +171,8 @@ pub struct Physics {
     pub surface_estimator: SurfaceEstimator,
     /// "classic" (du/dt) or "isph" (u along isentropes, §4).
     pub energy: EnergyScheme,
+    /// Classic SPH: "none", "zero" or "cold_curve" ([`EnergyFloor`]).
+    pub energy_floor: EnergyFloor,
     /// "symmetric" (eqs. 8–10) or, with ISPH, "variational".
     pub pressure_force: PressureForce,
     /// ISPH: "heat" (the paper's) or "work" ([`IsphRelabel`]).
@@ -207,6 +227,7 @@ impl Default for Physics {
             surface_correction: true,
             surface_estimator: SurfaceEstimator::Paper,
             energy: EnergyScheme::Classic,
+            energy_floor: EnergyFloor::None,
             pressure_force: PressureForce::Symmetric,
             isph_relabel: IsphRelabel::Heat,
             density: DensityEstimate::Summation,
@@ -355,6 +376,12 @@ impl Physics {
         }
         if self.energy == EnergyScheme::Isph && !self.hydro {
             return err("energy", "ISPH needs hydro = true".into());
+        }
+        if self.energy_floor != EnergyFloor::None && self.energy != EnergyScheme::Classic {
+            return err(
+                "energy_floor",
+                "ISPH keeps u on or above the cold curve; the floor is classic SPH's: set energy = \"classic\" or energy_floor = \"none\"".into(),
+            );
         }
         if self.pressure_force == PressureForce::Variational && self.energy != EnergyScheme::Isph {
             return err(

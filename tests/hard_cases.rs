@@ -338,3 +338,86 @@ fn a_bad_state_mid_run_stops_naming_the_particle() {
         assert!(err.contains(named), "{what}: {err}");
     }
 }
+
+/// Granite compressed to 1.3 ρ0 below its cold curve (u = 1e5 J/kg, u_c ≈ 3.5e5 J/kg there)
+/// expands into vacuum with classic SPH: its pressure work takes u below zero. The run
+/// with `energy_floor` (a `[physics]` value, or none) to `t_end_s`, or the error it stopped on.
+fn cold_compressed_ball(floor: Option<&str>, t_end_s: f64) -> Result<Run, String> {
+    let floor = floor.map_or(String::new(), |f| format!("energy_floor = \"{f}\"\n"));
+    let text = format!(
+        "[run]\ntime_steps = \"global\"\n{NO_GRAVITY}{floor}{}",
+        lattice(
+            "ball",
+            "shape = \"sphere\", radius_m = 6e3",
+            1e3,
+            3510.0,
+            1e5,
+            [0.0; 3],
+            [0.0; 3]
+        )
+    );
+    let loaded = LoadedScene::from_str(&text, "cold-ball.toml", ".".into()).unwrap();
+    let init = bodies::build(&loaded).unwrap();
+    let mut sim = Simulation::new(init.particles, &init.table, loaded.scene.physics).unwrap();
+    let (k, i, p) = sim.state.energies();
+    let (p0, _) = sim.state.momenta();
+    let mut steps = 0;
+    while sim.time_s < t_end_s {
+        let dt = sim.time_step().min(t_end_s - sim.time_s);
+        sim.step(dt).map_err(|e| e.to_string())?;
+        steps += 1;
+    }
+    Ok(Run {
+        sim,
+        e0: k + i + p,
+        p0,
+        scale: 1.0,
+        steps,
+    })
+}
+
+#[test]
+fn classic_sph_stops_on_negative_energy_unless_a_floor_books_it() {
+    let t_end_s = 1.0;
+    let err = match cold_compressed_ball(None, t_end_s) {
+        Err(e) => e,
+        Ok(_) => panic!("the expansion must take u below zero without a floor"),
+    };
+    println!("no floor: {err}");
+    assert!(
+        err.contains("negative internal energy") && err.contains("energy_floor"),
+        "{err}"
+    );
+    let mut added = Vec::new();
+    for floor in ["zero", "cold_curve"] {
+        let Run { sim, e0, steps, .. } = cold_compressed_ball(Some(floor), t_end_s).unwrap();
+        all_finite_and_warm(&sim);
+        let f = sim.state.floors;
+        // The energy change the floor did not book: the integration's own.
+        let (de, unbooked) = (
+            energy_change(&sim, e0),
+            energy_change(&sim, e0) - f.energy_floor_added_j / e0.abs(),
+        );
+        println!(
+            "{floor}: {} raises adding {:.3e} J ({:.2e} of |E|) in {steps} steps; ΔE/E {de:.2e}, less the floor's {unbooked:.2e}; {} below the cold curve",
+            f.energy_floor,
+            f.energy_floor_added_j,
+            f.energy_floor_added_j / e0.abs(),
+            sim.state.below_cold_curve()
+        );
+        assert!(f.energy_floor > 0 && f.energy_floor_added_j > 0.0);
+        // The floor's energy is what the total gained (it doubled it here), less the
+        // integration's own error. Measured: −1.8e-3 (zero), −1.6e-3 (cold curve) of |E0|.
+        assert!(de > 0.5, "{floor}: ΔE/E {de:e}");
+        assert!(
+            unbooked.abs() < 5e-3,
+            "{floor}: {unbooked:e} of |E0| unbooked"
+        );
+        if floor == "cold_curve" {
+            assert_eq!(sim.state.below_cold_curve(), 0);
+        }
+        added.push(f.energy_floor_added_j);
+    }
+    // The cold curve lies above zero: raising to it adds more.
+    assert!(added[1] > added[0], "{added:?}");
+}

@@ -215,6 +215,13 @@ fn impossible_values_name_line_and_key() {
             "physics.isph_relabel",
             11,
         ),
+        // ISPH cannot go below the cold curve; the energy floor is classic SPH's.
+        (
+            "energy = \"isph\"",
+            "energy = \"isph\"\nenergy_floor = \"zero\"",
+            "physics.energy_floor",
+            11,
+        ),
         (
             "mass_fraction = 1.0",
             "mass_fraction = 0.7",

@@ -145,7 +145,11 @@ fn snapshots_on_cadence_and_a_restart_is_bit_for_bit() {
 fn a_restart_with_the_variational_force_is_bit_for_bit() {
     // The support terms (α, ∂ρ_c/∂H·η, βf̂) that inactive particles' forces read on the
     // next block step are recomputed at the restart from the stored positions.
-    restart_mid_collision_is_bit_for_bit("energy = \"isph\"\npressure_force = \"variational\"\n");
+    restart_mid_collision_is_bit_for_bit(
+        "energy = \"isph\"\npressure_force = \"variational\"\n",
+        "",
+        90.0,
+    );
 }
 
 #[test]
@@ -154,6 +158,8 @@ fn a_restart_closing_isph_steps_on_the_work_is_bit_for_bit() {
     // on, is in the checkpoint (/Checkpoint/StepWork).
     restart_mid_collision_is_bit_for_bit(
         "energy = \"isph\"\npressure_force = \"variational\"\nisph_relabel = \"work\"\n",
+        "",
+        90.0,
     );
 }
 
@@ -161,32 +167,67 @@ fn a_restart_closing_isph_steps_on_the_work_is_bit_for_bit() {
 fn a_restart_with_an_evolved_density_is_bit_for_bit() {
     // The evolved densities and their rates are the interface scheme's state: the checkpoint
     // carries them (the run's densities cannot be recomputed from the positions).
-    restart_mid_collision_is_bit_for_bit("density = \"evolved\"\n");
+    restart_mid_collision_is_bit_for_bit("density = \"evolved\"\n", "", 90.0);
 }
 
 #[test]
 fn a_restart_with_the_relative_opening_criterion_is_bit_for_bit() {
     // Each particle's last |a| from gravity, which its next walk opens nodes against, is in
     // the checkpoint (/Checkpoint/GravityAccelerations).
-    restart_mid_collision_is_bit_for_bit("opening_angle = 0.9\ngravity_tolerance = 0.003\n");
+    restart_mid_collision_is_bit_for_bit(
+        "opening_angle = 0.9\ngravity_tolerance = 0.003\n",
+        "",
+        90.0,
+    );
 }
 
 #[test]
 fn a_restart_with_the_balsara_switch_is_bit_for_bit() {
     // Each particle's Balsara factor from its last evaluation, which its pairs read while it
     // is inactive, is in the checkpoint (/Checkpoint/BalsaraFactors).
-    restart_mid_collision_is_bit_for_bit("balsara = true\n");
+    restart_mid_collision_is_bit_for_bit("balsara = true\n", "", 90.0);
+}
+
+#[test]
+fn a_restart_with_the_energy_floor_is_bit_for_bit() {
+    // The floor's count and booked energy are in the checkpoint and carry on in the log.
+    let log = restart_mid_collision_is_bit_for_bit(
+        "energy_floor = \"cold_curve\"\n",
+        // Planets at 50 K on the surface, whose outer layers lie close to the cold curve.
+        "surface_temperature_k = 50.0\n",
+        180.0,
+    );
+    let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    // The row of the interruption, whose counts the checkpoint kept.
+    let row: Vec<&str> = log
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .find(|r| r[column("time_s")].parse::<f64>().unwrap() == 90.0)
+        .unwrap();
+    let (events, added): (u64, f64) = (
+        row[column("energy_floor_events")].parse().unwrap(),
+        row[column("energy_floor_added_j")].parse().unwrap(),
+    );
+    println!("energy floor at the interruption: {events} raises, {added:e} J");
+    assert!(
+        events > 0 && added > 0.0,
+        "the floor had not acted by the interruption: {events}, {added}"
+    );
 }
 
 /// Two small planets meeting head-on with the `[physics]` lines `physics`, so that the
 /// block steps span several rungs: a run stopped mid-collision and restarted ends where the
-/// uninterrupted one does, bit for bit.
-fn restart_mid_collision_is_bit_for_bit(physics: &str) {
+/// uninterrupted one does, bit for bit. `bodies`: further lines of each `[[body]]`; the run
+/// ends at `end_s` (s) and is stopped half way. Returns the log.
+fn restart_mid_collision_is_bit_for_bit(physics: &str, bodies: &str, end_s: f64) -> String {
     let body = |name: &str| {
-        format!("[[body]]\nname = \"{name}\"\nmass_earth = 0.01\nparticles = 500\nlayers = [{{ material = \"granite\", mass_fraction = 1.0 }}]\n")
+        format!("[[body]]\nname = \"{name}\"\nmass_earth = 0.01\nparticles = 500\nlayers = [{{ material = \"granite\", mass_fraction = 1.0 }}]\n{bodies}")
     };
     let text = format!(
-        "name = \"variational-restart\"\n[run]\nend_time_s = 90.0\nsnapshot_interval_s = 45.0\ntime_steps = \"block\"\n[physics]\n{physics}{}{}[impact]\ntarget = \"a\"\nimpactor = \"b\"\nimpact_parameter = 0.0\ncontact_speed_m_s = 15000.0\ntime_before_contact_s = 10.0\n",
+        "name = \"variational-restart\"\n[run]\nend_time_s = {end_s}\nsnapshot_interval_s = {}\ntime_steps = \"block\"\n[physics]\n{physics}{}{}[impact]\ntarget = \"a\"\nimpactor = \"b\"\nimpact_parameter = 0.0\ncontact_speed_m_s = 15000.0\ntime_before_contact_s = 10.0\n",
+        0.5 * end_s,
         body("a"),
         body("b")
     );
@@ -198,7 +239,7 @@ fn restart_mid_collision_is_bit_for_bit(physics: &str) {
     start(
         &scene,
         &RunOptions {
-            until_s: Some(45.0),
+            until_s: Some(0.5 * end_s),
             ..opts(&b)
         },
     )
@@ -232,6 +273,7 @@ fn restart_mid_collision_is_bit_for_bit(physics: &str) {
             > 1
     });
     assert!(several, "a single rung throughout:\n{log}");
+    log
 }
 
 #[test]

@@ -1,8 +1,8 @@
 //! A run's `log.csv`, written and read by this one module: one row per step with the time,
 //! the energies (kinetic, internal, potential, total; J), linear (kg m/s) and angular
 //! momentum (kg m²/s, about the origin), cumulative counts of pressure-floor,
-//! minimum-sound-speed, surface-estimator fallback and off-table EOS events, the particles
-//! below the cold curve, and the particles on each block rung (rung 0 the longest step). Read
+//! minimum-sound-speed, surface-estimator fallback and off-table EOS events, of the energy
+//! floor's raises and the internal energy they added (J), the particles below the cold curve, and the particles on each block rung (rung 0 the longest step). Read
 //! back it gives
 //! the time series and the RMS velocity v_RMS = √(2 E_kin / M) (M the run's total mass), the
 //! paper's measure of how quiet an equilibrium planet stays (Fig. 2).
@@ -12,7 +12,7 @@ use std::path::Path;
 /// The header line of a log with block rungs 0 to `rungs`.
 pub fn header(rungs: u32) -> String {
     let mut h = String::from(
-        "step,time_s,dt_s,e_kin_j,e_int_j,e_pot_j,e_tot_j,p_x_kg_m_s,p_y_kg_m_s,p_z_kg_m_s,l_x_kg_m2_s,l_y_kg_m2_s,l_z_kg_m2_s,pressure_floor_events,min_sound_speed_events,surface_fallback_events,off_table_events,below_cold_curve",
+        "step,time_s,dt_s,e_kin_j,e_int_j,e_pot_j,e_tot_j,p_x_kg_m_s,p_y_kg_m_s,p_z_kg_m_s,l_x_kg_m2_s,l_y_kg_m2_s,l_z_kg_m2_s,pressure_floor_events,min_sound_speed_events,surface_fallback_events,off_table_events,energy_floor_events,energy_floor_added_j,below_cold_curve",
     );
     for k in 0..=rungs {
         h.push_str(&format!(",rung_{k}"));
@@ -41,6 +41,10 @@ pub struct LogRow {
     pub surface_fallback_events: u64,
     /// EOS evaluations off a tabulated material's grid.
     pub off_table_events: u64,
+    /// Kicks after which the energy floor raised a particle's u.
+    pub energy_floor_events: u64,
+    /// The internal energy the floor's raises added (J).
+    pub energy_floor_added_j: f64,
     pub below_cold_curve: usize,
     /// Particles on each rung; rungs past its end are written as 0.
     pub rung_counts: Vec<u64>,
@@ -52,8 +56,8 @@ impl LogRow {
         let (p, l) = (self.momentum_kg_m_s, self.angular_momentum_kg_m2_s);
         let total = self.kinetic_j + self.internal_j + self.potential_j;
         let mut row = format!(
-            "{},{:.12e},{:.6e},{:.12e},{:.12e},{:.12e},{total:.12e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{},{},{},{}",
-            self.step, self.time_s, self.dt_s, self.kinetic_j, self.internal_j, self.potential_j, p[0], p[1], p[2], l[0], l[1], l[2], self.pressure_floor_events, self.min_sound_speed_events, self.surface_fallback_events, self.off_table_events, self.below_cold_curve
+            "{},{:.12e},{:.6e},{:.12e},{:.12e},{:.12e},{total:.12e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{},{},{},{},{:.9e},{}",
+            self.step, self.time_s, self.dt_s, self.kinetic_j, self.internal_j, self.potential_j, p[0], p[1], p[2], l[0], l[1], l[2], self.pressure_floor_events, self.min_sound_speed_events, self.surface_fallback_events, self.off_table_events, self.energy_floor_events, self.energy_floor_added_j, self.below_cold_curve
         );
         for k in 0..=rungs as usize {
             row.push_str(&format!(

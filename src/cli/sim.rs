@@ -126,6 +126,15 @@ fn report(s: &RunSummary, out_dir: &std::path::Path) {
         s.run_cpu_s,
         gi_analysis::run_dir::RunDir::new(out_dir).log().display()
     );
+    if s.floors.energy_floor > 0 {
+        println!(
+            "the energy floor raised u {} times, adding {:.3e} J ({:+.3e} of |E(0)|; the drift without it {:+.3e})",
+            s.floors.energy_floor,
+            s.floors.energy_floor_added_j,
+            s.energy_floor_added,
+            s.energy_drift - s.energy_floor_added
+        );
+    }
     if s.steps > 0 {
         println!("where the steps' wall time went:\n{}", s.phases);
     }

@@ -69,7 +69,7 @@ impl RunError {
 }
 
 /// Counts of floors acting (physics, not errors, but visible).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct FloorCounts {
     pub pressure_floor: u64,
     pub min_sound_speed: u64,
@@ -77,6 +77,10 @@ pub struct FloorCounts {
     pub off_table: u64,
     /// Density evaluations whose linear surface estimate fell back to the uniform one.
     pub surface_fallback: u64,
+    /// Kicks after which `physics.energy_floor` raised a particle's u.
+    pub energy_floor: u64,
+    /// The internal energy those raises added (J).
+    pub energy_floor_added_j: f64,
 }
 
 /// A running simulation: the particle state, the time, and the stepper's bookkeeping.

@@ -8,7 +8,7 @@ use super::ranks::Ranks;
 use super::scheme::{scheme_for, Scheme};
 use super::{FloorCounts, IntegratorState, RunError};
 use crate::eos::{Eos, MaterialEos};
-use crate::physics::Physics;
+use crate::physics::{EnergyFloor, Physics};
 use crate::sph::evolved::EvolvedDensity;
 use crate::sph::surface::SurfaceCorrection;
 use crate::tree::{permute, Tree};
@@ -214,7 +214,10 @@ impl ParticleState {
             let what = if !finite {
                 Some("a non-finite position, velocity, acceleration, energy or density")
             } else if p.internal_energies_j_kg[i] < 0.0 {
-                Some("a negative internal energy")
+                Some(match self.physics.energy_floor {
+                    EnergyFloor::None => "a negative internal energy (classic SPH's energy equation can take material below its cold curve and then below zero; physics.energy_floor = \"zero\" or \"cold_curve\" raises such u and books the energy, energy = \"isph\" keeps u on the isentropes)",
+                    _ => "a negative internal energy",
+                })
             } else {
                 None
             };
@@ -234,6 +237,37 @@ impl ParticleState {
                     .temperature(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
             })
             .collect()
+    }
+
+    /// Raises the internal energy of each particle `kicked` selects to `physics.energy_floor`
+    /// where its kick left it below, counting the raises and the energy they add (J).
+    pub(crate) fn raise_to_energy_floor(&mut self, kicked: &(dyn Fn(usize) -> bool + Sync)) {
+        let floor = self.physics.energy_floor;
+        if floor == EnergyFloor::None {
+            return;
+        }
+        let p = &mut self.particles;
+        let (eos, eos_index) = (&self.eos, &self.eos_index);
+        let (raised, added_j) = p
+            .internal_energies_j_kg
+            .par_iter_mut()
+            .enumerate()
+            .filter(|(i, _)| kicked(*i))
+            .map(|(i, u)| {
+                let least = match floor {
+                    EnergyFloor::None | EnergyFloor::Zero => 0.0,
+                    EnergyFloor::ColdCurve => eos[eos_index[i]].cold_energy(p.densities_kg_m3[i]),
+                };
+                if *u >= least {
+                    return (0, 0.0);
+                }
+                let added = p.masses_kg[i] * (least - *u);
+                *u = least;
+                (1, added)
+            })
+            .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        self.floors.energy_floor += raised;
+        self.floors.energy_floor_added_j += added_j;
     }
 
     /// Particles whose (ρ, u) lies below their material's cold curve (u < u_c(ρ)): states

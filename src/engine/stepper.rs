@@ -168,7 +168,8 @@ impl Simulation {
     }
 
     /// Kicks particle i by `dt(i)` (s; 0 leaves it alone), with its evolved density where
-    /// the interface scheme runs, then lets the energy scheme follow the change of u.
+    /// the interface scheme runs, raises u to the energy floor where one is set, then lets
+    /// the energy scheme follow the change of u.
     fn kick(&mut self, dt: impl Fn(usize) -> f64 + Sync) -> Result<(), RunError> {
         let st = &mut self.state;
         let tau = st.physics.damping_timescale_s;
@@ -192,8 +193,12 @@ impl Simulation {
         if let Some(e) = st.evolved_density.as_mut() {
             e.kick(&dt);
         }
+        st.raise_to_energy_floor(&|i| dt(i) != 0.0);
         let started = Instant::now();
-        if st.scheme.after_kick(p, &st.eos_index, &dt, du_dt)? {
+        if st
+            .scheme
+            .after_kick(&mut st.particles, &st.eos_index, &dt, &st.du_dt)?
+        {
             self.phases.add(Phase::Eos, started);
         }
         Ok(())

@@ -111,9 +111,11 @@ pub fn write(
         scalar("MinSoundSpeedEvents", state.floors.min_sound_speed)?;
         scalar("SurfaceFallbackEvents", state.floors.surface_fallback)?;
         scalar("OffTableEvents", state.floors.off_table)?;
+        scalar("EnergyFloorEvents", state.floors.energy_floor)?;
         let real = |name: &str, v: f64| -> hdf5::Result<()> {
             g.new_attr::<f64>().create(name)?.write_scalar(&v)
         };
+        real("EnergyFloorAddedEnergy", state.floors.energy_floor_added_j)?;
         real("WallSeconds", progress.wall_s)?;
         real("CpuSeconds", progress.cpu_s)?;
         real("Time", state.time_s)
@@ -183,6 +185,9 @@ fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> 
                 surface_fallback: optional(g, "SurfaceFallbackEvents")?,
                 // Checkpoints written before tabulated materials have none.
                 off_table: optional(g, "OffTableEvents")?,
+                // Checkpoints written before the energy floor have none.
+                energy_floor: optional(g, "EnergyFloorEvents")?,
+                energy_floor_added_j: optional(g, "EnergyFloorAddedEnergy")?,
             },
         },
         Progress {

@@ -96,6 +96,8 @@ impl Log {
             min_sound_speed_events: sim.state.floors.min_sound_speed,
             surface_fallback_events: sim.state.floors.surface_fallback,
             off_table_events: sim.state.floors.off_table,
+            energy_floor_events: sim.state.floors.energy_floor,
+            energy_floor_added_j: sim.state.floors.energy_floor_added_j,
             below_cold_curve: sim.state.below_cold_curve(),
             rung_counts: sim.rung_counts.clone(),
         }
@@ -122,7 +124,12 @@ impl Log {
     /// (E_last − E_first)/|E_first| of the rows logged.
     pub fn energy_drift(&self) -> f64 {
         self.first_total_j
-            .map_or(0.0, |e0| (self.last_total_j - e0) / e0.abs())
+            .map_or(0.0, |e0| self.relative_to_first(self.last_total_j - e0))
+    }
+
+    /// `energy_j` (J) over |E_first|, the first row's total energy (0 before any row).
+    pub fn relative_to_first(&self, energy_j: f64) -> f64 {
+        self.first_total_j.map_or(0.0, |e0| energy_j / e0.abs())
     }
 }
 

@@ -94,6 +94,10 @@ pub struct RunSummary {
     pub interrupted: bool,
     /// Relative change of the total energy since t = 0 (from the log).
     pub energy_drift: f64,
+    /// The counts of the floors that acted since t = 0, and the energy the energy floor
+    /// added relative to |E(0)| (which `energy_drift` includes).
+    pub floors: crate::engine::FloorCounts,
+    pub energy_floor_added: f64,
     /// Wall time of this invocation's steps by phase.
     pub phases: crate::engine::PhaseTimes,
     /// The ranks the run was shared among, and their last shares.
@@ -211,6 +215,8 @@ impl Default for RunSummary {
             snapshots: Vec::new(),
             interrupted: false,
             energy_drift: 0.0,
+            floors: Default::default(),
+            energy_floor_added: 0.0,
             phases: Default::default(),
             ranks: Default::default(),
         }
@@ -312,6 +318,10 @@ impl Driver<'_> {
         self.summary.time_s = self.sim.time_s;
         self.summary.steps = self.progress.steps;
         self.summary.energy_drift = self.log.energy_drift();
+        self.summary.floors = self.sim.state.floors;
+        self.summary.energy_floor_added = self
+            .log
+            .relative_to_first(self.sim.state.floors.energy_floor_added_j);
         self.summary.run_wall_s = self.progress.wall_s;
         self.summary.run_cpu_s = self.progress.cpu_s;
         self.summary.phases = self.sim.phases;
