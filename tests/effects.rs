@@ -91,3 +91,45 @@ fn with_every_effect_off_particles_coast() {
         "gravity off: no potentials computed"
     );
 }
+
+/// The Balsara (1995) switch tells compression from shear: in a granite ball squeezed
+/// uniformly (v = −x/τ, no curl) each interior particle's factor is about 1, in the same
+/// ball turning rigidly (v = Ω × x, no divergence) about 0.
+#[test]
+fn the_balsara_factor_is_one_in_compression_and_zero_in_rotation() {
+    let text = "[physics]\ngravity = \"none\"\nbalsara = true\n[[body]]\nname = \"ball\"\nmaterial = \"granite\"\nlattice = { shape = \"sphere\", radius_m = 1e4, spacing_m = 1e3, density_kg_m3 = 2700.0, energy_j_kg = 1e6 }\n";
+    let loaded = gi::scene::LoadedScene::from_str(text, "balsara.toml", ".".into()).unwrap();
+    let init = gi::scene::bodies::build(&loaded).unwrap();
+    let interior_factors = |velocity: &dyn Fn([f64; 3]) -> [f64; 3]| {
+        let mut p = init.particles.clone();
+        p.velocities_m_s = p.positions_m.iter().map(|&x| velocity(x)).collect();
+        let sim = Simulation::new(p, &init.table, loaded.scene.physics).unwrap();
+        let f = sim.integrator_state().balsara_factors.unwrap();
+        let x = &sim.state.particles.positions_m;
+        // More than a support radius (~2.7 spacings) inside the surface.
+        let interior: Vec<f64> = (0..f.len())
+            .filter(|&i| x[i].iter().map(|c| c * c).sum::<f64>().sqrt() < 6e3)
+            .map(|i| f[i])
+            .collect();
+        assert!(
+            interior.len() > 500,
+            "{} interior particles",
+            interior.len()
+        );
+        let (lo, hi) = interior
+            .iter()
+            .fold((f64::INFINITY, 0.0_f64), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        (lo, hi)
+    };
+    // |∇·v| = 3/τ = 0.3/s against the switch's 1e-4 c/h ≈ 3e-4/s: f ≈ 0.999.
+    let tau_s = 10.0;
+    let (lo, hi) = interior_factors(&|x| x.map(|c| -c / tau_s));
+    println!("compression: interior factors {lo:.6} to {hi:.6}");
+    assert!(lo > 0.995 && hi <= 1.0, "compression: {lo} to {hi}");
+    let omega = 0.01;
+    let (lo, hi) = interior_factors(&|x| [-omega * x[1], omega * x[0], 0.0]);
+    println!("rotation: interior factors {lo:.2e} to {hi:.2e}");
+    assert!(hi < 0.01, "rotation: {lo} to {hi}");
+}

@@ -13,9 +13,9 @@ use crate::eos::Eos;
 use crate::gravity::{direct, GravityTree, Opening, RelativeError};
 use crate::physics::{CourantCondition, GravitySolver, Physics, Softening};
 use crate::sph::forces::{
-    balsara_factors, hydro_forces, HydroInput, HydroOutput, Limiter, PressureForm,
+    balsara_factor, hydro_forces, HydroInput, HydroOutput, Limiter, PressureForm,
 };
-use crate::sph::{smoothing_lengths_and_densities, Densities, DensityOptions};
+use crate::sph::{smoothing_lengths_and_densities, Densities, DensityOptions, VelocitySums};
 use crate::tree::Tree;
 use rayon::prelude::*;
 use std::sync::atomic::AtomicU32;
@@ -64,18 +64,27 @@ impl ParticleState {
         phases.active_particles += sel.mask.iter().filter(|&&a| a).count() as u64;
         let started = Instant::now();
         self.predict_evolved_densities(sel);
+        let v_pred = self
+            .physics
+            .hydro
+            .then(|| self.predicted_velocities(sel.lead_s));
+        let mut velocity_sums = None;
         if needs_smoothing_lengths(&self.physics) {
-            self.density_pass(tree, sel.mask, active)?;
+            let balsara = v_pred.as_deref().filter(|_| self.physics.balsara_switch());
+            velocity_sums = self.density_pass(tree, sel.mask, active, balsara)?;
         }
         phases.add(Phase::Density, started);
         let mut acc = vec![[0.0; 3]; n];
         let mut woken = Vec::new();
-        if self.physics.hydro {
+        if let Some(v_pred) = &v_pred {
             let started = Instant::now();
-            let v_pred = self.eos_pass(sel)?;
+            self.eos_pass(sel)?;
+            if let Some(sums) = &velocity_sums {
+                self.update_balsara_factors(sums, sel.mask);
+            }
             phases.add(Phase::Eos, started);
             let started = Instant::now();
-            woken = self.hydro_pass(tree, sel, active, &v_pred, &mut acc);
+            woken = self.hydro_pass(tree, sel, active, v_pred, &mut acc);
             phases.add(Phase::Hydro, started);
         }
         if let Some(g) = self.physics.gravity_solver() {
@@ -91,16 +100,18 @@ impl ParticleState {
     }
 
     /// Support radii and (corrected) densities of the particles in `mask`, with the
-    /// scheme's support terms when it asks for them.
+    /// scheme's support terms when it asks for them; returns the Balsara switch's velocity
+    /// sums at the velocities `balsara` (m/s) where given.
     fn density_pass(
         &mut self,
         tree: &Tree,
         mask: &[bool],
         active: Option<&[bool]>,
-    ) -> Result<(), RunError> {
+        balsara: Option<&[[f64; 3]]>,
+    ) -> Result<Option<VelocitySums>, RunError> {
         let ph = self.physics;
         let started = Instant::now();
-        let mut d = self.densities(tree, active);
+        let mut d = self.densities(tree, active, balsara);
         self.ranks.count_busy(started);
         self.gather_densities(&mut d);
         self.check_periodic_reach(&d.h_m, mask)?;
@@ -120,7 +131,37 @@ impl ParticleState {
                 p.densities_kg_m3[i] = d.rho_corrected_kg_m3[i];
             }
         }
-        Ok(())
+        Ok(d.velocity)
+    }
+
+    /// The Balsara factors of the particles in `mask` from the density pass's velocity sums
+    /// and the densities and sound speeds the EOS pass just read; the first evaluation
+    /// (every particle) gives every particle's.
+    fn update_balsara_factors(&mut self, sums: &VelocitySums, mask: &[bool]) {
+        let (p, c) = (&self.particles, &self.sound_speed_m_s);
+        let fresh = |i: usize| {
+            balsara_factor(
+                sums.divergence[i],
+                sums.curl[i],
+                p.densities_kg_m3[i],
+                c[i],
+                p.smoothing_lengths_m[i],
+            )
+        };
+        match self.balsara_factors.as_mut() {
+            Some(kept) => {
+                for i in (0..kept.len()).filter(|&i| mask[i]) {
+                    kept[i] = fresh(i);
+                }
+            }
+            None => {
+                debug_assert!(
+                    mask.iter().all(|&m| m),
+                    "a first evaluation of some particles"
+                );
+                self.balsara_factors = Some((0..p.len()).map(fresh).collect());
+            }
+        }
     }
 
     /// In a periodic box, no support radius among `h_m` (m; those `mask` selects) may reach
@@ -155,6 +196,10 @@ impl ParticleState {
             r.sum(v);
         }
         d.surface_fallbacks = r.total(d.surface_fallbacks);
+        if let Some(v) = d.velocity.as_mut() {
+            r.sum(&mut v.divergence);
+            r.sum(&mut v.curl);
+        }
         if let Some(s) = d.support.as_mut() {
             r.sum(&mut s.density_factor);
             r.sum(&mut s.support_mass_kg);
@@ -163,8 +208,14 @@ impl ParticleState {
     }
 
     /// The density pass's estimates of the particles `active` selects (all: `None`), with
-    /// the scheme's support terms when it asks for them.
-    fn densities(&self, tree: &Tree, active: Option<&[bool]>) -> Densities {
+    /// the scheme's support terms when it asks for them and the Balsara switch's velocity
+    /// sums at the velocities `balsara` (m/s) where given.
+    fn densities(
+        &self,
+        tree: &Tree,
+        active: Option<&[bool]>,
+        balsara: Option<&[[f64; 3]]>,
+    ) -> Densities {
         let ph = self.physics;
         smoothing_lengths_and_densities(
             tree,
@@ -178,18 +229,38 @@ impl ParticleState {
                 active,
                 support_terms: self.scheme.support_terms(),
                 material_ids: (self.eos.len() > 1).then_some(&self.particles.material_ids[..]),
+                velocities_m_s: balsara,
             },
         )
     }
 
-    /// Gives the scheme its support terms of every particle at the current positions and
-    /// support radii (`tree` of them), leaving the particles as they are. A checkpoint is
-    /// written between steps, where every particle was just evaluated at the positions it
-    /// stores, so these are the terms the interrupted run held, bit for bit (`tests/sim.rs`).
-    pub(crate) fn recompute_support(&mut self, tree: &Tree) {
-        if let Some(fresh) = self.densities(tree, None).support {
-            let all = vec![true; self.len()];
+    /// Whether a resumed run must recompute what its checkpoint does not hold
+    /// ([`Self::recompute_at_checkpoint`]).
+    pub(crate) fn needs_recomputing(&self) -> bool {
+        self.scheme.support_terms() || self.balsara_factors_missing()
+    }
+
+    /// With the Balsara switch, no factors kept: a checkpoint written before they were.
+    fn balsara_factors_missing(&self) -> bool {
+        self.physics.hydro && self.physics.balsara_switch() && self.balsara_factors.is_none()
+    }
+
+    /// Recomputes at the current positions and support radii (`tree` of them) what a
+    /// checkpoint does not hold, leaving the particles as they are: the scheme's support
+    /// terms, and the Balsara factors where the checkpoint has none (at its velocities,
+    /// densities and sound speeds). A checkpoint is written between steps, where every
+    /// particle was just evaluated at the positions it stores, so the support terms are those
+    /// the interrupted run held, bit for bit (`tests/sim.rs`).
+    pub(crate) fn recompute_at_checkpoint(&mut self, tree: &Tree) {
+        let v = self.particles.velocities_m_s.clone();
+        let balsara = self.balsara_factors_missing().then_some(&v[..]);
+        let d = self.densities(tree, None, balsara);
+        let all = vec![true; self.len()];
+        if let Some(fresh) = d.support {
             self.scheme.take_support(fresh, &all);
+        }
+        if let Some(sums) = &d.velocity {
+            self.update_balsara_factors(sums, &all);
         }
     }
 
@@ -205,13 +276,12 @@ impl ParticleState {
     }
 
     /// The energy scheme's hook, then pressures and sound speeds of the selected particles
-    /// at the u they have at the evaluation's time. Returns the velocities predicted to that
-    /// time.
-    fn eos_pass(&mut self, sel: &Selection) -> Result<Vec<[f64; 3]>, RunError> {
+    /// at the u they have at the evaluation's time.
+    fn eos_pass(&mut self, sel: &Selection) -> Result<(), RunError> {
         let mask = sel.mask;
         self.scheme
             .before_eos(&mut self.particles, &self.eos_index, mask)?;
-        let (v_pred, u_pred) = self.predicted(sel.lead_s);
+        let u_pred = self.predicted_energies(sel.lead_s);
         let states: Vec<_> = (0..self.len())
             .into_par_iter()
             .map(|i| {
@@ -233,21 +303,20 @@ impl ParticleState {
         self.floors.pressure_floor += floors.pressure_floor;
         self.floors.min_sound_speed += floors.min_sound_speed;
         self.floors.off_table += floors.off_table;
-        Ok(v_pred)
+        Ok(())
     }
 
-    /// Velocities (m/s) and, where the scheme predicts them, specific energies (J/kg)
-    /// predicted `lead[i]` seconds ahead with the last acceleration and heating rate. After a
+    /// Velocities (m/s) predicted `lead[i]` seconds ahead with the last acceleration. After a
     /// KDK half kick and drift, v and u are half a step behind the positions; the pressure
     /// work, the viscosity and the EOS want them at the positions' time, or the energy
     /// equation is only first order in Δt (measured: the energy error of an expanding
     /// vapour ball halved with Δt). With no lead the state is used as it is.
-    fn predicted(&self, lead: &[f64]) -> (Vec<[f64; 3]>, Vec<f64>) {
+    fn predicted_velocities(&self, lead: &[f64]) -> Vec<[f64; 3]> {
         let p = &self.particles;
         if lead.iter().all(|&l| l == 0.0) {
-            return (p.velocities_m_s.clone(), p.internal_energies_j_kg.clone());
+            return p.velocities_m_s.clone();
         }
-        let v = (0..p.len())
+        (0..p.len())
             .map(|i| {
                 let (v, a) = (p.velocities_m_s[i], self.acc_m_s2[i]);
                 [
@@ -256,14 +325,20 @@ impl ParticleState {
                     v[2] + lead[i] * a[2],
                 ]
             })
-            .collect();
-        let u = match self.scheme.predicts_energy() {
-            false => p.internal_energies_j_kg.clone(),
-            true => (0..p.len())
-                .map(|i| (p.internal_energies_j_kg[i] + lead[i] * self.du_dt[i]).max(0.0))
-                .collect(),
-        };
-        (v, u)
+            .collect()
+    }
+
+    /// The specific energies (J/kg) the EOS reads: predicted `lead[i]` seconds ahead with the
+    /// last heating rate as the velocities are ([`Self::predicted_velocities`]) where the
+    /// scheme predicts them, as they are otherwise.
+    fn predicted_energies(&self, lead: &[f64]) -> Vec<f64> {
+        let p = &self.particles;
+        if !self.scheme.predicts_energy() || lead.iter().all(|&l| l == 0.0) {
+            return p.internal_energies_j_kg.clone();
+        }
+        (0..p.len())
+            .map(|i| (p.internal_energies_j_kg[i] + lead[i] * self.du_dt[i]).max(0.0))
+            .collect()
     }
 
     /// Hydrodynamic accelerations into `acc`, the scheme's du/dt and each particle's
@@ -284,7 +359,7 @@ impl ParticleState {
             None => Vec::new(),
         };
         let started = Instant::now();
-        let mut input = HydroInput {
+        let input = HydroInput {
             limiter: sel.rungs.map(|rungs| Limiter { rungs, wake: &wake }),
             pressure: match (&factors, ph.evolved_density()) {
                 (Some(f), _) => PressureForm::Variational {
@@ -306,22 +381,8 @@ impl ParticleState {
             viscosity: ph.viscosity(),
             signal_approach_weight: ph.courant_approach_weight,
             active,
-            balsara: None,
+            balsara: self.balsara_factors.as_deref(),
         };
-        if ph.balsara_switch() {
-            // The selection's factors, on every rank (as the EOS pass): the pairs of every
-            // rank's share read them. The first evaluation computes every particle's.
-            let fresh = balsara_factors(&input, self.balsara_factors.is_some().then_some(sel.mask));
-            match self.balsara_factors.as_mut() {
-                Some(kept) => {
-                    for i in (0..fresh.len()).filter(|&i| sel.mask[i]) {
-                        kept[i] = fresh[i];
-                    }
-                }
-                None => self.balsara_factors = Some(fresh),
-            }
-            input.balsara = self.balsara_factors.as_deref();
-        }
         let mut out = hydro_forces(&input);
         self.ranks.count_busy(started);
         let mut wake: Vec<u32> = wake.into_iter().map(AtomicU32::into_inner).collect();

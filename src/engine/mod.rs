@@ -241,8 +241,8 @@ impl Simulation {
         }
         let mut sim = Self::assemble(particles, table, physics, state)?;
         sim.state.scheme.check_resumable(&sim.state.particles)?;
-        if sim.state.scheme.support_terms() {
-            sim.recompute_support();
+        if sim.state.needs_recomputing() {
+            sim.recompute_at_checkpoint();
         }
         Ok(sim)
     }
@@ -272,13 +272,13 @@ impl Simulation {
             .map(drop)
     }
 
-    /// The variational force's support terms at the checkpoint's positions and support
-    /// radii, as the interrupted run held them.
-    fn recompute_support(&mut self) {
+    /// What the checkpoint does not hold, at its positions and support radii
+    /// ([`ParticleState::recompute_at_checkpoint`]).
+    fn recompute_at_checkpoint(&mut self) {
         let (tree, order) = self.state.curve_ordered_tree();
         if let Some(order) = order {
             self.steps.permute(&order);
         }
-        self.state.recompute_support(&tree);
+        self.state.recompute_at_checkpoint(&tree);
     }
 }

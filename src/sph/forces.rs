@@ -13,7 +13,7 @@
 //! ((P_i + P_j)/(ρ_i ρ_j), and the volume-weighted density rate). The viscosity is the same
 //! in all three.
 
-use super::{dot, gather_within, per_group, sub, Candidates, Scratch};
+use super::{dot, gather_within, per_group, Candidates, Scratch};
 use crate::kernel::{Kernel, Lanes, ScaledKernel, ScaledKernels, LANES};
 use crate::tree::Tree;
 use multiversion::multiversion;
@@ -101,7 +101,7 @@ pub struct HydroInput<'a> {
     /// Block time steps: wake the neighbours whose steps are too long for an active one's.
     pub limiter: Option<Limiter<'a>>,
     /// With the Balsara switch (`viscosity.balsara`): every particle's factor
-    /// ([`balsara_factors`]), or `None` to have them all computed here.
+    /// ([`balsara_factor`]; required there).
     pub balsara: Option<&'a [f64]>,
 }
 
@@ -124,43 +124,16 @@ pub struct HydroOutput {
     pub density_rate_per_s: Option<Vec<f64>>,
 }
 
-/// Balsara factors f_i = |∇·v| / (|∇·v| + |∇×v| + 1e-4 c_i/h_i), with the SPH divergence and
-/// curl of the particle's own kernel and h = H/2, of the particles `only` selects (all with
-/// `None`; 0 for the others). A pair's Π_ij reads both particles' factors: with block steps
-/// the engine keeps each particle's factor from its last evaluation, as it keeps its ρ, P
-/// and c, so that a substep computes the factors of its active particles alone.
-pub fn balsara_factors(inp: &HydroInput, only: Option<&[bool]>) -> Vec<f64> {
-    let x = &inp.tree.positions;
-    per_group(
-        inp.tree,
-        |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
-        None,
-        only,
-        |i, cands, scratch| {
-            let hi = inp.h_m[i];
-            let (mut div, mut curl) = (0.0, [0.0; 3]);
-            let Scratch { a: d2, near, .. } = scratch;
-            gather_within(&x[i], hi, cands, near, d2);
-            for (&j, &q2) in near.iter().zip(d2.iter()) {
-                if q2 == 0.0 {
-                    continue;
-                }
-                let rij = inp.tree.separation(x[i], x[j]);
-                let r = q2.sqrt();
-                let dw = inp.kernel.dw_dr(r, hi);
-                let vij = sub(inp.velocities_m_s[i], inp.velocities_m_s[j]);
-                let g = dw / r;
-                div -= inp.masses_kg[j] * g * dot(vij, rij);
-                curl[0] -= inp.masses_kg[j] * g * (vij[1] * rij[2] - vij[2] * rij[1]);
-                curl[1] -= inp.masses_kg[j] * g * (vij[2] * rij[0] - vij[0] * rij[2]);
-                curl[2] -= inp.masses_kg[j] * g * (vij[0] * rij[1] - vij[1] * rij[0]);
-            }
-            let rho = inp.rho_kg_m3[i];
-            let div = (div / rho).abs();
-            let curl = dot(curl, curl).sqrt() / rho;
-            div / (div + curl + 1e-4 * inp.c_m_s[i] / (0.5 * hi))
-        },
-    )
+/// The Balsara factor f_i = |∇·v| / (|∇·v| + |∇×v| + 1e-4 c_i/h_i), h = H/2, from the
+/// density pass's [`crate::sph::VelocitySums`] of particle i (`divergence`, `curl`; kg m⁻³
+/// s⁻¹), the density the EOS read (kg/m³), its sound speed (m/s) and support H (m). A pair's
+/// Π_ij reads both particles' factors: with block steps the engine keeps each particle's
+/// factor from its last evaluation, as it keeps its ρ, P and c, so that a substep computes
+/// the factors of its active particles alone.
+pub fn balsara_factor(divergence: f64, curl: f64, rho_kg_m3: f64, c_m_s: f64, h_m: f64) -> f64 {
+    let div = (divergence / rho_kg_m3).abs();
+    let curl = curl / rho_kg_m3;
+    div / (div + curl + 1e-4 * c_m_s / (0.5 * h_m))
 }
 
 /// What a pair needs of each particle, side by side: one neighbour is then two cache lines
@@ -531,13 +504,10 @@ fn evaluate(
 /// Evaluates the hydrodynamic accelerations and heating rates.
 pub fn hydro_forces(inp: &HydroInput) -> HydroOutput {
     let node_h = inp.tree.node_max(inp.h_m);
-    let computed;
-    let balsara = match (inp.viscosity, inp.balsara) {
-        (Some(v), Some(f)) if v.balsara => Some(f),
-        (Some(v), None) if v.balsara => {
-            computed = balsara_factors(inp, None);
-            Some(&computed[..])
-        }
+    let balsara = match inp.viscosity {
+        Some(v) if v.balsara => Some(inp.balsara.expect(
+            "the Balsara switch reads every particle's factor (sph::forces::balsara_factor)",
+        )),
         _ => None,
     };
     let ctx = PairContext {

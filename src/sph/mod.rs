@@ -414,6 +414,7 @@ struct DensityContext<'a> {
     kernel: Kernel,
     surface: Option<&'a SurfaceCorrection>,
     material_ids: Option<&'a [i32]>,
+    velocities_m_s: Option<&'a [[f64; 3]]>,
 }
 
 /// Particle `i`'s support radius, densities and imbalance, and with `SUPPORT` its support
@@ -504,12 +505,18 @@ fn density_row<const SUPPORT: bool>(
         }
         _ => (rho, false),
     };
+    let (div_v, curl_v) = match ctx.velocities_m_s {
+        Some(v) => velocity_sums(ctx, v, i, &k, h, near, d2),
+        None => (0.0, 0.0),
+    };
     let row = DensityRow {
         h,
         rho,
         corrected,
         f_imb,
         fell_back,
+        div_v,
+        curl_v,
     };
     if !SUPPORT {
         return (row, SupportRow::default());
@@ -528,6 +535,38 @@ fn density_row<const SUPPORT: bool>(
         f_imb,
     };
     (row, variational::support_row(&nb, surface))
+}
+
+/// The Balsara switch's SPH velocity divergence and curl of particle i over the neighbours
+/// inside its support `h` (m; `k` the kernel there), before the division by the density
+/// the EOS reads: (Σ_j −m_j (v_i − v_j)·r_ij W'/r, |Σ_j −m_j (v_i − v_j) × r_ij W'/r|), in
+/// kg m⁻³ s⁻¹ ([`VelocitySums`]). `near` and `d2` hold every particle within `h`, in the
+/// order of the group's candidates.
+fn velocity_sums(
+    ctx: &DensityContext,
+    v: &[[f64; 3]],
+    i: usize,
+    k: &crate::kernel::ScaledKernel,
+    h: f64,
+    near: &[usize],
+    d2: &[f64],
+) -> (f64, f64) {
+    let (x, m) = (&ctx.tree.positions, ctx.masses_kg);
+    let (mut div, mut curl) = (0.0, [0.0; 3]);
+    for (&j, &q2) in near.iter().zip(d2) {
+        if q2 == 0.0 || q2 >= h * h {
+            continue;
+        }
+        let rij = ctx.tree.separation(x[i], x[j]);
+        let r = q2.sqrt();
+        let vij = sub(v[i], v[j]);
+        let g = k.dw_dr(r) / r;
+        div -= m[j] * g * dot(vij, rij);
+        curl[0] -= m[j] * g * (vij[1] * rij[2] - vij[2] * rij[1]);
+        curl[1] -= m[j] * g * (vij[2] * rij[0] - vij[0] * rij[2]);
+        curl[2] -= m[j] * g * (vij[0] * rij[1] - vij[1] * rij[0]);
+    }
+    (div, dot(curl, curl).sqrt())
 }
 
 /// Into `near` and `d2`: the particles within `radius` of `x_i` and their squared distances,
@@ -586,6 +625,20 @@ pub struct Densities {
     pub surface_fallbacks: usize,
     /// The variational force's α, ∂ρ_c/∂H·η and βf̂, when asked for.
     pub support: Option<SupportTerms>,
+    /// The velocity divergence and curl sums of the Balsara switch, when asked for.
+    pub velocity: Option<VelocitySums>,
+}
+
+/// Each particle's SPH velocity divergence and curl over its own kernel, times its density
+/// (kg m⁻³ s⁻¹, tree order): the Balsara switch divides them by the density the EOS reads
+/// ([`forces::balsara_factor`]). They come out of the density pass's rows, whose neighbours
+/// they are, so that the switch costs no walk of its own.
+#[derive(Debug, Clone)]
+pub struct VelocitySums {
+    /// −ρ ∇·v = Σ_j m_j (v_i − v_j)·r_ij W'(r_ij, H_i)/r_ij.
+    pub divergence: Vec<f64>,
+    /// ρ |∇×v| = |Σ_j m_j (v_i − v_j) × r_ij W'(r_ij, H_i)/r_ij|.
+    pub curl: Vec<f64>,
 }
 
 /// Solves each particle's support radius H_i (exactly `neighbours` particles inside, the
@@ -607,6 +660,7 @@ pub fn smoothing_lengths_and_densities(
         active,
         support_terms,
         material_ids,
+        velocities_m_s,
     } = options;
     let x = &tree.positions;
     assert!(
@@ -621,6 +675,7 @@ pub fn smoothing_lengths_and_densities(
         kernel,
         surface,
         material_ids,
+        velocities_m_s,
     };
     let reach =
         |range: std::ops::Range<usize>| 1.1 * guess_m[range].iter().copied().fold(0.0, f64::max);
@@ -648,6 +703,10 @@ pub fn smoothing_lengths_and_densities(
         f_imb: rows.iter().map(|r| r.f_imb).collect(),
         surface_fallbacks: rows.iter().filter(|r| r.fell_back).count(),
         support: support.map(|rows| SupportTerms::from_rows(rows.into_iter())),
+        velocity: velocities_m_s.map(|_| VelocitySums {
+            divergence: rows.iter().map(|r| r.div_v).collect(),
+            curl: rows.iter().map(|r| r.curl_v).collect(),
+        }),
     }
 }
 
@@ -665,6 +724,9 @@ pub struct DensityOptions<'a> {
     /// at an interface between two ([`SurfaceCorrection::reaches_vacuum`]); `None`: one
     /// material.
     pub material_ids: Option<&'a [i32]>,
+    /// The velocities (m/s, tree order) of the Balsara switch's divergence and curl
+    /// ([`VelocitySums`]); `None`: not computed.
+    pub velocities_m_s: Option<&'a [[f64; 3]]>,
 }
 
 /// One particle's results of the density pass.
@@ -675,6 +737,9 @@ struct DensityRow {
     corrected: f64,
     f_imb: f64,
     fell_back: bool,
+    /// [`VelocitySums`]' two sums (0 where not asked for).
+    div_v: f64,
+    curl_v: f64,
 }
 
 /// Gather densities with `neighbours` particles (the particle itself included) inside each
