@@ -506,7 +506,7 @@ fn density_row<const SUPPORT: bool>(
         _ => (rho, false),
     };
     let (div_v, curl_v) = match ctx.velocities_m_s {
-        Some(v) => velocity_sums(ctx, v, i, &k, h, near, d2),
+        Some(v) => velocity_sums(ctx, v, i, &k, near, d2),
         None => (0.0, 0.0),
     };
     let row = DensityRow {
@@ -538,29 +538,29 @@ fn density_row<const SUPPORT: bool>(
 }
 
 /// The Balsara switch's SPH velocity divergence and curl of particle i over the neighbours
-/// inside its support `h` (m; `k` the kernel there), before the division by the density
-/// the EOS reads: (Σ_j −m_j (v_i − v_j)·r_ij W'/r, |Σ_j −m_j (v_i − v_j) × r_ij W'/r|), in
-/// kg m⁻³ s⁻¹ ([`VelocitySums`]). `near` and `d2` hold every particle within `h`, in the
-/// order of the group's candidates.
+/// inside its support (`k` the kernel there), before the division by the density the EOS
+/// reads: (Σ_j −m_j (v_i − v_j)·r_ij W'/r, |Σ_j −m_j (v_i − v_j) × r_ij W'/r|), in
+/// kg m⁻³ s⁻¹ ([`VelocitySums`]). `near` and `d2` hold every particle within the support
+/// (and maybe more), in the order of the group's candidates.
 fn velocity_sums(
     ctx: &DensityContext,
     v: &[[f64; 3]],
     i: usize,
     k: &crate::kernel::ScaledKernel,
-    h: f64,
     near: &[usize],
     d2: &[f64],
 ) -> (f64, f64) {
     let (x, m) = (&ctx.tree.positions, ctx.masses_kg);
     let (mut div, mut curl) = (0.0, [0.0; 3]);
+    // Every entry is summed, as in the density: W' is exactly zero from H on, so the
+    // neighbours beyond H add nothing, without a branch at the kernel's edge. The particle
+    // itself (r = 0) adds nothing either: its v_ij is zero, and g is taken as 0 there.
     for (&j, &q2) in near.iter().zip(d2) {
-        if q2 == 0.0 || q2 >= h * h {
-            continue;
-        }
         let rij = ctx.tree.separation(x[i], x[j]);
         let r = q2.sqrt();
         let vij = sub(v[i], v[j]);
-        let g = k.dw_dr(r) / r;
+        let dw = k.dw_dr(r);
+        let g = if q2 > 0.0 { dw / r } else { 0.0 };
         div -= m[j] * g * dot(vij, rij);
         curl[0] -= m[j] * g * (vij[1] * rij[2] - vij[2] * rij[1]);
         curl[1] -= m[j] * g * (vij[2] * rij[0] - vij[0] * rij[2]);
