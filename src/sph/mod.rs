@@ -541,7 +541,9 @@ fn density_row<const SUPPORT: bool>(
 /// inside its support (`k` the kernel there), before the division by the density the EOS
 /// reads: (Σ_j −m_j (v_i − v_j)·r_ij W'/r, |Σ_j −m_j (v_i − v_j) × r_ij W'/r|), in
 /// kg m⁻³ s⁻¹ ([`VelocitySums`]). `near` and `d2` hold every particle within the support
-/// (and maybe more), in the order of the group's candidates.
+/// (and maybe more), in the order of the group's candidates. Inlined into
+/// [`density_row`], so that it is compiled for AVX2 with it.
+#[inline(always)]
 fn velocity_sums(
     ctx: &DensityContext,
     v: &[[f64; 3]],
