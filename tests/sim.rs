@@ -2,7 +2,7 @@
 //! an interrupted run restarted from its checkpoint ends bit for bit where an uninterrupted
 //! one does, and a bad particle state stops the run naming the particle.
 
-use gi::run::{restart, start, RunOptions};
+use gi::run::{restart, restart_with, start, RunOptions};
 use gi::scene::LoadedScene;
 use gi_analysis::run_dir::RunDir;
 use gi_analysis::snapshot::Snapshot;
@@ -139,6 +139,45 @@ fn snapshots_on_cadence_and_a_restart_is_bit_for_bit() {
         longer.steps,
         full.steps
     );
+}
+
+#[test]
+fn a_finished_run_goes_on_with_a_changed_end_time_and_physics() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let short = scene()
+        .with_values(&[("end_time_s".into(), "200.0".into())], "short")
+        .unwrap();
+    start(&short, &opts(&dir)).unwrap();
+    let set = |k: &str, v: &str| (k.to_string(), v.to_string());
+    // A body is the particles already; an unknown key is named.
+    for (bad, named) in [
+        (
+            set("impact.impact_parameter", "0.5"),
+            "impact.impact_parameter",
+        ),
+        (set("physics.no_such_key", "1"), "no_such_key"),
+        (set("physics.energy_floor", "zero"), "energy_floor"),
+    ] {
+        let e = format!("{:#}", restart_with(&dir, &opts(&dir), &[bad]).unwrap_err());
+        println!("refused: {e}");
+        assert!(e.contains(named), "{e}");
+    }
+    let changes = [
+        set("run.end_time_s", "400.0"),
+        set("physics.opening_angle", "0.5"),
+    ];
+    let summary = restart_with(&dir, &opts(&dir), &changes).unwrap();
+    assert_eq!(summary.time_s, 400.0);
+    let last = Snapshot::read(&RunDir::new(&dir).snapshot(2)).unwrap();
+    assert_eq!(last.time_s, 400.0);
+    let recorded = std::fs::read_to_string(RunDir::new(&dir).scene()).unwrap();
+    for text in [last.scene_toml.unwrap(), recorded] {
+        assert!(
+            text.contains("end_time_s = 400.0") && text.contains("opening_angle = 0.5"),
+            "{text}"
+        );
+    }
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! `gi sim`: run a scene.
 
 use crate::engine::ranks;
-use crate::run::{restart, start, RerunTarget, RunOptions, RunSummary};
+use crate::run::{restart_with, start, RerunTarget, RunOptions, RunSummary};
 use crate::scene::{LoadedScene, BUILTIN_SCENE};
 use anyhow::bail;
 use std::path::PathBuf;
@@ -27,6 +27,11 @@ pub struct SimArgs {
     /// Continue the run in DIR from its checkpoint.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "dry_run"])]
     restart: Option<PathBuf>,
+    /// With --restart: go on with this `[run]` or `[physics]` value of the scene changed
+    /// (KEY as in `gi cost --vary`, e.g. physics.energy_floor=zero or run.end_time_s=1e6);
+    /// the run's later snapshots, checkpoints and scene.toml record the changed scene.
+    #[arg(long, value_name = "KEY=VALUE", requires = "restart")]
+    set: Vec<String>,
     /// End at this simulated time (s) instead of the scene's end_time_s.
     #[arg(long, value_name = "S")]
     until: Option<f64>,
@@ -90,7 +95,7 @@ fn run_on(args: &SimArgs, reports: bool) -> anyhow::Result<()> {
         },
     };
     let summary = match &args.restart {
-        Some(dir) => restart(dir, &opts)?,
+        Some(dir) => restart_with(dir, &opts, &changes(&args.set)?)?,
         None => {
             let loaded = match &args.scene {
                 Some(path) => LoadedScene::from_file(path)?,
@@ -111,6 +116,16 @@ fn run_on(args: &SimArgs, reports: bool) -> anyhow::Result<()> {
         std::process::exit(130);
     }
     Ok(())
+}
+
+/// The `--set KEY=VALUE` pairs.
+fn changes(set: &[String]) -> anyhow::Result<Vec<(String, String)>> {
+    set.iter()
+        .map(|kv| match kv.split_once('=') {
+            Some((k, v)) if !k.is_empty() && !v.is_empty() => Ok((k.to_string(), v.to_string())),
+            _ => bail!("--set '{kv}': expected KEY=VALUE"),
+        })
+        .collect()
 }
 
 fn report(s: &RunSummary, out_dir: &std::path::Path) {

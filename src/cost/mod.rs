@@ -13,7 +13,7 @@
 mod measure;
 mod report;
 
-use crate::scene::{LoadedScene, Scene};
+use crate::scene::{keys, LoadedScene, Scene};
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -108,51 +108,9 @@ pub fn knob(scene: &Scene, name: &str) -> anyhow::Result<Knob> {
         "threads" => return Ok(Knob::Threads),
         _ => {}
     }
-    let resolved = toml::Table::try_from(scene)?;
-    let path: Vec<String> = if name.contains('.') {
-        name.split('.').map(str::to_string).collect()
-    } else {
-        let tables: Vec<&str> = ["run", "physics"]
-            .into_iter()
-            .filter(|t| {
-                resolved
-                    .get(*t)
-                    .and_then(|v| v.as_table())
-                    .is_some_and(|t| t.contains_key(name))
-            })
-            .collect();
-        match tables.as_slice() {
-            [t] => vec![t.to_string(), name.to_string()],
-            _ => bail!(
-                "unknown knob '{name}' (knobs: particles, threads, or a scene key by its TOML path: {}; a key that is off unless set, such as physics.gravity_tolerance, takes its full path)",
-                scene_keys(&resolved).join(", ")
-            ),
-        }
-    };
-    // The tables must exist; the key need not: an optional effect that is off by default
-    // (e.g. physics.damping_timescale_s) is not written in the resolved scene, and reading
-    // the changed scene refuses a key that does not exist.
-    let (table, key) = path.split_at(path.len() - 1);
-    let mut at = &resolved;
-    for t in table {
-        at = at
-            .get(t)
-            .and_then(|v| v.as_table())
-            .with_context(|| format!("knob '{name}': the scene has no table [{t}]"))?;
-    }
-    if key[0].is_empty() {
-        bail!("knob '{name}': empty key");
-    }
-    Ok(Knob::Key(path))
-}
-
-/// The keys of the resolved scene's `[run]` and `[physics]` tables, as TOML paths.
-fn scene_keys(resolved: &toml::Table) -> Vec<String> {
-    ["run", "physics"]
-        .into_iter()
-        .filter_map(|t| Some((t, resolved.get(t)?.as_table()?)))
-        .flat_map(|(t, table)| table.keys().map(move |k| format!("{t}.{k}")))
-        .collect()
+    Ok(Knob::Key(keys::key_path(scene, name).with_context(
+        || format!("unknown knob '{name}' (knobs: particles, threads, or a scene key)"),
+    )?))
 }
 
 /// Parses `KNOB=V1,V2,...` against `scene`.
@@ -208,14 +166,6 @@ fn name_of(setting: &Setting) -> String {
         .join(",")
 }
 
-/// A knob's value as TOML: a number, boolean or array as written, anything else a string.
-fn toml_value(v: &str) -> toml::Value {
-    toml::from_str::<toml::Table>(&format!("v = {v}"))
-        .ok()
-        .and_then(|mut t| t.remove("v"))
-        .unwrap_or_else(|| toml::Value::String(v.to_string()))
-}
-
 /// The scene with `setting` applied (threads are the run's, not the scene's).
 fn apply(scene: &Scene, setting: &Setting) -> anyhow::Result<Scene> {
     let mut resolved = toml::Table::try_from(scene)?;
@@ -231,17 +181,7 @@ fn apply(scene: &Scene, setting: &Setting) -> anyhow::Result<Scene> {
                         .with_context(|| format!("knob particles: '{v}' is not a factor > 0"))?,
                 )
             }
-            Knob::Key(path) => {
-                let (table, key) = path.split_at(path.len() - 1);
-                let mut at = &mut resolved;
-                for t in table {
-                    at = at
-                        .get_mut(t)
-                        .and_then(|v| v.as_table_mut())
-                        .context("checked when the knob was parsed")?;
-                }
-                at.insert(key[0].clone(), toml_value(v));
-            }
+            Knob::Key(path) => keys::set_value(&mut resolved, &path, v)?,
         }
     }
     let mut s: Scene = resolved

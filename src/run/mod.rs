@@ -158,15 +158,27 @@ pub fn start(loaded: &LoadedScene, opts: &RunOptions) -> anyhow::Result<RunSumma
 
 /// Continues the run in `dir` from its checkpoint.
 pub fn restart(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
+    restart_with(dir, opts, &[])
+}
+
+/// [`restart`] with the scene's `[run]` and `[physics]` values `changes` (key, value) set
+/// ([`LoadedScene::with_values`]): from the checkpoint on the run goes on with them, and its
+/// snapshots, checkpoints and `scene.toml` record the changed scene.
+pub fn restart_with(
+    dir: &Path,
+    opts: &RunOptions,
+    changes: &[(String, String)],
+) -> anyhow::Result<RunSummary> {
     let invoked = Invocation::now();
     let run_dir = RunDir::new(dir);
     let path = run_dir.checkpoint();
-    let cp = checkpoint::read(&path)?;
-    let loaded = LoadedScene::from_str(
-        &cp.scene_toml,
-        &format!("{} (/Scene)", path.display()),
-        dir.into(),
-    )?;
+    let mut cp = checkpoint::read(&path)?;
+    let source = format!("{} (/Scene)", path.display());
+    let mut loaded = LoadedScene::from_str(&cp.scene_toml, &source, dir.into())?;
+    if !changes.is_empty() {
+        loaded = loaded.with_values(changes, &format!("{source} with --set"))?;
+        cp.scene_toml = loaded.resolved_toml();
+    }
     let scene = &loaded.scene;
     let mut table = MaterialTable::builtin();
     for m in cp.materials.materials() {
@@ -178,6 +190,10 @@ pub fn restart(dir: &Path, opts: &RunOptions) -> anyhow::Result<RunSummary> {
     let sim = Simulation::resume(cp.particles, &table, scene.physics, cp.state)
         .with_context(|| format!("{}: resuming", path.display()))?;
     let writes = sim.state.ranks.is_root();
+    if writes && !changes.is_empty() {
+        std::fs::write(run_dir.scene(), &cp.scene_toml)
+            .with_context(|| format!("writing {}", run_dir.scene().display()))?;
+    }
     let log = match writes {
         true => log::Log::reopen(&run_dir.log(), scene.run.max_rungs, cp.progress.steps)?,
         false => log::Log::unwritten(&run_dir.log(), scene.run.max_rungs),

@@ -10,6 +10,7 @@
 
 pub mod bodies;
 pub mod impact;
+pub mod keys;
 pub mod slabs;
 
 use crate::ic::Method;
@@ -296,6 +297,28 @@ impl LoadedScene {
         };
         loaded.check()?;
         Ok(loaded)
+    }
+
+    /// The scene with the `[run]` and `[physics]` values `changes` (key by TOML path or
+    /// bare name, [`keys::key_path`]; value as TOML or a bare string) set, checked as a scene
+    /// file is; `source` names it in errors.
+    pub fn with_values(
+        &self,
+        changes: &[(String, String)],
+        source: &str,
+    ) -> anyhow::Result<LoadedScene> {
+        let mut resolved = toml::Table::try_from(&self.scene)?;
+        for (name, value) in changes {
+            let path = keys::key_path(&self.scene, name)?;
+            if !matches!(path[0].as_str(), "run" | "physics") || path.len() != 2 {
+                anyhow::bail!(
+                    "{name}: only a [run] or [physics] value can change (the bodies are the particles already)"
+                );
+            }
+            keys::set_value(&mut resolved, &path, value)?;
+        }
+        let text = toml::to_string_pretty(&resolved)?;
+        Ok(LoadedScene::from_str(&text, source, self.base_dir.clone())?)
     }
 
     /// The scene with every default filled in, as TOML.
