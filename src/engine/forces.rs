@@ -336,6 +336,9 @@ impl ParticleState {
         if !self.scheme.predicts_energy() || lead.iter().all(|&l| l == 0.0) {
             return p.internal_energies_j_kg.clone();
         }
+        // A prediction is not the state: one below zero (a particle whose u the next kick
+        // would take there, where the run then stops or the energy floor acts, and is
+        // counted) is read by the EOS as zero, the edge of its domain.
         (0..p.len())
             .map(|i| (p.internal_energies_j_kg[i] + lead[i] * self.du_dt[i]).max(0.0))
             .collect()
