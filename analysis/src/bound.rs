@@ -22,7 +22,7 @@
 //! centred outside the largest remnant. The largest remnant is then fitted again over every
 //! other particle.
 
-use crate::clumps::{clumps_among, friends_of_friends, DEFAULT_LINKING};
+use crate::clumps::{clumps_among, friends_of_friends, Clumps, DEFAULT_LINKING};
 pub use crate::origin::OriginRule;
 use crate::snapshot::Particles;
 use crate::surface::{self, MeasuredRadius, DEFAULT_SURFACE_FRACTION};
@@ -136,12 +136,29 @@ pub struct Remnant {
     pub converged: bool,
 }
 
+/// A clump apart from the largest remnant whose particles are bound to it on orbits that
+/// plunge inside its radius: material that will re-impact (the fit counts it in the
+/// largest remnant's mass already), beside the second remnant.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FallingClump {
+    pub mass_kg: f64,
+    pub particles: usize,
+    /// Distance of its centre of mass from the largest remnant's (m).
+    pub distance_m: f64,
+    /// The rate that distance changes (m/s; negative: approaching).
+    pub radial_speed_m_s: f64,
+}
+
 /// The result of the analysis.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BoundReport {
     pub largest: Remnant,
     /// The second-largest remnant, if one with enough particles holds together.
     pub second: Option<Remnant>,
+    /// The other clumps (friends of friends) of at least `min_remnant_particles` particles,
+    /// centred outside the largest remnant, whose particles will fall onto it; most
+    /// massive first.
+    pub falling: Vec<FallingClump>,
     pub totals: FateMasses,
     /// By material ID.
     pub by_material: BTreeMap<i32, FateMasses>,
@@ -344,6 +361,63 @@ fn second_remnant(
         .then_some(second)
 }
 
+/// The clumps of `clumps` beyond the planet's whose particles outside the second remnant
+/// (`eligible`) the largest remnant's fit `first` counts in it, at least `min_particles` of
+/// them, centred outside its radius: each is on its way to re-impact.
+fn falling_clumps(
+    p: &Particles,
+    clumps: &Clumps,
+    first: &Fit,
+    eligible: &[bool],
+    min_particles: usize,
+) -> Vec<FallingClump> {
+    let lr = &first.remnant;
+    let mut falling: Vec<FallingClump> = clumps_of_at_least(clumps, min_particles)
+        .into_iter()
+        .filter_map(|members| {
+            let kept: Vec<usize> = members
+                .into_iter()
+                .filter(|&i| eligible[i] && first.fates[i] == Fate::Remnant)
+                .collect();
+            if kept.len() < min_particles {
+                return None;
+            }
+            let (m, x, v) = centre_of_mass(p, &kept);
+            let (dx, dv) = (sub(x, lr.centre_m), sub(v, lr.velocity_m_s));
+            let distance_m = dot(dx, dx).sqrt();
+            (distance_m > lr.radius_m).then(|| FallingClump {
+                mass_kg: m,
+                particles: kept.len(),
+                distance_m,
+                radial_speed_m_s: dot(dx, dv) / distance_m,
+            })
+        })
+        .collect();
+    falling.sort_by(|a, b| b.mass_kg.total_cmp(&a.mass_kg));
+    falling
+}
+
+/// The particles of each clump but the most massive with at least `min_particles` of them,
+/// in one pass (most of a snapshot's clumps are single particles: they get no list).
+fn clumps_of_at_least(clumps: &Clumps, min_particles: usize) -> Vec<Vec<usize>> {
+    let mut count = vec![0usize; clumps.masses_kg.len()];
+    for &k in &clumps.of_particle {
+        count[k] += 1;
+    }
+    let mut slot = vec![usize::MAX; count.len()];
+    let mut groups = Vec::new();
+    for k in (1..count.len()).filter(|&k| count[k] >= min_particles) {
+        slot[k] = groups.len();
+        groups.push(Vec::with_capacity(count[k]));
+    }
+    for (i, &k) in clumps.of_particle.iter().enumerate() {
+        if let Some(g) = groups.get_mut(slot[k]) {
+            g.push(i);
+        }
+    }
+    groups
+}
+
 /// Classifies every particle of `p` relative to its largest and second-largest remnants.
 pub fn analyse(p: &Particles, opts: &BoundOptions) -> BoundReport {
     let n = p.len();
@@ -390,11 +464,12 @@ pub fn analyse(p: &Particles, opts: &BoundOptions) -> BoundReport {
         Some(s) => s.fates.iter().map(|&f| f != Fate::Remnant).collect(),
         None => everyone,
     };
-    drop(clumps);
     let first = match fit_over_everyone {
         Some(fit) => fit,
         None => fit_remnant(p, planet_clump, &eligible, opts.radius),
     };
+    let falling = falling_clumps(p, &clumps, &first, &eligible, opts.min_remnant_particles);
+    drop(clumps);
     let mut fates = first.fates;
     if second.is_some() {
         for (f, &e) in fates.iter_mut().zip(&eligible) {
@@ -421,6 +496,7 @@ pub fn analyse(p: &Particles, opts: &BoundOptions) -> BoundReport {
     BoundReport {
         largest: first.remnant,
         second: second.map(|s| s.remnant),
+        falling,
         totals,
         by_material,
         by_origin,

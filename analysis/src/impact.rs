@@ -54,6 +54,9 @@ pub struct TimelineRow {
     pub mutual_orbit: Option<MutualOrbit>,
     pub orbiting_mass_kg: f64,
     pub escaping_mass_kg: f64,
+    /// The clumps beyond the second remnant that will fall onto the largest
+    /// ([`crate::bound::FallingClump`]), together (kg).
+    pub falling_mass_kg: f64,
     pub disc_mass_kg: f64,
     pub disc_angular_momentum_kg_m2_s: f64,
     pub disc_specific_angular_momentum_m2_s: f64,
@@ -84,6 +87,7 @@ impl TimelineRow {
             mutual_orbit: a.outcome.mutual_orbit,
             orbiting_mass_kg: a.bound.totals.orbiting_kg,
             escaping_mass_kg: a.bound.totals.escaping_kg,
+            falling_mass_kg: a.bound.falling.iter().fold(0.0, |m, c| m + c.mass_kg),
             disc_mass_kg: a.disc.disc_mass_kg,
             disc_angular_momentum_kg_m2_s: a.disc.disc_angular_momentum_kg_m2_s,
             disc_specific_angular_momentum_m2_s: a.disc.disc_specific_angular_momentum_m2_s,
@@ -186,6 +190,7 @@ mod tests {
             mutual_orbit: orbit,
             orbiting_mass_kg: 0.0,
             escaping_mass_kg: 0.0,
+            falling_mass_kg: 0.0,
             disc_mass_kg: 0.0,
             disc_angular_momentum_kg_m2_s: 0.0,
             disc_specific_angular_momentum_m2_s: 0.0,

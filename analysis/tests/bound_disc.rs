@@ -263,3 +263,56 @@ fn friends_of_friends_separates_bodies_and_ranks_by_mass() {
     assert!(c.masses_kg[0] > c.masses_kg[1] && c.masses_kg[1] > c.masses_kg[2]);
     assert!(rel(c.masses_kg[1], 0.5 * c.masses_kg[0]) < 1e-6);
 }
+
+/// Beside the planet, a clump leaving on an escaping orbit (the second remnant) and a smaller
+/// clump falling straight back: the second is the leaving one, the falling one is reported
+/// with its mass, distance and approach, and its mass is in the largest remnant's.
+#[test]
+fn a_clump_falling_back_beside_the_second_remnant_is_reported() {
+    let mut p = Particles::default();
+    lattice_sphere(&mut p, R_P, RHO_P, 12, [0.0; 3], [0.0; 3], 0);
+    let planet_mass: f64 = p.masses_kg.iter().sum();
+    let n_planet = p.len();
+    let escape = |r: f64| (2.0 * G * planet_mass / r).sqrt();
+    // Clumps of the planet's particle spacing, so that each holds together as friends.
+    let (r_leave, r_fall) = (6.0 * R_P, 4.0 * R_P);
+    lattice_sphere(
+        &mut p,
+        0.3 * R_P,
+        RHO_P,
+        4,
+        [0.0, r_leave, 0.0],
+        [0.0, 2.0 * escape(r_leave), 0.0],
+        BODY_ID_STRIDE,
+    );
+    let n_leave = p.len() - n_planet;
+    lattice_sphere(
+        &mut p,
+        0.25 * R_P,
+        RHO_P,
+        3,
+        [r_fall, 0.0, 0.0],
+        [-0.5 * escape(r_fall), 0.0, 0.0],
+        BODY_ID_STRIDE + 10_000,
+    );
+    let falling_mass: f64 = p.masses_kg[n_planet + n_leave..].iter().sum();
+    let b = bound::analyse(&p, &BoundOptions::default());
+    let second = b
+        .second
+        .as_ref()
+        .expect("the leaving clump is the second remnant");
+    assert_eq!(second.particles, n_leave);
+    assert_eq!(b.falling.len(), 1, "{:?}", b.falling);
+    let f = b.falling[0];
+    println!("falling: {f:?}");
+    assert!(rel(f.mass_kg, falling_mass) < 1e-12);
+    // Measured from the largest remnant's centre and velocity, which hold the clump's mass.
+    let planet_share = planet_mass / (planet_mass + falling_mass);
+    assert!(
+        rel(f.distance_m, r_fall * planet_share) < 1e-9,
+        "{}",
+        f.distance_m
+    );
+    assert!(rel(f.radial_speed_m_s, -0.5 * escape(r_fall) * planet_share) < 1e-9);
+    assert!(rel(b.largest.mass_kg, planet_mass + falling_mass) < 1e-12);
+}

@@ -430,6 +430,15 @@ fn print_bound(path: &Path, snap: &Snapshot, a: &ImpactAnalysis) {
         Some(s) => print_remnant("second remnant", s),
         None => println!("second remnant: none"),
     }
+    for c in &b.falling {
+        println!(
+            "falling back (counted in the largest remnant): M = {:.4e} kg, {} particles, {:.1} km from its centre, radial speed {:+.1} m/s",
+            c.mass_kg,
+            c.particles,
+            c.distance_m / 1e3,
+            c.radial_speed_m_s
+        );
+    }
     println!(
         "orbiting {:.4e} kg ({:.3} lunar masses), escaping {:.4e} kg",
         b.totals.orbiting_kg,
@@ -596,7 +605,7 @@ fn print_timeline(dir: &Path, rows: &[TimelineRow], report: Report) {
     match report {
         Report::Bound => {
             println!(
-                "{:>14} {:>9} {:>12} {:>12} {:>12} {:>12} {:>9} {:>12} {:>12} {:>10} {:>9}  regime",
+                "{:>14} {:>9} {:>12} {:>12} {:>12} {:>12} {:>9} {:>12} {:>12} {:>12} {:>10} {:>9}  regime",
                 "snapshot",
                 "t_h",
                 "M_lr_kg",
@@ -606,6 +615,7 @@ fn print_timeline(dir: &Path, rows: &[TimelineRow], report: Report) {
                 "slr",
                 "orbiting_kg",
                 "escaping_kg",
+                "falling_kg",
                 "spin_h",
                 "L_L_EM"
             );
@@ -614,7 +624,7 @@ fn print_timeline(dir: &Path, rows: &[TimelineRow], report: Report) {
                     .mutual_orbit
                     .map_or((f64::NAN, "-"), |o| (o.separation_m / 1e3, boundness(&o)));
                 println!(
-                    "{:>14} {:>9.3} {:>12.4e} {:>12.1} {:>12.4e} {:>12.1} {:>9} {:>12.4e} {:>12.4e} {:>10} {:>9.4}  {}",
+                    "{:>14} {:>9.3} {:>12.4e} {:>12.1} {:>12.4e} {:>12.1} {:>9} {:>12.4e} {:>12.4e} {:>12.4e} {:>10} {:>9.4}  {}",
                     name(r),
                     r.time_s / 3600.0,
                     r.largest_mass_kg,
@@ -624,6 +634,7 @@ fn print_timeline(dir: &Path, rows: &[TimelineRow], report: Report) {
                     orbit,
                     r.orbiting_mass_kg,
                     r.escaping_mass_kg,
+                    r.falling_mass_kg,
                     r.spin_period_s.map_or("none".to_string(), hours),
                     r.bound_angular_momentum_l_em,
                     r.regime.as_str()
