@@ -368,3 +368,29 @@ fn a_file_bodys_material_ids_can_be_read_as_other_materials() {
         "{e}"
     );
 }
+
+/// A run under way may change its `[run]` and `[physics]` values (`gi sim --restart --set`),
+/// not its bodies or impact, whose particles exist already; the changed scene is checked as a
+/// file is.
+#[test]
+fn only_run_and_physics_values_change_in_a_run_under_way() {
+    let builtin = load(gi::scene::BUILTIN_SCENE).unwrap();
+    let set = |k: &str, v: &str| vec![(k.to_string(), v.to_string())];
+    let e = builtin
+        .with_values(&set("impact.impact_parameter", "0.5"), "changed")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("only a [run] or [physics] value"), "{e}");
+    let e = format!(
+        "{:#}",
+        builtin
+            .with_values(&set("physics.neighbours", "3"), "changed")
+            .unwrap_err()
+    );
+    assert!(e.contains("physics.neighbours"), "{e}");
+    let changed = builtin
+        .with_values(&set("opening_angle", "0.5"), "changed")
+        .unwrap();
+    assert_eq!(changed.scene.physics.opening_angle, 0.5);
+    assert_eq!(changed.scene.bodies.len(), builtin.scene.bodies.len());
+}
