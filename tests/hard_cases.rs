@@ -341,8 +341,12 @@ fn a_bad_state_mid_run_stops_naming_the_particle() {
 
 /// Granite compressed to 1.3 ρ0 below its cold curve (u = 1e5 J/kg, u_c ≈ 3.5e5 J/kg there)
 /// expands into vacuum with classic SPH: its pressure work takes u below zero. The run
-/// with `energy_floor` (a `[physics]` value, or none) to `t_end_s`, or the error it stopped on.
-fn cold_compressed_ball(floor: Option<&str>, t_end_s: f64) -> Result<Run, String> {
+/// with `energy_floor` (a `[physics]` value, or none) to `t_end_s`: the simulation, its
+/// starting total energy (J) and the steps taken, or the error it stopped on.
+fn cold_compressed_ball(
+    floor: Option<&str>,
+    t_end_s: f64,
+) -> Result<(Simulation, f64, u64), String> {
     let floor = floor.map_or(String::new(), |f| format!("energy_floor = \"{f}\"\n"));
     let text = format!(
         "[run]\ntime_steps = \"global\"\n{NO_GRAVITY}{floor}{}",
@@ -360,20 +364,13 @@ fn cold_compressed_ball(floor: Option<&str>, t_end_s: f64) -> Result<Run, String
     let init = bodies::build(&loaded).unwrap();
     let mut sim = Simulation::new(init.particles, &init.table, loaded.scene.physics).unwrap();
     let (k, i, p) = sim.state.energies();
-    let (p0, _) = sim.state.momenta();
     let mut steps = 0;
     while sim.time_s < t_end_s {
         let dt = sim.time_step().min(t_end_s - sim.time_s);
         sim.step(dt).map_err(|e| e.to_string())?;
         steps += 1;
     }
-    Ok(Run {
-        sim,
-        e0: k + i + p,
-        p0,
-        scale: 1.0,
-        steps,
-    })
+    Ok((sim, k + i + p, steps))
 }
 
 #[test]
@@ -390,7 +387,7 @@ fn classic_sph_stops_on_negative_energy_unless_a_floor_books_it() {
     );
     let mut added = Vec::new();
     for floor in ["zero", "cold_curve"] {
-        let Run { sim, e0, steps, .. } = cold_compressed_ball(Some(floor), t_end_s).unwrap();
+        let (sim, e0, steps) = cold_compressed_ball(Some(floor), t_end_s).unwrap();
         all_finite_and_warm(&sim);
         let f = sim.state.floors;
         // The energy change the floor did not book: the integration's own.

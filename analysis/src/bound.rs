@@ -372,9 +372,11 @@ fn falling_clumps(
     min_particles: usize,
 ) -> Vec<FallingClump> {
     let lr = &first.remnant;
-    let mut falling: Vec<FallingClump> = clumps_of_at_least(clumps, min_particles)
+    let mut falling: Vec<FallingClump> = clumps
+        .members_of_clumps_of_at_least(min_particles)
         .into_iter()
-        .filter_map(|members| {
+        .filter(|&(k, _)| k > 0)
+        .filter_map(|(_, members)| {
             let kept: Vec<usize> = members
                 .into_iter()
                 .filter(|&i| eligible[i] && first.fates[i] == Fate::Remnant)
@@ -395,27 +397,6 @@ fn falling_clumps(
         .collect();
     falling.sort_by(|a, b| b.mass_kg.total_cmp(&a.mass_kg));
     falling
-}
-
-/// The particles of each clump but the most massive with at least `min_particles` of them,
-/// in one pass (most of a snapshot's clumps are single particles: they get no list).
-fn clumps_of_at_least(clumps: &Clumps, min_particles: usize) -> Vec<Vec<usize>> {
-    let mut count = vec![0usize; clumps.masses_kg.len()];
-    for &k in &clumps.of_particle {
-        count[k] += 1;
-    }
-    let mut slot = vec![usize::MAX; count.len()];
-    let mut groups = Vec::new();
-    for k in (1..count.len()).filter(|&k| count[k] >= min_particles) {
-        slot[k] = groups.len();
-        groups.push(Vec::with_capacity(count[k]));
-    }
-    for (i, &k) in clumps.of_particle.iter().enumerate() {
-        if let Some(g) = groups.get_mut(slot[k]) {
-            g.push(i);
-        }
-    }
-    groups
 }
 
 /// Classifies every particle of `p` relative to its largest and second-largest remnants.

@@ -34,6 +34,28 @@ impl Clumps {
             .collect()
     }
 
+    /// The clumps of at least `min_particles` particles, each as (clump index, its
+    /// particles), most massive first, in one pass. Most of a snapshot's clumps are single
+    /// particles: they get no list.
+    pub fn members_of_clumps_of_at_least(&self, min_particles: usize) -> Vec<(usize, Vec<usize>)> {
+        let mut count = vec![0usize; self.masses_kg.len()];
+        for &k in &self.of_particle {
+            count[k] += 1;
+        }
+        let mut slot = vec![usize::MAX; count.len()];
+        let mut groups = Vec::new();
+        for k in (0..count.len()).filter(|&k| count[k] >= min_particles) {
+            slot[k] = groups.len();
+            groups.push((k, Vec::with_capacity(count[k])));
+        }
+        for (i, &k) in self.of_particle.iter().enumerate() {
+            if let Some((_, g)) = groups.get_mut(slot[k]) {
+                g.push(i);
+            }
+        }
+        groups
+    }
+
     /// The particles of every clump, most massive first, in one pass.
     pub fn all_members(&self) -> Vec<Vec<usize>> {
         let mut groups = vec![Vec::new(); self.masses_kg.len()];

@@ -252,8 +252,9 @@ impl ParticleState {
     /// particle was just evaluated at the positions it stores, so the support terms are those
     /// the interrupted run held, bit for bit (`tests/sim.rs`).
     pub(crate) fn recompute_at_checkpoint(&mut self, tree: &Tree) {
-        let v = self.particles.velocities_m_s.clone();
-        let balsara = self.balsara_factors_missing().then_some(&v[..]);
+        let balsara = self
+            .balsara_factors_missing()
+            .then_some(&self.particles.velocities_m_s[..]);
         let d = self.densities(tree, None, balsara);
         let all = vec![true; self.len()];
         if let Some(fresh) = d.support {
