@@ -494,7 +494,7 @@ fn evaluate(
     let inp = ctx.inp;
     per_group(
         inp.tree,
-        |range| inp.h_m[range].iter().copied().fold(0.0, f64::max),
+        |i| inp.h_m[i],
         Some((node_h, inp.h_m)),
         inp.active,
         |i, c, s| sums(ctx, i, c, s),

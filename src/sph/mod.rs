@@ -30,76 +30,70 @@ pub struct DensityEstimate {
 }
 
 /// Runs `per_particle(i, candidates)` for every particle i in tree order, walking the tree
-/// once per group of particles ([`Tree::groups`]): `candidates` are the tree-order indices of
-/// the particles within `group_reach(group's particles)` of the box bounding the group's
-/// active particles, or, with `neighbour_reach = (per node, per particle)`, within the
-/// larger of that and the particle's own reach (gather–scatter pairs). Results come back in
-/// tree order. Particle arrays must be in tree order. With `active`, only the active
-/// particles are computed (the others get `T::default()`) and leaves without one are not
-/// walked.
+/// once per group of particles ([`Tree::active_groups`]): `candidates` are the tree-order
+/// indices of the particles within the largest `reach(i)` of the group's active particles
+/// of the box bounding them, or, with `neighbour_reach = (per node, per particle)`, within
+/// the larger of that and the particle's own reach (gather–scatter pairs). Results come back
+/// in tree order. Particle arrays must be in tree order. With `active`, only the active
+/// particles are computed (the others get `T::default()`).
 pub(crate) fn per_group<T: Send + Default>(
     tree: &Tree,
-    group_reach: impl Fn(std::ops::Range<usize>) -> f64 + Sync,
+    reach: impl Fn(usize) -> f64 + Sync,
     neighbour_reach: Option<(&[f64], &[f64])>,
     active: Option<&[bool]>,
     per_particle: impl Fn(usize, &Candidates, &mut Scratch) -> T + Sync,
 ) -> Vec<T> {
-    let groups = tree.groups();
+    let groups = tree.active_groups(active, &reach);
     let x = &tree.positions;
     let is_active = |i: usize| active.is_none_or(|a| a[i]);
     // Each group writes its particles' results straight into its own slice of the output
-    // (the groups partition the tree order in sequence): no per-group vectors to gather
-    // and copy, which at 6.4e6 particles would hold the results twice.
+    // (the groups are disjoint and in sequence): no per-group vectors to gather and copy,
+    // which at 6.4e6 particles would hold the results twice.
     let mut out: Vec<T> = std::iter::repeat_with(T::default).take(x.len()).collect();
     let mut slots = Vec::with_capacity(groups.len());
     let mut rest = &mut out[..];
     let mut at = 0;
-    for &group in groups {
-        let node = &tree.nodes[group];
-        assert_eq!(
-            node.start, at,
-            "groups must cover the tree order in sequence"
-        );
-        let (slot, tail) = std::mem::take(&mut rest).split_at_mut(node.end - node.start);
+    for range in &groups {
+        assert!(range.start >= at, "groups must be disjoint and in sequence");
+        let tail = std::mem::take(&mut rest).split_at_mut(range.start - at).1;
+        let (slot, tail) = tail.split_at_mut(range.len());
         slots.push(slot);
         rest = tail;
-        at = node.end;
+        at = range.end;
     }
-    assert!(rest.is_empty(), "groups must cover every particle");
     // In a periodic box the group's images through the faces are searched too, as far as
     // the largest reach of any pair (the root's node reach).
     let widest = |reach: f64| neighbour_reach.map_or(reach, |r| reach.max(r.0[0]));
-    groups.par_iter().zip(slots).for_each_init(
+    groups.into_par_iter().zip(slots).for_each_init(
         || {
             let buffers = (Vec::new(), Vec::new());
             (buffers, Candidates::default(), Scratch::default())
         },
-        |((cands, shifts), near, scratch), (&group, slot)| {
-            let node = &tree.nodes[group];
-            let range = node.start..node.end;
-            if !range.clone().any(is_active) {
-                return;
-            }
-            let reach = group_reach(range.clone());
+        |((cands, shifts), near, scratch), (range, slot)| {
+            let actives = || range.clone().filter(|&i| is_active(i));
+            // Only the active particles' reaches: an inactive particle's is not searched
+            // for, and in a group of a deep substep most particles are inactive.
+            let group_reach = actives().map(&reach).fold(0.0, f64::max);
             // The search is from the box bounding the group's active particles, not from
             // its cell: with a few of its particles active (the deep rungs of a block step)
             // that box is far smaller, and so are the candidates every active particle scans.
             // The candidates within reach of each particle, and their order, are the same.
-            let (lo, hi) = bounding_box(range.clone().filter(|&i| is_active(i)).map(|i| &x[i]));
+            let (lo, hi) = bounding_box(actives().map(|i| &x[i]));
             let centre: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
             let half = (0..3).map(|k| 0.5 * (hi[k] - lo[k])).fold(0.0, f64::max);
-            tree.near_cell(centre, half, reach, neighbour_reach.map(|r| r.0), cands);
+            let node_reach = neighbour_reach.map(|r| r.0);
+            tree.near_cell(centre, half, group_reach, node_reach, cands);
             // The walk takes whole leaves, many of whose particles are out of reach: one
             // test per candidate here saves one per candidate and particle in the sums.
             let own_reach = neighbour_reach.map(|r| r.1);
             near.clear();
-            near.append_near_box(cands, x, [0.0; 3], own_reach, &lo, &hi, reach);
+            near.append_near_box(cands, x, [0.0; 3], own_reach, &lo, &hi, group_reach);
             if let Some(p) = tree.periodic_box() {
-                p.image_shifts(&lo, &hi, widest(reach), shifts);
+                p.image_shifts(&lo, &hi, widest(group_reach), shifts);
                 for &s in shifts.iter() {
                     let centre = std::array::from_fn(|k| centre[k] + s[k]);
-                    tree.near_cell(centre, half, reach, neighbour_reach.map(|r| r.0), cands);
-                    near.append_near_box(cands, x, s, own_reach, &lo, &hi, reach);
+                    tree.near_cell(centre, half, group_reach, node_reach, cands);
+                    near.append_near_box(cands, x, s, own_reach, &lo, &hi, group_reach);
                 }
             }
             for (value, i) in slot.iter_mut().zip(range) {
@@ -679,8 +673,7 @@ pub fn smoothing_lengths_and_densities(
         material_ids,
         velocities_m_s,
     };
-    let reach =
-        |range: std::ops::Range<usize>| 1.1 * guess_m[range].iter().copied().fold(0.0, f64::max);
+    let reach = |i: usize| 1.1 * guess_m[i];
     // Two monomorphised passes: classic SPH's rows carry no support terms.
     let (rows, support): (Vec<DensityRow>, Option<Vec<SupportRow>>) = match support_terms {
         false => (

@@ -17,8 +17,14 @@ use rayon::prelude::*;
 
 /// Particles per leaf at most.
 pub const LEAF_SIZE: usize = 16;
-/// Most particles in a neighbour-walk group (see [`Tree::groups`]).
+/// Most active particles in a neighbour-walk group (see [`Tree::active_groups`]).
 pub const GROUP_SIZE: usize = 64;
+/// Most particles, active or not, in the cell of a substep's walk group (see
+/// [`Tree::active_groups`]): eight times [`GROUP_SIZE`], one octree level up.
+pub const GROUP_SPAN: usize = 512;
+/// The largest ratio of two active particles' search reaches in one walk group (see
+/// [`Tree::active_groups`]).
+pub const REACH_SPREAD: f64 = 2.0;
 /// Bits of the Morton key per axis.
 const BITS: u32 = 21;
 
@@ -63,8 +69,6 @@ pub struct Tree {
     pub positions: Vec<[f64; 3]>,
     /// Leaf node indices in Morton order, found once at build for every walk to share.
     leaves: Vec<usize>,
-    /// The walk groups (see [`Tree::groups`]) in Morton order.
-    groups: Vec<usize>,
     /// The periodic box the particles live in, if any ([`periodic`]'s module doc).
     periodic: Option<PeriodicBox>,
 }
@@ -119,13 +123,11 @@ impl Tree {
         split(&mut nodes, 0, &keys, 3 * BITS);
         let mut leaves: Vec<usize> = (0..nodes.len()).filter(|&n| nodes[n].is_leaf()).collect();
         leaves.sort_by_key(|&n| nodes[n].start);
-        let groups = walk_groups(&nodes);
         Tree {
             nodes,
             order,
             positions: sorted,
             leaves,
-            groups,
             periodic: None,
         }
     }
@@ -194,22 +196,6 @@ impl Tree {
     }
 }
 
-/// See [`Tree::groups`].
-fn walk_groups(nodes: &[Node]) -> Vec<usize> {
-    let mut groups = Vec::new();
-    let mut stack = vec![0usize];
-    while let Some(n) = stack.pop() {
-        let node = &nodes[n];
-        if node.is_leaf() || node.end - node.start <= GROUP_SIZE {
-            groups.push(n);
-        } else {
-            stack.extend(node.child_indices());
-        }
-    }
-    groups.sort_by_key(|&n| nodes[n].start);
-    groups
-}
-
 impl Tree {
     /// True when the particles are already in the tree's Morton order.
     pub fn is_identity_order(&self) -> bool {
@@ -227,11 +213,64 @@ impl Tree {
         &self.leaves
     }
 
-    /// The nodes neighbour walks start from, in Morton order: the largest holding at most
-    /// [`GROUP_SIZE`] particles (or leaves, which can hold more only where particles
-    /// coincide). Octree leaves hold ~5 particles on average, too few to share a walk's cost.
-    pub fn groups(&self) -> &[usize] {
-        &self.groups
+    /// The tree-order ranges a pass over the particles `active` selects (tree order; all:
+    /// `None`) walks the tree from, in order, each searched as far as the largest `reach`
+    /// (m) of its active particles: the largest nodes holding at most [`GROUP_SIZE`] active
+    /// particles, in a cell of at most [`GROUP_SPAN`], whose active particles' reaches lie
+    /// within a factor [`REACH_SPREAD`] of each other (or leaves); none without an active
+    /// particle.
+    ///
+    /// Octree leaves hold ~5 particles on average, too few to share a walk's cost. On a
+    /// deep substep a node of 64 particles holds a few active ones, and a walk from each such
+    /// node would be shared by those few: going up to the node that holds 64 active ones
+    /// shares each walk among as many particles as a full step's, while the search (from the
+    /// box of the active particles) grows far less. Every particle of a group scans the
+    /// candidates within the group's largest reach, so a group of a dense interior particle
+    /// and a surface or disc particle of several times its reach would make the interior one
+    /// scan several times the candidates it needs.
+    pub fn active_groups(
+        &self,
+        active: Option<&[bool]>,
+        reach: impl Fn(usize) -> f64,
+    ) -> Vec<std::ops::Range<usize>> {
+        let is_active = |s: usize| active.is_none_or(|a| a[s]);
+        // Active particles before each tree position: a node's count is a difference.
+        let mut before = Vec::with_capacity(self.positions.len() + 1);
+        before.push(0usize);
+        for s in 0..self.positions.len() {
+            before.push(before[s] + is_active(s) as usize);
+        }
+        let alike = |r: std::ops::Range<usize>| {
+            let (lo, hi) = r
+                .filter(|&s| is_active(s))
+                .map(&reach)
+                .fold((f64::INFINITY, 0.0f64), |(lo, hi), x| {
+                    (lo.min(x), hi.max(x))
+                });
+            hi <= REACH_SPREAD * lo
+        };
+        let mut ranges = Vec::new();
+        let mut stack = vec![0usize];
+        while let Some(n) = stack.pop() {
+            let node = &self.nodes[n];
+            let count = before[node.end] - before[node.start];
+            if count == 0 {
+                continue;
+            }
+            let small = count <= GROUP_SIZE && node.end - node.start <= GROUP_SPAN;
+            if node.is_leaf() || (small && alike(self.range(n))) {
+                ranges.push(self.range(n));
+            } else {
+                stack.extend(node.child_indices());
+            }
+        }
+        ranges.sort_by_key(|r| r.start);
+        ranges
+    }
+
+    /// Node `n`'s particles, in tree order.
+    fn range(&self, n: usize) -> std::ops::Range<usize> {
+        self.nodes[n].start..self.nodes[n].end
     }
 
     /// Tree-order indices of the particles in every leaf whose cell comes within `reach`
@@ -342,6 +381,58 @@ fn split(nodes: &mut Vec<Node>, n: usize, keys: &[u64], shift: u32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Particles on a lattice with a search reach that grows fortyfold across it, a third
+    /// of them active: every group is in order, holds an active particle, at most
+    /// GROUP_SIZE of them within a factor REACH_SPREAD in reach (or is a leaf), and the
+    /// groups together hold every active particle once.
+    #[test]
+    fn active_groups_cover_the_active_particles_in_groups_of_like_reach() {
+        let positions: Vec<[f64; 3]> = (0..20 * 20 * 20)
+            .map(|i| [(i % 20) as f64, (i / 20 % 20) as f64, (i / 400) as f64])
+            .collect();
+        let mut tree = Tree::build(&positions);
+        let x = permute(&positions, &tree.order);
+        tree.adopt_order();
+        let reach = |s: usize| 1.0 + 2.0 * x[s][0];
+        let active: Vec<bool> = (0..x.len()).map(|s| s % 3 == 0).collect();
+        for mask in [None, Some(&active[..])] {
+            let is_active = |s: usize| mask.is_none_or(|a| a[s]);
+            let groups = tree.active_groups(mask, reach);
+            let mut covered = 0;
+            let mut at = 0;
+            for g in &groups {
+                assert!(g.start >= at, "groups out of order or overlapping");
+                at = g.end;
+                let act: Vec<usize> = g.clone().filter(|&s| is_active(s)).collect();
+                assert!(!act.is_empty(), "a group without an active particle");
+                covered += act.len();
+                let (lo, hi) = act
+                    .iter()
+                    .map(|&s| reach(s))
+                    .fold((f64::MAX, 0.0f64), |(l, h), r| (l.min(r), h.max(r)));
+                let leaf = tree.leaves.iter().any(|&n| tree.range(n) == *g);
+                assert!(
+                    leaf || act.len() <= GROUP_SIZE,
+                    "{} active in a group",
+                    act.len()
+                );
+                assert!(
+                    leaf || hi <= REACH_SPREAD * lo,
+                    "reaches {lo} to {hi} in a group"
+                );
+            }
+            assert_eq!(covered, (0..x.len()).filter(|&s| is_active(s)).count());
+            // The reach splits groups: fewer particles a group than where it is uniform.
+            let uniform = tree.active_groups(mask, |_| 1.0);
+            assert!(
+                groups.len() > uniform.len(),
+                "{} groups, {} uniform",
+                groups.len(),
+                uniform.len()
+            );
+        }
+    }
 
     #[test]
     fn morton_interleaves_bits() {
