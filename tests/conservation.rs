@@ -151,7 +151,7 @@ fn block_time_steps_conserve_energy_and_span_several_rungs() {
     }
     let drift = (total_energy(&sim) - e0) / e0.abs();
     println!("{blocks} block steps (longest {longest:.1} s) to {:.0} s: relative energy drift {drift:.3e}", sim.time_s);
-    // Measured: −4.6e-7 over the half hour.
+    // Measured: −6.6e-7 over the half hour.
     assert!(
         drift.abs() < 2e-6,
         "energy drift with block steps {drift:e}"

@@ -6,7 +6,7 @@
 //! mass, and, under the relative-error criterion ([`RelativeError`]), when its first neglected
 //! term is small beside the particle's field; otherwise it is opened, and leaves are summed
 //! particle by particle. The walk is made once per group of up to 64 particles, from the
-//! nearest point of the box bounding them. An accepted node far from the group beside the group's
+//! nearest point of the group's cell. An accepted node far from the group beside the group's
 //! own size enters one local (Taylor) expansion about the group's centre, evaluated at each
 //! particle (cell–group interactions, as in PKDGRAV and Dehnen's FMM, but one-sided: each group
 //! walks the tree, which keeps the walk parallel and the force on a particle independent of the
@@ -147,13 +147,13 @@ impl<'a> GravityTree<'a> {
     }
 
     /// Accelerations (m/s²) and potentials (J/kg) of every particle (original order) at
-    /// opening angle `theta`. The tree is walked once per walk group (the nodes of at most
-    /// 64 particles, [`Tree::active_groups`] of every particle; octree leaves hold ~5, too
-    /// few to share a walk's cost): a node is taken as a multipole for all the group's
-    /// particles when it passes the opening test from the nearest point of the box bounding
-    /// them, otherwise its particles are summed directly.
+    /// opening angle `theta`. The tree is walked once per walk group (the nodes of up to 64
+    /// particles, [`Tree::active_groups`] of every particle; octree leaves hold ~5, too few to share a walk's cost): a node is
+    /// taken as a multipole for all the group's particles when it passes the opening test
+    /// from the nearest point of the group's cell, otherwise its particles are summed
+    /// directly.
     /// With `active` (tree order), only those particles' fields are computed (the others
-    /// get zeros) and groups without one are not walked.
+    /// get zeros) and leaves without one are not walked.
     pub fn accelerations<'o>(
         &self,
         opening: impl Into<Opening<'o>>,
@@ -161,11 +161,11 @@ impl<'a> GravityTree<'a> {
     ) -> (Vec<[f64; 3]>, Vec<f64>) {
         let opening = opening.into();
         let t = self.tree;
-        // The groups and their sinks' boxes are those of a pass over every particle, so that
-        // a particle's force does not depend on which others are active (on a substep, or
-        // on another rank). Gravity's walk reads no search reach: one for all.
-        let groups = t.active_groups(None, |_| 1.0);
-        let chunks: Vec<Vec<([f64; 3], f64)>> = groups
+        // The groups of a pass over every particle, so that a particle's force does not
+        // depend on which others are active (on a substep, or on another rank). Gravity's
+        // walk reads no search reach: one for all.
+        let chunks: Vec<Vec<([f64; 3], f64)>> = t
+            .active_groups(None, |_| 1.0)
             .par_iter()
             .map_init(
                 || {
@@ -175,27 +175,25 @@ impl<'a> GravityTree<'a> {
                         NearParticles::default(),
                     )
                 },
-                |lists, range| group_fields(self, range.clone(), &opening, active, lists),
+                |lists, &group| group_fields(self, group, &opening, active, lists),
             )
             .collect();
         let mut acc = vec![[0.0; 3]; t.positions.len()];
         let mut pot = vec![0.0; t.positions.len()];
-        for (range, fields) in groups.into_iter().zip(chunks) {
-            for (s, (a, p)) in range.zip(fields) {
-                acc[t.order[s]] = a;
-                pot[t.order[s]] = p;
-            }
+        for (s, (a, p)) in chunks.into_iter().flatten().enumerate() {
+            acc[t.order[s]] = a;
+            pot[t.order[s]] = p;
         }
         (acc, pot)
     }
 
-    /// The nodes whose field the group takes as one local expansion about the centre of
-    /// its box (`whole`), the multipoles evaluated at each particle (`far`) and the
-    /// particles summed one by one (`near`, the particles of the leaves the walk does not
-    /// accept) for every sink of a walk group.
+    /// The nodes whose field the group takes as one local expansion about its cell's centre
+    /// (`whole`), the multipoles evaluated at each particle (`far`) and the particles summed
+    /// one by one (`near`, the particles of the leaves the walk does not accept) for every
+    /// particle of walk group `group`.
     fn interaction_lists(
         &self,
-        sinks: &Sinks,
+        group: usize,
         (theta, error_bound): (f64, Option<f64>),
         whole: &mut Multipoles,
         far: &mut Multipoles,
@@ -205,34 +203,34 @@ impl<'a> GravityTree<'a> {
         whole.clear();
         far.clear();
         near.clear();
+        let l = &t.nodes[group];
+        let eps_group = self.moments[group].eps_max;
+        // The group's particles lie within `reach` of its cell's centre.
+        let reach = t.positions[l.start..l.end]
+            .iter()
+            .map(|&x| norm(sub(x, l.centre)))
+            .fold(0.0, f64::max);
         let mut stack = vec![0usize];
         while let Some(n) = stack.pop() {
             let node = &t.nodes[n];
             let m = &self.moments[n];
-            // Distance from the node's centre of mass to the nearest point of the sinks' box.
+            // Distance from the node's centre of mass to the nearest point of the group's cell.
             let d2: f64 = (0..3)
-                .map(|k| {
-                    ((m.com[k] - sinks.centre[k]).abs() - sinks.half)
-                        .max(0.0)
-                        .powi(2)
-                })
+                .map(|k| ((m.com[k] - l.centre[k]).abs() - l.half).max(0.0).powi(2))
                 .sum();
             let d = d2.sqrt();
-            // A node whose cell meets the sinks' box may hold a sink, which must not feel
-            // itself as part of a multipole: such a node is always opened.
-            let may_hold_a_sink =
-                (0..3).all(|k| (node.centre[k] - sinks.centre[k]).abs() <= node.half + sinks.half);
+            let encloses = node.start <= l.start && l.end <= node.end;
             let small_error =
                 || error_bound.is_none_or(|bound| m.mass * m.bmax.powi(3) <= bound * d2 * d2 * d);
-            if !may_hold_a_sink
+            if !encloses
                 && 2.0 * node.half < theta * d
-                && d > m.bmax + sinks.eps_max.max(m.eps_max)
+                && d > m.bmax + eps_group.max(m.eps_max)
                 && small_error()
             {
                 // The expansion about the centre is truncated at third order in the offset:
                 // its error, (reach/r)³ of the node's field, stays below the multipole's own
                 // (its octupole) where the group is small beside the node's distance r.
-                if sinks.reach < LOCAL_EXPANSION_REACH * theta * norm(sub(m.com, sinks.centre)) {
+                if reach < LOCAL_EXPANSION_REACH * theta * norm(sub(m.com, l.centre)) {
                     whole.push(m);
                 } else {
                     far.push(m);
@@ -269,42 +267,8 @@ impl<'a> GravityTree<'a> {
     }
 }
 
-/// Where a walk group's particles (the sinks of its walk) lie: the cube about the centre of
-/// the box bounding them, and what the opening test reads of them.
-struct Sinks {
-    /// The cube's centre (m).
-    centre: [f64; 3],
-    /// Half the cube's edge (m).
-    half: f64,
-    /// The largest distance of a sink from the centre (m).
-    reach: f64,
-    /// The largest softening length of a sink (m).
-    eps_max: f64,
-}
-
-impl Sinks {
-    /// The tree particles `range`.
-    fn of(g: &GravityTree, range: std::ops::Range<usize>) -> Sinks {
-        let x = &g.tree.positions[range.clone()];
-        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-        for p in x {
-            for k in 0..3 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-            }
-        }
-        let centre = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
-        Sinks {
-            centre,
-            half: (0..3).map(|k| 0.5 * (hi[k] - lo[k])).fold(0.0, f64::max),
-            reach: x.iter().map(|&p| norm(sub(p, centre))).fold(0.0, f64::max),
-            eps_max: g.softening[range].iter().copied().fold(0.0, f64::max),
-        }
-    }
-}
-
-/// The fields at the tree particles `range` of a walk group (zeros for the inactive), with
-/// `lists` as scratch. Compiled once more for AVX2 and chosen at run time where the
+/// The fields at the particles of walk group `group` (tree order; zeros for the inactive),
+/// with `lists` as scratch. Compiled once more for AVX2 and chosen at run time where the
 /// processor has it: the sums over the lists' blocks then run four lanes wide, with the same
 /// results (Rust contracts no multiply–add into FMA, so every operation rounds as in the
 /// baseline build). A free function, not a method: multiversion cannot clone one that
@@ -312,13 +276,15 @@ impl Sinks {
 #[multiversion(targets("x86_64+avx2+fma"))]
 fn group_fields(
     g: &GravityTree,
-    range: std::ops::Range<usize>,
+    group: usize,
     opening: &Opening,
     active: Option<&[bool]>,
     (whole, far, near): &mut (Multipoles, Multipoles, NearParticles),
 ) -> Vec<([f64; 3], f64)> {
     let t = g.tree;
-    let is_active = |s: usize| active.is_none_or(|a| a[s]);
+    let is_active = |s: usize| active.is_none_or(|a| a[t.order[s]]);
+    let node = &t.nodes[group];
+    let range = node.start..node.end;
     let mut fields = vec![([0.0; 3], 0.0); range.len()];
     if !range.clone().any(is_active) {
         return fields;
@@ -333,24 +299,23 @@ fn group_fields(
             .fold(f64::INFINITY, f64::min);
         (a_min > 0.0 && a_min.is_finite()).then(|| r.tolerance * a_min / G)
     });
-    let sinks = Sinks::of(g, range.clone());
-    g.interaction_lists(&sinks, (opening.theta, error_bound), whole, far, near);
-    let local = whole.local_at(sinks.centre);
+    g.interaction_lists(group, (opening.theta, error_bound), whole, far, near);
+    let local = whole.local_at(node.centre);
     // A plain loop, not an iterator adapter: the adapter's `fold` is a generic function of
     // its own, compiled for the baseline, and the sums would run there.
     for (field, s) in fields.iter_mut().zip(range) {
         if is_active(s) {
-            *field = g.field_at(s, (&local, sinks.centre), far, near);
+            *field = g.field_at(s, (&local, node.centre), far, near);
         }
     }
     fields
 }
 
-/// A node joins a group's local expansion when the group's sinks lie within this fraction
-/// of θ times the node's distance from their centre. Measured on the 1e4 iron/granite planet
-/// at θ = 0.7 (`tests/gravity.rs`): without the expansion the RMS force error is 0.1267 %,
-/// 0.5 raises it to 0.206 %, 0.3 to 0.133 %, 0.2 leaves it at 0.1267 %; the tree-gravity
-/// bench at 1e5 takes 16 % less time with 0.2 than without the expansion.
+/// A node joins a group's local expansion when the group's particles lie within this
+/// fraction of θ times the node's distance from the group's centre. Measured on the 1e4
+/// iron/granite planet at θ = 0.7 (`tests/gravity.rs`): 0.5 raises the RMS force error from
+/// 0.124 % to 0.211 %, 0.3 to 0.131 %, 0.2 leaves it at 0.124 %; the tree-gravity bench at
+/// 1e5 takes 16 % less time with 0.2 than without the expansion.
 const LOCAL_EXPANSION_REACH: f64 = 0.2;
 
 /// The far field of the nodes a leaf takes as a whole, as a Taylor expansion about the

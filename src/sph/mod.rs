@@ -53,7 +53,7 @@ pub(crate) fn per_group<T: Send + Default>(
     let mut slots = Vec::with_capacity(groups.len());
     let mut rest = &mut out[..];
     let mut at = 0;
-    for range in &groups {
+    for range in groups.iter().map(|&n| tree.range(n)) {
         assert!(range.start >= at, "groups must be disjoint and in sequence");
         let tail = std::mem::take(&mut rest).split_at_mut(range.start - at).1;
         let (slot, tail) = tail.split_at_mut(range.len());
@@ -69,7 +69,8 @@ pub(crate) fn per_group<T: Send + Default>(
             let buffers = (Vec::new(), Vec::new());
             (buffers, Candidates::default(), Scratch::default())
         },
-        |((cands, shifts), near, scratch), (range, slot)| {
+        |((cands, shifts), near, scratch), (group, slot)| {
+            let range = tree.range(group);
             let actives = || range.clone().filter(|&i| is_active(i));
             // Only the active particles' reaches: an inactive particle's is not searched
             // for, and in a group of a deep substep most particles are inactive.

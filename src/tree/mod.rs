@@ -213,8 +213,8 @@ impl Tree {
         &self.leaves
     }
 
-    /// The tree-order ranges a pass over the particles `active` selects (tree order; all:
-    /// `None`) walks the tree from, in order, each searched as far as the largest `reach`
+    /// The nodes a pass over the particles `active` selects (tree order; all: `None`) walks
+    /// the tree from, in Morton order, each searched as far as the largest `reach`
     /// (m) of its active particles: the largest nodes holding at most [`GROUP_SIZE`] active
     /// particles, in a cell of at most [`GROUP_SPAN`], whose active particles' reaches lie
     /// within a factor [`REACH_SPREAD`] of each other (or leaves); none without an active
@@ -232,7 +232,7 @@ impl Tree {
         &self,
         active: Option<&[bool]>,
         reach: impl Fn(usize) -> f64,
-    ) -> Vec<std::ops::Range<usize>> {
+    ) -> Vec<usize> {
         let is_active = |s: usize| active.is_none_or(|a| a[s]);
         // Active particles before each tree position: a node's count is a difference.
         let mut before = Vec::with_capacity(self.positions.len() + 1);
@@ -249,7 +249,7 @@ impl Tree {
                 });
             hi <= REACH_SPREAD * lo
         };
-        let mut ranges = Vec::new();
+        let mut groups = Vec::new();
         let mut stack = vec![0usize];
         while let Some(n) = stack.pop() {
             let node = &self.nodes[n];
@@ -259,17 +259,17 @@ impl Tree {
             }
             let small = count <= GROUP_SIZE && node.end - node.start <= GROUP_SPAN;
             if node.is_leaf() || (small && alike(self.range(n))) {
-                ranges.push(self.range(n));
+                groups.push(n);
             } else {
                 stack.extend(node.child_indices());
             }
         }
-        ranges.sort_by_key(|r| r.start);
-        ranges
+        groups.sort_by_key(|&n| self.nodes[n].start);
+        groups
     }
 
     /// Node `n`'s particles, in tree order.
-    fn range(&self, n: usize) -> std::ops::Range<usize> {
+    pub fn range(&self, n: usize) -> std::ops::Range<usize> {
         self.nodes[n].start..self.nodes[n].end
     }
 
@@ -401,7 +401,7 @@ mod tests {
             let groups = tree.active_groups(mask, reach);
             let mut covered = 0;
             let mut at = 0;
-            for g in &groups {
+            for g in groups.iter().map(|&n| tree.range(n)) {
                 assert!(g.start >= at, "groups out of order or overlapping");
                 at = g.end;
                 let act: Vec<usize> = g.clone().filter(|&s| is_active(s)).collect();
@@ -411,7 +411,7 @@ mod tests {
                     .iter()
                     .map(|&s| reach(s))
                     .fold((f64::MAX, 0.0f64), |(l, h), r| (l.min(r), h.max(r)));
-                let leaf = tree.leaves.iter().any(|&n| tree.range(n) == *g);
+                let leaf = tree.leaves.iter().any(|&n| tree.range(n) == g);
                 assert!(
                     leaf || act.len() <= GROUP_SIZE,
                     "{} active in a group",
