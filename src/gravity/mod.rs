@@ -148,10 +148,10 @@ impl<'a> GravityTree<'a> {
 
     /// Accelerations (m/s²) and potentials (J/kg) of every particle (original order) at
     /// opening angle `theta`. The tree is walked once per walk group (the nodes of up to 64
-    /// particles, [`Tree::active_groups`] of every particle; octree leaves hold ~5, too few to share a walk's cost): a node is
-    /// taken as a multipole for all the group's particles when it passes the opening test
-    /// from the nearest point of the group's cell, otherwise its particles are summed
-    /// directly.
+    /// particles, [`Tree::active_groups`] of every particle; octree leaves hold ~5, too few
+    /// to share a walk's cost): a node is taken as a multipole for all the group's
+    /// particles when it passes the opening test from the nearest point of the group's
+    /// cell, otherwise its particles are summed directly.
     /// With `active` (tree order), only those particles' fields are computed (the others
     /// get zeros) and leaves without one are not walked.
     pub fn accelerations<'o>(
