@@ -456,18 +456,15 @@ fn density_row<const SUPPORT: bool>(
         false => h,
     };
     let k = kernel.at_support(h);
-    let (mut rho, mut f) = (0.0, [0.0; 3]);
-    // Every candidate is summed, not only those inside H: W is exactly zero from H on, so
-    // the sums are the same to the bit, without a branch at the kernel's edge (a coin toss
-    // for the ~quarter of the near list that lies between H and the reach).
-    for (&j, &q2) in near.iter().zip(d2.iter()) {
-        let w = masses_kg[j] * k.w(q2.sqrt());
-        rho += w;
-        let rij = tree.separation(x[i], x[j]);
-        for c in 0..3 {
-            f[c] += rij[c] * w;
-        }
-    }
+    let KernelSums {
+        rho,
+        f,
+        div_v,
+        curl_v,
+    } = match ctx.velocities_m_s {
+        Some(v) => kernel_sums::<true>(ctx, v, i, &k, near, d2),
+        None => kernel_sums::<false>(ctx, &[], i, &k, near, d2),
+    };
 
     let f_len = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
     let f_imb = f_len / (h * rho);
@@ -500,10 +497,6 @@ fn density_row<const SUPPORT: bool>(
         }
         _ => (rho, false),
     };
-    let (div_v, curl_v) = match ctx.velocities_m_s {
-        Some(v) => velocity_sums(ctx, v, i, &k, near, d2),
-        None => (0.0, 0.0),
-    };
     let row = DensityRow {
         h,
         rho,
@@ -532,38 +525,64 @@ fn density_row<const SUPPORT: bool>(
     (row, variational::support_row(&nb, surface))
 }
 
-/// The Balsara switch's SPH velocity divergence and curl of particle i over the neighbours
-/// inside its support (`k` the kernel there), before the division by the density the EOS
-/// reads: (Σ_j −m_j (v_i − v_j)·r_ij W'/r, |Σ_j −m_j (v_i − v_j) × r_ij W'/r|), in
-/// kg m⁻³ s⁻¹ ([`VelocitySums`]). `near` and `d2` hold every particle within the support
-/// (and maybe more), in the order of the group's candidates. Inlined into
+/// What [`kernel_sums`] sums over a particle's neighbours.
+struct KernelSums {
+    /// ρ_i = Σ_j m_j W(r_ij, H_i) (kg/m³).
+    rho: f64,
+    /// Σ_j m_j W r_ij (kg/m²), whose length over H ρ is the kernel imbalance of eq. 4.
+    f: [f64; 3],
+    /// The Balsara switch's velocity divergence and curl before the division by the density
+    /// the EOS reads: Σ_j −m_j (v_i − v_j)·r_ij W'/r and |Σ_j −m_j (v_i − v_j) × r_ij W'/r|
+    /// (kg m⁻³ s⁻¹, [`VelocitySums`]); zero without `VELOCITIES`.
+    div_v: f64,
+    curl_v: f64,
+}
+
+/// Particle i's density and imbalance sums over `near` (squared distances `d2`: every
+/// particle within its support `k`, and maybe more, in the order of the group's candidates)
+/// and, with `VELOCITIES`, the Balsara switch's sums over the velocities `v` in the same
+/// pass, which shares each pair's separation and distance. Every entry is summed, not only
+/// those inside H: W and W' are exactly zero from H on, so the sums are the same to the bit,
+/// without a branch at the kernel's edge (a coin toss for the ~quarter of the near list
+/// that lies between H and the reach). The particle itself (r = 0) adds nothing to the
+/// velocity sums: its v_ij is zero, and W'/r is taken as 0 there. Inlined into
 /// [`density_row`], so that it is compiled for AVX2 with it.
 #[inline(always)]
-fn velocity_sums(
+fn kernel_sums<const VELOCITIES: bool>(
     ctx: &DensityContext,
     v: &[[f64; 3]],
     i: usize,
     k: &crate::kernel::ScaledKernel,
     near: &[usize],
     d2: &[f64],
-) -> (f64, f64) {
+) -> KernelSums {
     let (x, m) = (&ctx.tree.positions, ctx.masses_kg);
+    let (mut rho, mut f) = (0.0, [0.0; 3]);
     let (mut div, mut curl) = (0.0, [0.0; 3]);
-    // Every entry is summed, as in the density: W' is exactly zero from H on, so the
-    // neighbours beyond H add nothing, without a branch at the kernel's edge. The particle
-    // itself (r = 0) adds nothing either: its v_ij is zero, and g is taken as 0 there.
     for (&j, &q2) in near.iter().zip(d2) {
-        let rij = ctx.tree.separation(x[i], x[j]);
         let r = q2.sqrt();
-        let vij = sub(v[i], v[j]);
-        let dw = k.dw_dr(r);
-        let g = if q2 > 0.0 { dw / r } else { 0.0 };
-        div -= m[j] * g * dot(vij, rij);
-        curl[0] -= m[j] * g * (vij[1] * rij[2] - vij[2] * rij[1]);
-        curl[1] -= m[j] * g * (vij[2] * rij[0] - vij[0] * rij[2]);
-        curl[2] -= m[j] * g * (vij[0] * rij[1] - vij[1] * rij[0]);
+        let w = m[j] * k.w(r);
+        rho += w;
+        let rij = ctx.tree.separation(x[i], x[j]);
+        for c in 0..3 {
+            f[c] += rij[c] * w;
+        }
+        if VELOCITIES {
+            let vij = sub(v[i], v[j]);
+            let dw = k.dw_dr(r);
+            let g = if q2 > 0.0 { dw / r } else { 0.0 };
+            div -= m[j] * g * dot(vij, rij);
+            curl[0] -= m[j] * g * (vij[1] * rij[2] - vij[2] * rij[1]);
+            curl[1] -= m[j] * g * (vij[2] * rij[0] - vij[0] * rij[2]);
+            curl[2] -= m[j] * g * (vij[0] * rij[1] - vij[1] * rij[0]);
+        }
     }
-    (div, dot(curl, curl).sqrt())
+    KernelSums {
+        rho,
+        f,
+        div_v: div,
+        curl_v: dot(curl, curl).sqrt(),
+    }
 }
 
 /// Into `near` and `d2`: the particles within `radius` of `x_i` and their squared distances,
