@@ -148,7 +148,7 @@ impl<'a> GravityTree<'a> {
 
     /// Accelerations (m/s²) and potentials (J/kg) of every particle (original order) at
     /// opening angle `theta`. The tree is walked once per walk group (the nodes of up to 64
-    /// particles, [`Tree::active_groups`] of every particle; octree leaves hold ~5, too few
+    /// particles, [`Tree::groups`]; octree leaves hold ~5, too few
     /// to share a walk's cost): a node is taken as a multipole for all the group's
     /// particles when it passes the opening test from the nearest point of the group's
     /// cell, otherwise its particles are summed directly.
@@ -162,10 +162,9 @@ impl<'a> GravityTree<'a> {
         let opening = opening.into();
         let t = self.tree;
         // The groups of a pass over every particle, so that a particle's force does not
-        // depend on which others are active (on a substep, or on another rank). Gravity's
-        // walk reads no search reach: one for all.
+        // depend on which others are active (on a substep, or on another rank).
         let chunks: Vec<Vec<([f64; 3], f64)>> = t
-            .active_groups(None, |_| 1.0)
+            .groups()
             .par_iter()
             .map_init(
                 || {

@@ -69,6 +69,8 @@ pub struct Tree {
     pub positions: Vec<[f64; 3]>,
     /// Leaf node indices in Morton order, found once at build for every walk to share.
     leaves: Vec<usize>,
+    /// The walk groups of a pass over every particle ([`Tree::groups`]), found once at build.
+    groups: Vec<usize>,
     /// The periodic box the particles live in, if any ([`periodic`]'s module doc).
     periodic: Option<PeriodicBox>,
 }
@@ -123,13 +125,16 @@ impl Tree {
         split(&mut nodes, 0, &keys, 3 * BITS);
         let mut leaves: Vec<usize> = (0..nodes.len()).filter(|&n| nodes[n].is_leaf()).collect();
         leaves.sort_by_key(|&n| nodes[n].start);
-        Tree {
+        let mut tree = Tree {
             nodes,
             order,
             positions: sorted,
             leaves,
+            groups: Vec::new(),
             periodic: None,
-        }
+        };
+        tree.groups = tree.active_groups(None, |_| 1.0);
+        tree
     }
 
     /// The same tree over particles in the periodic box `periodic` (every position inside
@@ -211,6 +216,13 @@ impl Tree {
     /// Indices of the leaf nodes, in Morton order.
     pub fn leaf_nodes(&self) -> &[usize] {
         &self.leaves
+    }
+
+    /// The walk groups of a pass over every particle: the nodes of at most [`GROUP_SIZE`]
+    /// particles ([`Tree::active_groups`] with every particle active and one reach), which
+    /// do not depend on which particles are active.
+    pub fn groups(&self) -> &[usize] {
+        &self.groups
     }
 
     /// The nodes a pass over the particles `active` selects (tree order; all: `None`) walks
