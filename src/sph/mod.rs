@@ -390,7 +390,7 @@ fn support_radius(tree: &Tree, x: &[f64; 3], neighbours: usize, guess: f64) -> f
 }
 
 /// Midway between the n-th and (n+1)-th smallest of the squared distances `d2`, if both lie
-/// within `radius` (so no closer particle can be missing).
+/// within `radius` (so no closer particle can be missing). `d2` is reordered.
 fn midway(d2: &mut [f64], neighbours: usize, radius: f64) -> Option<f64> {
     if d2.len() <= neighbours {
         return None;
@@ -398,6 +398,87 @@ fn midway(d2: &mut [f64], neighbours: usize, radius: f64) -> Option<f64> {
     let (_, &mut nth, rest) = d2.select_nth_unstable_by(neighbours - 1, f64::total_cmp);
     let next = rest.iter().copied().fold(f64::INFINITY, f64::min);
     (next < radius * radius).then(|| 0.5 * (nth.sqrt() + next.sqrt()))
+}
+
+/// How far the count inside the last support radius may be from the neighbour number for
+/// [`midway_near`] to find the n-th and (n+1)-th distances from it.
+const NEAR_COUNT: usize = 6;
+
+/// [`midway`] of `d2` (left as it is; `work` is scratch) for a particle whose last support
+/// radius was `last` (m). A drift moves few neighbours across it, so the count c of
+/// distances inside it is mostly n or within a few of it: then the n-th and (n+1)-th
+/// smallest are the largest inside and the smallest outside (c = n), or the (c − n + 1)-th
+/// and (c − n)-th largest inside, or the (n − c)-th and (n − c + 1)-th smallest outside.
+/// Passes without a branch on the distances replace a selection over them; the values
+/// picked are the selection's, so H is the same to the bit. Far from n the selection runs.
+fn midway_near(
+    d2: &[f64],
+    neighbours: usize,
+    radius: f64,
+    last: f64,
+    work: &mut Vec<f64>,
+) -> Option<f64> {
+    if d2.len() <= neighbours {
+        return None;
+    }
+    let pivot = last * last;
+    // One pass: the count inside, the largest inside and the smallest outside.
+    let (mut inside, mut largest, mut smallest) = (0usize, f64::NEG_INFINITY, f64::INFINITY);
+    for &q2 in d2 {
+        let within = q2 < pivot;
+        inside += within as usize;
+        let below = if within { q2 } else { f64::NEG_INFINITY };
+        let above = if within { f64::INFINITY } else { q2 };
+        largest = if below > largest { below } else { largest };
+        smallest = if above < smallest { above } else { smallest };
+    }
+    let (nth, next) = if inside == neighbours {
+        (largest, smallest)
+    } else if inside > neighbours && inside - neighbours < NEAR_COUNT {
+        let k = inside - neighbours + 1;
+        let inner = d2
+            .iter()
+            .map(|&q2| if q2 < pivot { q2 } else { f64::NEG_INFINITY });
+        let top = extremes(inner, k, f64::NEG_INFINITY, |a, b| a > b);
+        (top[k - 1], top[k - 2])
+    } else if inside < neighbours && neighbours - inside < NEAR_COUNT {
+        let k = neighbours - inside + 1;
+        let outer = d2
+            .iter()
+            .map(|&q2| if q2 < pivot { f64::INFINITY } else { q2 });
+        let low = extremes(outer, k, f64::INFINITY, |a, b| a < b);
+        (low[k - 2], low[k - 1])
+    } else {
+        work.clear();
+        work.extend_from_slice(d2);
+        return midway(work, neighbours, radius);
+    };
+    (next < radius * radius).then(|| 0.5 * (nth.sqrt() + next.sqrt()))
+}
+
+/// The `k` (≤ [`NEAR_COUNT`]) values of `values` that come first by `before` (a strict
+/// order), in that order; `none` comes after every value, and stands where fewer than k
+/// values come before it.
+fn extremes(
+    values: impl Iterator<Item = f64>,
+    k: usize,
+    none: f64,
+    before: impl Fn(f64, f64) -> bool,
+) -> [f64; NEAR_COUNT] {
+    let mut kept = [none; NEAR_COUNT];
+    for v in values {
+        // Most values come after the k kept: one predictable test each.
+        if !before(v, kept[k - 1]) {
+            continue;
+        }
+        let mut at = k - 1;
+        while at > 0 && before(v, kept[at - 1]) {
+            kept[at] = kept[at - 1];
+            at -= 1;
+        }
+        kept[at] = v;
+    }
+    kept
 }
 
 /// What the density pass reads for every particle.
@@ -436,9 +517,7 @@ fn density_row<const SUPPORT: bool>(
     // rule needs the next one inside it too): keep those, so that the selection and
     // the sums see ~1.3 n particles instead of the group's whole candidate list.
     gather_within(&x[i], reach, cands, near, d2);
-    work.clear();
-    work.extend_from_slice(d2);
-    let (h, covered) = match midway(work, neighbours, reach) {
+    let (h, covered) = match midway_near(d2, neighbours, reach, guess_m[i], work) {
         Some(h) => (h, reach),
         // Too few candidates: search this particle alone, wider.
         None => {
@@ -821,6 +900,41 @@ pub fn gather_density(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn midway_from_the_last_radius_is_the_selections_to_the_bit() {
+        // 104 distances, a few of them equal, as a particle's 1.1 H reach holds, and last
+        // radii that put the count inside from far below to far above the neighbour number.
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut d2: Vec<f64> = (0..104).map(|_| 1.21 * uniform().cbrt().powi(2)).collect();
+        d2[7] = d2[3];
+        d2[50] = 0.0;
+        let n = 80;
+        let mut sorted = d2.clone();
+        sorted.sort_by(f64::total_cmp);
+        let mut work = Vec::new();
+        let mut branches = [false; 3];
+        for c in 60..100 {
+            // A last radius with exactly c distances inside.
+            let last = 0.5 * (sorted[c - 1].sqrt() + sorted[c].sqrt());
+            let fast = midway_near(&d2, n, 1.1, last, &mut work);
+            let slow = midway(&mut d2.clone(), n, 1.1);
+            assert_eq!(fast.map(f64::to_bits), slow.map(f64::to_bits), "{c} inside");
+            let off = c.abs_diff(n);
+            branches[usize::from(off < NEAR_COUNT) + usize::from(c > n && off < NEAR_COUNT)] = true;
+        }
+        assert_eq!(branches, [true; 3], "every path taken");
+        assert!(midway_near(&d2[..80], n, 1.1, 1.0, &mut work).is_none());
+        // The (n+1)-th beyond the reach: no radius.
+        let short = sorted[n].sqrt() * (1.0 - 1e-12);
+        assert!(midway_near(&d2, n, short, 1.0, &mut work).is_none());
+    }
 
     #[test]
     #[cfg(target_arch = "x86_64")]
