@@ -80,10 +80,8 @@ pub(crate) fn per_group<T: Send + Default>(
             // that box is far smaller, and so are the candidates every active particle scans.
             // The candidates within reach of each particle, and their order, are the same.
             let (lo, hi) = bounding_box(actives().map(|i| &x[i]));
-            let centre: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
-            let half = (0..3).map(|k| 0.5 * (hi[k] - lo[k])).fold(0.0, f64::max);
             let node_reach = neighbour_reach.map(|r| r.0);
-            tree.near_cell(centre, half, group_reach, node_reach, cands);
+            tree.near_box(lo, hi, group_reach, node_reach, cands);
             // The walk takes whole leaves, many of whose particles are out of reach: one
             // test per candidate here saves one per candidate and particle in the sums.
             let own_reach = neighbour_reach.map(|r| r.1);
@@ -92,8 +90,8 @@ pub(crate) fn per_group<T: Send + Default>(
             if let Some(p) = tree.periodic_box() {
                 p.image_shifts(&lo, &hi, widest(group_reach), shifts);
                 for &s in shifts.iter() {
-                    let centre = std::array::from_fn(|k| centre[k] + s[k]);
-                    tree.near_cell(centre, half, group_reach, node_reach, cands);
+                    let image = |c: [f64; 3]| std::array::from_fn(|k| c[k] + s[k]);
+                    tree.near_box(image(lo), image(hi), group_reach, node_reach, cands);
                     near.append_near_box(cands, x, s, own_reach, &lo, &hi, group_reach);
                 }
             }

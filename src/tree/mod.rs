@@ -71,6 +71,9 @@ pub struct Tree {
     leaves: Vec<usize>,
     /// The walk groups of a pass over every particle ([`Tree::groups`]), found once at build.
     groups: Vec<usize>,
+    /// Each node's particles' bounding box (lowest and highest corner, m), which the
+    /// neighbour walks test ([`Tree::near_box`]).
+    bounds: Vec<[[f64; 3]; 2]>,
     /// The periodic box the particles live in, if any ([`periodic`]'s module doc).
     periodic: Option<PeriodicBox>,
 }
@@ -125,12 +128,14 @@ impl Tree {
         split(&mut nodes, 0, &keys, 3 * BITS);
         let mut leaves: Vec<usize> = (0..nodes.len()).filter(|&n| nodes[n].is_leaf()).collect();
         leaves.sort_by_key(|&n| nodes[n].start);
+        let bounds = particle_bounds(&nodes, &sorted);
         let mut tree = Tree {
             nodes,
             order,
             positions: sorted,
             leaves,
             groups: Vec::new(),
+            bounds,
             periodic: None,
         };
         tree.groups = tree.active_groups(None, |_| 1.0);
@@ -285,37 +290,31 @@ impl Tree {
         self.nodes[n].start..self.nodes[n].end
     }
 
-    /// Tree-order indices of the particles in every leaf whose cell comes within `reach`
-    /// (+ `node_reach[n]` of the visited node, when given) of the cube of centre `centre`
-    /// and half edge `half` (m), into `out` (cleared first). The cube need not be a node of
-    /// the tree: a walk group's active particles, or their image through a periodic box's
-    /// faces. One walk serves all the cube's particles.
-    pub fn near_cell(
+    /// Tree-order indices of the particles in every leaf whose particles' bounding box comes
+    /// within `reach` (+ `node_reach[n]` of the visited node, when given) of the box
+    /// [`lo`, `hi`] (m), into `out` (cleared first). The box need not be a node's: a walk
+    /// group's active particles, or their image through a periodic box's faces. One walk
+    /// serves all the box's particles. The nodes' particle bounds, not their cells, are
+    /// tested: a cell is often mostly empty (a leaf's few particles, a surface), and the
+    /// particles a tighter test leaves out are out of reach anyway, so the walk opens fewer
+    /// nodes and passes fewer candidates on, and the candidates in reach, in their order,
+    /// are the same.
+    pub fn near_box(
         &self,
-        centre: [f64; 3],
-        half: f64,
+        lo: [f64; 3],
+        hi: [f64; 3],
         reach: f64,
         node_reach: Option<&[f64]>,
         out: &mut Vec<usize>,
     ) {
         out.clear();
-        let l = Node {
-            centre,
-            half,
-            start: 0,
-            end: 0,
-            children: [NONE; 8],
-        };
         let mut stack = vec![0usize];
         while let Some(n) = stack.pop() {
             let node = &self.nodes[n];
             let r = node_reach.map_or(reach, |nr| reach.max(nr[n]));
+            let [b_lo, b_hi] = &self.bounds[n];
             let d2: f64 = (0..3)
-                .map(|k| {
-                    ((l.centre[k] - node.centre[k]).abs() - l.half - node.half)
-                        .max(0.0)
-                        .powi(2)
-                })
+                .map(|k| (b_lo[k] - hi[k]).max(lo[k] - b_hi[k]).max(0.0).powi(2))
                 .sum();
             if d2 >= r * r {
                 continue;
@@ -352,6 +351,35 @@ impl Tree {
 /// particle at tree position s).
 pub fn permute<T: Clone>(values: &[T], order: &[usize]) -> Vec<T> {
     order.iter().map(|&i| values[i].clone()).collect()
+}
+
+/// Each node's particles' bounding box ([`Tree::bounds`]), from the leaves up (children
+/// follow their parents in `nodes`).
+fn particle_bounds(nodes: &[Node], positions: &[[f64; 3]]) -> Vec<[[f64; 3]; 2]> {
+    let empty = [[f64::INFINITY; 3], [f64::NEG_INFINITY; 3]];
+    let mut out = vec![empty; nodes.len()];
+    let widen = |b: &mut [[f64; 3]; 2], lo: &[f64; 3], hi: &[f64; 3]| {
+        for k in 0..3 {
+            b[0][k] = b[0][k].min(lo[k]);
+            b[1][k] = b[1][k].max(hi[k]);
+        }
+    };
+    for n in (0..nodes.len()).rev() {
+        let node = &nodes[n];
+        let mut b = empty;
+        if node.is_leaf() {
+            for p in &positions[node.start..node.end] {
+                widen(&mut b, p, p);
+            }
+        } else {
+            for c in node.child_indices() {
+                let [lo, hi] = out[c];
+                widen(&mut b, &lo, &hi);
+            }
+        }
+        out[n] = b;
+    }
+    out
 }
 
 /// Splits node `n` (whose particles share the key bits above `shift`) into its octants.
