@@ -814,6 +814,62 @@ fn analyze_bound_and_disc_read_swift_snapshots() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("is a run directory"), "{}", stderr(&o));
+    // Two runs against time in one figure (the discs of Figs. 11 and 12 over the run): each
+    // run's rows, in order, as an array; a snapshot after a run directory is refused.
+    let runs: Vec<std::path::PathBuf> = ["run_a", "run_b"]
+        .iter()
+        .map(|name| {
+            let run = dir.path().join(name);
+            std::fs::create_dir(&run).unwrap();
+            std::fs::copy(&one, run.join("snap_0000.h5")).unwrap();
+            run
+        })
+        .collect();
+    let series_png = dir.path().join("series.png");
+    let series = gi_json(&[
+        "analyze",
+        "disc",
+        runs[0].to_str().unwrap(),
+        "--compare",
+        runs[1].to_str().unwrap(),
+        "--plot",
+        series_png.to_str().unwrap(),
+        "--json",
+    ]);
+    let series = series.as_array().expect("one entry per run");
+    assert_eq!(series.len(), 2);
+    assert_eq!(
+        series[0]["run"].as_str().unwrap(),
+        runs[0].to_str().unwrap()
+    );
+    assert_eq!(series[0]["rows"].as_array().unwrap().len(), 1);
+    let row = |k: usize| {
+        let mut r = series[k]["rows"][0].clone();
+        r.as_object_mut().unwrap().remove("snapshot");
+        r
+    };
+    assert_eq!(
+        row(0),
+        row(1),
+        "one run read twice, but for the file's path"
+    );
+    assert_eq!(
+        series[0]["rows"][0]["disc_mass_kg"].as_f64().unwrap(),
+        both[0]["disc_mass_kg"].as_f64().unwrap(),
+        "the series row is the snapshot's disc"
+    );
+    assert!(std::fs::metadata(&series_png).unwrap().len() > 10_000);
+    let o = gi(&[
+        "analyze",
+        "disc",
+        runs[0].to_str().unwrap(),
+        "--compare",
+        one.to_str().unwrap(),
+        "--plot",
+        series_png.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("is a snapshot"), "{}", stderr(&o));
     // A reader that has gone (`| head -1`) ends gi quietly, without a panic: the read end is
     // closed before gi (which first reads the snapshot) prints.
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_gi"))

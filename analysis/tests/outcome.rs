@@ -415,7 +415,7 @@ fn a_run_directory_gives_one_row_per_snapshot_in_time_order() {
         assert_eq!(r.regime, Regime::Merger);
     }
     let png = dir.path().join("timeline.png");
-    gi_analysis::plot::timeline::draw_timeline(&png, "test", &rows).unwrap();
+    gi_analysis::plot::timeline::draw_timelines(&png, "test", &[("run", &rows)]).unwrap();
     assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
     // A snapshot that cannot be read names itself.
     std::fs::write(dir.path().join("snap_0003.h5"), b"not hdf5").unwrap();

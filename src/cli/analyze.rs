@@ -68,8 +68,10 @@ enum What {
         plot: Option<PathBuf>,
         /// Another snapshot whose disc is reported too and drawn beside the first in --plot's
         /// figure, each against its own planet's Keplerian j (the paper's Fig. 11: ISPH's disc
-        /// against classic SPH's at one time); repeat for more.
-        #[arg(long, value_name = "SNAPSHOT", requires = "plot")]
+        /// against classic SPH's at one time); after a run directory, another run directory,
+        /// whose series is drawn in the same panels (disc mass, flatness and temperature of
+        /// both runs against time); repeat for more.
+        #[arg(long, value_name = "SNAPSHOT|DIR", requires = "plot")]
         compare: Vec<PathBuf>,
     },
     /// The conserved quantities of runs: v_RMS = √(2 E_kin/M) and the energy drift against
@@ -261,27 +263,26 @@ fn impact(
 ) -> anyhow::Result<()> {
     let opts = common.options()?;
     let path = &common.snapshot;
-    if let Some(dir) = std::iter::once(path).chain(compare).find(|p| p.is_dir()) {
-        anyhow::ensure!(
-            compare.is_empty(),
-            "--compare takes snapshots, and {} is a run directory",
-            dir.display()
+    // Snapshots are compared with snapshots, runs with runs.
+    if let Some(other) = compare.iter().find(|p| p.is_dir() != path.is_dir()) {
+        anyhow::bail!(
+            "--compare takes {} like {}, and {} is {}",
+            if path.is_dir() {
+                "run directories"
+            } else {
+                "snapshots"
+            },
+            path.display(),
+            other.display(),
+            if other.is_dir() {
+                "a run directory"
+            } else {
+                "a snapshot"
+            },
         );
     }
     if path.is_dir() {
-        let rows = gi_analysis::impact::timeline(path, &opts, disc)?;
-        if common.json {
-            println!("{}", serde_json::to_string_pretty(&rows)?);
-        } else {
-            print_timeline(path, &rows, report);
-        }
-        if let Some(png) = plot {
-            let title = format!("{}: the impact against time", path.display());
-            gi_analysis::plot::timeline::draw_timeline(png, &title, &rows)
-                .with_context(|| "drawing the time series")?;
-            eprintln!("wrote {}", png.display());
-        }
-        return Ok(());
+        return timelines(common, disc, (plot, compare), report);
     }
     let (mut discs, mut json) = (Vec::new(), Vec::new());
     for path in std::iter::once(path).chain(compare) {
@@ -317,6 +318,53 @@ fn impact(
             discs.iter().map(|(l, d)| (l.as_str(), d)).collect();
         gi_analysis::plot::disc::draw_discs(png, &labelled, &title)
             .with_context(|| "drawing the disc")?;
+        eprintln!("wrote {}", png.display());
+    }
+    Ok(())
+}
+
+/// `gi analyze bound|disc` on run directories: every snapshot of the run `common` names
+/// and of the runs `compare`, each run's table (or JSON) in turn, and with `plot` one figure
+/// of every run against time.
+fn timelines(
+    common: &Common,
+    disc: &DiscOptions,
+    (plot, compare): (Option<&Path>, &[PathBuf]),
+    report: Report,
+) -> anyhow::Result<()> {
+    let opts = common.options()?;
+    let dirs: Vec<&PathBuf> = std::iter::once(&common.snapshot).chain(compare).collect();
+    let mut runs = Vec::new();
+    for dir in &dirs {
+        let rows = gi_analysis::impact::timeline(dir, &opts, disc)?;
+        if !common.json {
+            print_timeline(dir, &rows, report);
+        }
+        runs.push((dir.display().to_string(), rows));
+    }
+    if common.json {
+        // One run's rows alone, several runs' as an array of {run, rows} in their order.
+        let json = match runs.as_slice() {
+            [(_, rows)] => serde_json::to_value(rows)?,
+            _ => serde_json::Value::Array(
+                runs.iter()
+                    .map(|(run, rows)| Ok(serde_json::json!({ "run": run, "rows": rows })))
+                    .collect::<anyhow::Result<_>>()?,
+            ),
+        };
+        println!("{}", serde_json::to_string_pretty(&json)?);
+    }
+    if let Some(png) = plot {
+        let title = match runs.as_slice() {
+            [(run, _)] => format!("{run}: the impact against time"),
+            _ => "the impacts against time".to_string(),
+        };
+        let labelled: Vec<(&str, &[TimelineRow])> = runs
+            .iter()
+            .map(|(l, r)| (l.as_str(), r.as_slice()))
+            .collect();
+        gi_analysis::plot::timeline::draw_timelines(png, &title, &labelled)
+            .with_context(|| "drawing the time series")?;
         eprintln!("wrote {}", png.display());
     }
     Ok(())

@@ -94,28 +94,34 @@ fn value_range(panel: &Panel) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// Draws the time series `rows` to `path`, titled `title`.
-pub fn draw_timeline(path: &Path, title: &str, rows: &[TimelineRow]) -> Result<(), PlotError> {
+/// Draws the time series of one run or more (`runs`: a label and its rows) to `path`,
+/// titled `title`: every panel holds each run's curves, labelled with the run where there
+/// are several (the paper's Figs. 11 and 12 compare classic SPH's run with ISPH's).
+pub fn draw_timelines(
+    path: &Path,
+    title: &str,
+    runs: &[(&str, &[TimelineRow])],
+) -> Result<(), PlotError> {
     let err = PlotError::at(path);
-    if rows.is_empty() {
+    let times = || {
+        runs.iter()
+            .flat_map(|(_, rows)| rows.iter().map(|r| r.time_s / 3600.0))
+    };
+    if times().next().is_none() {
         return Err(err("no snapshot to draw".into()));
     }
-    let t_min = rows
-        .iter()
-        .map(|r| r.time_s / 3600.0)
-        .fold(f64::INFINITY, f64::min);
-    let t_max = rows
-        .iter()
-        .map(|r| r.time_s / 3600.0)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let t_min = times().fold(f64::INFINITY, f64::min);
+    let t_max = times().fold(f64::NEG_INFINITY, f64::max);
     let t_max = if t_max > t_min { t_max } else { t_min + 1e-3 };
+    let panels = merged_panels(runs);
     register_fonts();
-    let root = BitMapBackend::new(path, (1400, 1000)).into_drawing_area();
+    let grid_rows = panels.len().div_ceil(2);
+    let root = BitMapBackend::new(path, (1400, 470 * grid_rows as u32)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let root = root
         .titled(title, (FONT, 22))
         .map_err(|e| err(e.to_string()))?;
-    for (area, panel) in root.split_evenly((2, 2)).iter().zip(panels(rows)) {
+    for (area, panel) in root.split_evenly((grid_rows, 2)).iter().zip(panels) {
         let (lo, hi) = value_range(&panel);
         let mut chart = ChartBuilder::on(area)
             .margin(12)
@@ -148,4 +154,48 @@ pub fn draw_timeline(path: &Path, title: &str, rows: &[TimelineRow]) -> Result<(
         super::draw_legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(&err)?;
     }
     root.present().map_err(|e| err(e.to_string()))
+}
+
+/// Each panel with every run's curves, each labelled "run: curve" where there are several
+/// runs.
+fn merged_panels(runs: &[(&str, &[TimelineRow])]) -> Vec<Panel> {
+    let mut merged: Vec<Panel> = Vec::new();
+    for (run, rows) in runs {
+        for (k, panel) in panels(rows).into_iter().enumerate() {
+            let labelled = panel.series.into_iter().map(|mut s| {
+                if runs.len() > 1 {
+                    s.label = format!("{run}: {}", s.label);
+                }
+                s
+            });
+            match merged.get_mut(k) {
+                Some(m) => m.series.extend(labelled),
+                None => merged.push(Panel {
+                    y_label: panel.y_label,
+                    series: labelled.collect(),
+                }),
+            }
+        }
+    }
+    merged
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn several_runs_share_every_panel_with_their_curves_labelled() {
+        // No rows are needed: the panels and their curves are the same for every run.
+        let rows: [TimelineRow; 0] = [];
+        let one = merged_panels(&[("a", &rows)]);
+        let two = merged_panels(&[("isph", &rows), ("classic", &rows)]);
+        assert_eq!(one.len(), two.len());
+        for (p1, p2) in one.iter().zip(&two) {
+            assert_eq!(2 * p1.series.len(), p2.series.len(), "{}", p1.y_label);
+            assert!(p2.series[0].label.starts_with("isph: "));
+            assert!(p2.series.last().unwrap().label.starts_with("classic: "));
+        }
+        assert!(one.iter().all(|p| !p.series[0].label.contains(": ")));
+    }
 }
