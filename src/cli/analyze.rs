@@ -261,7 +261,6 @@ fn impact(
     (plot, compare): (Option<&Path>, &[PathBuf]),
     report: Report,
 ) -> anyhow::Result<()> {
-    let opts = common.options()?;
     let path = &common.snapshot;
     // Snapshots are compared with snapshots, runs with runs.
     if let Some(other) = compare.iter().find(|p| p.is_dir() != path.is_dir()) {
@@ -284,6 +283,7 @@ fn impact(
     if path.is_dir() {
         return timelines(common, disc, (plot, compare), report);
     }
+    let opts = common.options()?;
     let (mut discs, mut json) = (Vec::new(), Vec::new());
     for path in std::iter::once(path).chain(compare) {
         let snap = read_snapshot(path)?;

@@ -153,7 +153,7 @@ impl<'a> GravityTree<'a> {
     /// particles when it passes the opening test from the nearest point of the group's
     /// cell, otherwise its particles are summed directly.
     /// With `active` (tree order), only those particles' fields are computed (the others
-    /// get zeros) and leaves without one are not walked.
+    /// get zeros) and groups without one are not walked.
     pub fn accelerations<'o>(
         &self,
         opening: impl Into<Opening<'o>>,

@@ -8,7 +8,7 @@ pub mod surface;
 pub mod variational;
 
 use crate::kernel::Kernel;
-use crate::tree::{permute, Tree};
+use crate::tree::{bounding_box, permute, Tree};
 use multiversion::multiversion;
 use rayon::prelude::*;
 use surface::{SurfaceCorrection, SurfaceEstimator};
@@ -331,20 +331,6 @@ fn gather_within_avx2(
         near.set_len(n);
         d2.set_len(n);
     }
-}
-
-/// The corners of the box bounding `points`.
-fn bounding_box<'a>(points: impl Iterator<Item = &'a [f64; 3]>) -> ([f64; 3], [f64; 3]) {
-    points.fold(
-        ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
-        |(mut lo, mut hi), p| {
-            for k in 0..3 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-            }
-            (lo, hi)
-        },
-    )
 }
 
 pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {

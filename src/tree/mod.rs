@@ -98,13 +98,7 @@ impl Tree {
     /// Builds the tree over `positions` (m). Panics on an empty set (callers have particles).
     pub fn build(positions: &[[f64; 3]]) -> Tree {
         assert!(!positions.is_empty(), "a tree needs particles");
-        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-        for p in positions {
-            for k in 0..3 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-            }
-        }
+        let (lo, hi) = bounding_box(positions.iter());
         let edge = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max).max(1e-30) * (1.0 + 1e-9);
         let scale = (1u64 << BITS) as f64 / edge;
         let mut keyed: Vec<(u64, usize)> = positions
@@ -353,31 +347,32 @@ pub fn permute<T: Clone>(values: &[T], order: &[usize]) -> Vec<T> {
     order.iter().map(|&i| values[i].clone()).collect()
 }
 
+/// The corners of the box bounding `points` (m).
+pub fn bounding_box<'a>(points: impl Iterator<Item = &'a [f64; 3]>) -> ([f64; 3], [f64; 3]) {
+    points.fold(
+        ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+        |(mut lo, mut hi), p| {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+            (lo, hi)
+        },
+    )
+}
+
 /// Each node's particles' bounding box ([`Tree::bounds`]), from the leaves up (children
-/// follow their parents in `nodes`).
+/// follow their parents in `nodes`): a leaf's from its particles, a parent's from its
+/// children's corners.
 fn particle_bounds(nodes: &[Node], positions: &[[f64; 3]]) -> Vec<[[f64; 3]; 2]> {
-    let empty = [[f64::INFINITY; 3], [f64::NEG_INFINITY; 3]];
-    let mut out = vec![empty; nodes.len()];
-    let widen = |b: &mut [[f64; 3]; 2], lo: &[f64; 3], hi: &[f64; 3]| {
-        for k in 0..3 {
-            b[0][k] = b[0][k].min(lo[k]);
-            b[1][k] = b[1][k].max(hi[k]);
-        }
-    };
+    let mut out = vec![[[f64::INFINITY; 3], [f64::NEG_INFINITY; 3]]; nodes.len()];
     for n in (0..nodes.len()).rev() {
         let node = &nodes[n];
-        let mut b = empty;
-        if node.is_leaf() {
-            for p in &positions[node.start..node.end] {
-                widen(&mut b, p, p);
-            }
-        } else {
-            for c in node.child_indices() {
-                let [lo, hi] = out[c];
-                widen(&mut b, &lo, &hi);
-            }
-        }
-        out[n] = b;
+        let (lo, hi) = match node.is_leaf() {
+            true => bounding_box(positions[node.start..node.end].iter()),
+            false => bounding_box(node.child_indices().flat_map(|c| out[c].iter())),
+        };
+        out[n] = [lo, hi];
     }
     out
 }
