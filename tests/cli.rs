@@ -272,6 +272,63 @@ fn bad_numbers_are_rejected() {
     assert!(stderr(&o).contains("MIN < MAX"), "{}", stderr(&o));
 }
 
+/// A particle count no machine holds is refused before anything is allocated (it aborted
+/// on a failed allocation), and a state whose pressure overflows is an error, not `inf`.
+#[test]
+fn impossible_particle_counts_and_overflowing_states_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("huge.toml");
+    std::fs::write(
+        &scene,
+        "[run]\nend_time_s = 10.0\n[[body]]\nname = \"p\"\nmass_earth = 1.0\nparticles = 100000000000000\nlayers = [{ material = \"granite\", mass_fraction = 1.0 }]\n",
+    )
+    .unwrap();
+    let run = tmp.path().join("run");
+    let o = gi(&[
+        "sim",
+        scene.to_str().unwrap(),
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    let planet = tmp.path().join("p.h5");
+    let p = gi(&[
+        "planet",
+        "--layer",
+        "granite:1.0",
+        "--mass",
+        "1",
+        "--particles",
+        "100000000000000",
+        "--out",
+        planet.to_str().unwrap(),
+    ]);
+    for (o, what) in [(&o, "huge.toml: the scene's planets"), (&p, "the planet")] {
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(o));
+        let e = stderr(o);
+        assert!(
+            e.contains(what) && e.contains("1.000e14 particles need about"),
+            "{e}"
+        );
+        assert!(e.contains("GB of memory"), "{e}");
+    }
+    assert!(!run.exists() && !planet.exists());
+    let o = gi(&[
+        "eos",
+        "--material",
+        "granite",
+        "--density",
+        "1e300",
+        "--energy",
+        "1e300",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("beyond what the EOS evaluates"),
+        "{}",
+        stderr(&o)
+    );
+}
+
 #[test]
 fn help_documents_units() {
     let o = gi(&["eos", "--help"]);
@@ -1629,20 +1686,13 @@ fn sim_refuses_several_mpi_processes_without_the_mpi_build() {
     );
 }
 
-/// SIGTERM (a batch system's time limit, `kill PID`) stops `gi sim` as Ctrl-C does: after the
-/// step it is in, with a checkpoint there and exit status 130.
-#[test]
-fn sim_stopped_by_sigterm_writes_a_checkpoint_where_it_stopped() {
-    let tmp = tempfile::tempdir().unwrap();
-    let scene = tmp.path().join("planet.toml");
-    std::fs::write(
-        &scene,
-        "[run]\nend_time_s = 1e5\nsnapshot_interval_s = 100.0\ntime_steps = \"block\"\n[[body]]\nname = \"planet\"\nmass_earth = 0.1\nparticles = 1000\nlayers = [{ material = \"granite\", mass_fraction = 1.0 }]\n",
-    )
-    .unwrap();
-    let out = tmp.path().join("run");
-    let run_dir = gi_analysis::run_dir::RunDir::new(&out);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_gi"))
+/// `gi sim` of the scene `text` (written to `planet.toml` in `tmp`) into `tmp/run`, started
+/// in the background, quiet; returns the child and the run directory.
+fn spawn_sim(tmp: &Path, text: &str) -> (std::process::Child, std::path::PathBuf) {
+    let scene = tmp.join("planet.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = tmp.join("run");
+    let child = Command::new(env!("CARGO_BIN_EXE_gi"))
         .args([
             "sim",
             scene.to_str().unwrap(),
@@ -1653,6 +1703,50 @@ fn sim_stopped_by_sigterm_writes_a_checkpoint_where_it_stopped() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
+    (child, out)
+}
+
+/// SIGTERM while the bodies are being built and settled stops `gi sim` at once, with the
+/// interrupt's exit status: there is no step to finish, and the settling (here thousands of
+/// iterations) would otherwise run on to its end before the request was heard.
+#[test]
+fn sim_stopped_by_sigterm_during_set_up_stops_at_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (mut child, out) = spawn_sim(
+        tmp.path(),
+        "[run]\nend_time_s = 100.0\n[[body]]\nname = \"planet\"\nmass_earth = 0.1\nparticles = 1000\nsettle_iterations = 100000\nlayers = [{ material = \"granite\", mass_fraction = 1.0 }]\n",
+    );
+    // The output directory is made just before the bodies are built.
+    stopped::wait_for(&out);
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    stopped::send(child.id() as i32, libc::SIGTERM);
+    let asked = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if asked.elapsed().as_secs() > 30 {
+            child.kill().unwrap();
+            panic!("gi sim was still setting up 30 s after SIGTERM");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    assert_eq!(status.code(), Some(130), "{status}");
+    assert!(!gi_analysis::run_dir::RunDir::new(&out)
+        .checkpoint()
+        .exists());
+}
+
+/// SIGTERM (a batch system's time limit, `kill PID`) stops `gi sim` as Ctrl-C does: after the
+/// step it is in, with a checkpoint there and exit status 130.
+#[test]
+fn sim_stopped_by_sigterm_writes_a_checkpoint_where_it_stopped() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (mut child, out) = spawn_sim(
+        tmp.path(),
+        "[run]\nend_time_s = 1e5\nsnapshot_interval_s = 100.0\ntime_steps = \"block\"\n[[body]]\nname = \"planet\"\nmass_earth = 0.1\nparticles = 1000\nlayers = [{ material = \"granite\", mass_fraction = 1.0 }]\n",
+    );
+    let run_dir = gi_analysis::run_dir::RunDir::new(&out);
     stopped::wait_for(&run_dir.snapshot(1));
     stopped::send(child.id() as i32, libc::SIGTERM);
     let status = child.wait().unwrap();

@@ -2,11 +2,10 @@
 //! an interrupted run restarted from its checkpoint ends bit for bit where an uninterrupted
 //! one does, and a bad particle state stops the run naming the particle.
 
-use gi::run::{restart, restart_with, start, RunOptions};
+use gi::run::{restart, restart_with, start, RunOptions, StopRequest};
 use gi::scene::LoadedScene;
 use gi_analysis::run_dir::RunDir;
 use gi_analysis::snapshot::Snapshot;
-use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 const SCENE: &str = r#"
@@ -68,7 +67,8 @@ fn snapshots_on_cadence_and_a_restart_is_bit_for_bit() {
 
     // Interrupted after its first step (as by Ctrl-C), then restarted, and stopped again by
     // --until half way, then restarted to the end.
-    let stop = Arc::new(AtomicBool::new(true));
+    let stop = Arc::new(StopRequest::default());
+    assert!(!stop.ask(), "a run not yet stepping cannot finish a step");
     let first = start(
         &scene(),
         &RunOptions {

@@ -189,7 +189,16 @@ pub fn run(args: EosArgs) -> anyhow::Result<()> {
             if !(u.is_finite() && u >= 0.0) {
                 bail!("--energy must be a finite specific energy >= 0 J/kg, got {u}");
             }
-            print_state(&evaluate(&eos, rho, u), args.json)?;
+            let state = evaluate(&eos, rho, u);
+            if !(state.pressure.is_finite() && state.sound_speed.is_finite()) {
+                bail!(
+                    "{}: ρ = {rho:e} kg/m^3, u = {u:e} J/kg is beyond what the EOS evaluates in double precision (pressure {:e} Pa, sound speed {:e} m/s)",
+                    state.material,
+                    state.pressure,
+                    state.sound_speed
+                );
+            }
+            print_state(&state, args.json)?;
         }
         (None, None) if did_something => {}
         (None, None) => bail!("nothing to do: give --density and --energy, --csv, or --plot"),

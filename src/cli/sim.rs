@@ -1,11 +1,10 @@
 //! `gi sim`: run a scene.
 
 use crate::engine::ranks;
-use crate::run::{restart_with, start, RerunTarget, RunOptions, RunSummary};
+use crate::run::{restart_with, start, RerunTarget, RunOptions, RunSummary, StopRequest};
 use crate::scene::{LoadedScene, BUILTIN_SCENE};
 use anyhow::bail;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 /// Run a scene (TOML): snapshots snap_NNNN.h5, log.csv of conserved quantities per step, and a
@@ -13,7 +12,8 @@ use std::sync::Arc;
 ///
 /// Without a scene, runs the built-in small Moon-forming impact (the paper's simulation 1 at
 /// 22,000 particles, 2 simulated hours). Ctrl-C (or SIGTERM) writes a checkpoint and stops;
-/// `gi sim --restart DIR` continues from it bit for bit.
+/// `gi sim --restart DIR` continues from it bit for bit. During set-up (building and settling
+/// the bodies), or on a second Ctrl-C, it stops at once.
 #[derive(Debug, clap::Args)]
 pub struct SimArgs {
     /// Scene file (TOML); the built-in impact when absent.
@@ -76,11 +76,15 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
 
 /// The run `args` ask for; the rank that writes (`reports`) prints its summary.
 fn run_on(args: &SimArgs, reports: bool) -> anyhow::Result<()> {
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
+    let stop = Arc::new(StopRequest::default());
+    let request = stop.clone();
     ctrlc::set_handler(move || {
-        eprintln!("\ninterrupt: finishing this step and writing a checkpoint");
-        flag.store(true, Ordering::SeqCst);
+        if request.ask() {
+            eprintln!("\ninterrupt: finishing this step and writing a checkpoint");
+        } else {
+            eprintln!("\ninterrupt: stopping now (during set-up, or a second interrupt); the files written so far are kept");
+            std::process::exit(130);
+        }
     })?;
     let opts = RunOptions {
         out_dir: args.out.clone(),

@@ -11,6 +11,7 @@
 //! [`forces_at_rest`], not a whole simulation.
 
 mod forces;
+pub mod memory;
 mod phases;
 pub mod ranks;
 mod scheme;

@@ -153,6 +153,8 @@ pub fn generate(
             opts.particles
         )));
     }
+    crate::engine::memory::check_fits(opts.particles as f64, "the planet")
+        .map_err(IcError::Invalid)?;
     if profile.len() < 2 || profile.mass_kg() <= 0.0 {
         return Err(IcError::Invalid("the profile is empty".into()));
     }

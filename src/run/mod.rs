@@ -31,14 +31,39 @@ pub struct RunOptions {
     pub progress: bool,
     /// End the run at this simulated time (s) instead of the scene's end time.
     pub until_s: Option<f64>,
-    /// Set (e.g. by Ctrl-C) to stop after the current step with a checkpoint.
-    pub stop: Option<Arc<AtomicBool>>,
+    /// Asked (e.g. by Ctrl-C) to stop after the current step with a checkpoint.
+    pub stop: Option<Arc<StopRequest>>,
     /// Stream particles (at every snapshot) and conserved quantities (every step) to rerun.
     pub rerun: Option<RerunTarget>,
     /// Also write a checkpoint after the first step that ends this much wall-clock time (s)
     /// after the last one; `None`: at snapshots and at the end only. A step ends with every
     /// particle synchronised, so a restart from such a checkpoint is bit for bit.
     pub checkpoint_wall_s: Option<f64>,
+}
+
+/// A request to stop a run (Ctrl-C, SIGTERM), and whether the run has reached its steps,
+/// where it can stop cleanly: after the step it is in, with a checkpoint there. Before that
+/// (building and settling the bodies, which can take minutes) there is nothing to keep, and a
+/// request left until the first step would go unanswered all that while.
+#[derive(Debug, Default)]
+pub struct StopRequest {
+    asked: AtomicBool,
+    stepping: AtomicBool,
+}
+
+impl StopRequest {
+    /// Asks the run to stop. True where it will, after its step; false where the asker
+    /// should end the process itself: the run is still being set up, or this is the second
+    /// request (the first not yet answered, the step perhaps stuck), and the last checkpoint
+    /// written is what is kept.
+    pub fn ask(&self) -> bool {
+        let first = !self.asked.swap(true, Ordering::SeqCst);
+        first && self.stepping.load(Ordering::SeqCst)
+    }
+
+    fn asked(&self) -> bool {
+        self.asked.load(Ordering::SeqCst)
+    }
 }
 
 /// Where a run's rerun recording goes.
@@ -352,6 +377,9 @@ impl Driver<'_> {
         wall: Instant,
     ) -> anyhow::Result<()> {
         let first_step = self.progress.steps;
+        if let Some(stop) = &self.opts.stop {
+            stop.stepping.store(true, Ordering::SeqCst);
+        }
         while self.sim.time_s < end - self.tolerance() {
             let t_next = self.snapshot_time(self.progress.next_snapshot);
             // An --until off the cadence shortens the last step (so only an --until on a
@@ -395,11 +423,7 @@ impl Driver<'_> {
                 dt,
                 taken / wall.elapsed().as_secs_f64()
             ));
-            let asked = self
-                .opts
-                .stop
-                .as_ref()
-                .is_some_and(|s| s.load(Ordering::SeqCst));
+            let asked = self.opts.stop.as_ref().is_some_and(|s| s.asked());
             // Every rank stops after the same step (a signal reaches each at its own time; a
             // rank that went on alone would wait in its next sum for ever).
             if self.sim.state.ranks.any(asked) {

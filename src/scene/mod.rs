@@ -389,6 +389,20 @@ impl LoadedScene {
         for (k, b) in s.bodies.iter().enumerate() {
             self.check_body(k, b)?;
         }
+        // The planets' particles together, before any is built (lattice bodies have their
+        // own cap, file bodies the size of their file).
+        let planets: f64 = s
+            .bodies
+            .iter()
+            .filter_map(|b| b.particles)
+            .map(|n| n as f64)
+            .sum();
+        crate::engine::memory::check_fits(planets, "the scene's planets").map_err(|message| {
+            SceneError::Invalid {
+                path: self.source.clone(),
+                message,
+            }
+        })?;
         if let Some(imp) = &s.impact {
             self.check_impact(imp)?;
         }
@@ -592,6 +606,8 @@ impl LoadedScene {
                 format!("gives {n:.3e} particles; 1 to {MAX_LATTICE_PARTICLES:e} allowed"),
             ));
         }
+        crate::engine::memory::check_fits(n, &format!("lattice body '{}'", b.name))
+            .map_err(|message| self.value_error("body", k, "spacing_m", message))?;
         Ok(())
     }
 
