@@ -817,10 +817,12 @@ fn analyze_bound_and_disc_read_swift_snapshots() {
         ]);
         let m_disc = d["disc_mass_kg"].as_f64().unwrap();
         assert!(m_disc >= 0.0 && m_disc < total);
-        assert!(
-            d["mean_temperature_k"].is_null(),
-            "SWIFT's files carry no temperature"
-        );
+        // SWIFT's files carry no temperature: the disc's is from each particle's EOS.
+        assert!(m_disc > 0.0, "{}: no disc", f.display());
+        let t_disc = d["mean_temperature_k"]
+            .as_f64()
+            .expect("a disc temperature");
+        assert!(t_disc > 0.0 && t_disc < 1e6, "disc at {t_disc} K");
         let profile_mass: f64 = d["profile"]
             .as_array()
             .unwrap()
@@ -970,6 +972,16 @@ fn phase_plot_and_render_write_pictures_or_say_why_not() {
         let png = std::fs::metadata(out(&format!("t_{material}.png"))).unwrap();
         assert!(png.len() > 1000, "{text}");
     }
+    let o = gi(&[
+        "render",
+        s,
+        "--field",
+        "temperature",
+        "--out",
+        &out("t.png"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no Temperatures; each particle's is its material's EOS"));
     for field in ["density", "u", "material"] {
         gi_stdout(&[
             "render",

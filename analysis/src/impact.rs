@@ -111,11 +111,24 @@ pub fn timeline(
     bound_opts: &BoundOptions,
     disc_opts: &DiscOptions,
 ) -> Result<Vec<TimelineRow>, SnapshotError> {
+    timeline_read_by(dir, bound_opts, disc_opts, |path: &Path| {
+        Snapshot::read(path)
+    })
+}
+
+/// [`timeline`] with each snapshot read by `read` (a caller that completes what the file
+/// lacks, such as temperatures from its own EOS).
+pub fn timeline_read_by(
+    dir: &Path,
+    bound_opts: &BoundOptions,
+    disc_opts: &DiscOptions,
+    read: impl Fn(&Path) -> Result<Snapshot, SnapshotError> + Sync,
+) -> Result<Vec<TimelineRow>, SnapshotError> {
     let paths = RunDir::new(dir).snapshots()?;
     let mut rows = paths
         .into_par_iter()
         .map(|path| {
-            let snap = Snapshot::read(&path)?;
+            let snap = read(&path)?;
             let a = analyse(&snap, bound_opts, disc_opts);
             Ok(TimelineRow::new(path, snap.particles.len(), &a))
         })

@@ -245,6 +245,8 @@ fn truncated_and_corrupted_files_are_errors_naming_the_file() {
 
     let missing = dir.path().join("absent.h5");
     assert!(read_error(&missing).contains("no such file"));
+    // A run directory where a snapshot was meant.
+    assert!(read_error(dir.path()).contains("a directory, not a snapshot file"));
 }
 
 fn swift_snapshot() -> Option<PathBuf> {

@@ -336,7 +336,8 @@ fn timelines(
     let dirs: Vec<&PathBuf> = std::iter::once(&common.snapshot).chain(compare).collect();
     let mut runs = Vec::new();
     for dir in &dirs {
-        let rows = gi_analysis::impact::timeline(dir, &opts, disc)?;
+        let rows =
+            gi_analysis::impact::timeline_read_by(dir, &opts, disc, super::read_with_temperatures)?;
         if !common.json {
             print_timeline(dir, &rows, report);
         }

@@ -113,13 +113,39 @@ impl From<RegionArg> for gi_analysis::regions::Region {
     }
 }
 
-/// Reads a snapshot and prints what the reader had to interpret.
+/// Reads a snapshot and prints what the reader had to interpret; temperatures the file lacks
+/// (SWIFT's planetary snapshots have none) are computed from each particle's (ρ, u) with
+/// its material's EOS, and said so.
 pub(crate) fn read_snapshot(
     path: &std::path::Path,
 ) -> anyhow::Result<gi_analysis::snapshot::Snapshot> {
-    let snap = gi_analysis::snapshot::Snapshot::read(path)?;
+    Ok(read_with_temperatures(path)?)
+}
+
+/// [`read_snapshot`] with the reader's own error, as `gi_analysis::impact::timeline_read_by`
+/// takes it. A material whose EOS cannot be built (a table not installed) leaves the
+/// temperatures out, with a warning, rather than the whole analysis.
+pub(crate) fn read_with_temperatures(
+    path: &std::path::Path,
+) -> Result<gi_analysis::snapshot::Snapshot, gi_analysis::snapshot::SnapshotError> {
+    let mut snap = gi_analysis::snapshot::Snapshot::read(path)?;
     for w in &snap.warnings {
         eprintln!("warning: {}: {w}", path.display());
+    }
+    if snap.particles.temperatures_k.is_none() {
+        match crate::eos::temperatures_of(&snap.particles, &snap.materials) {
+            Ok(t) => {
+                snap.particles.temperatures_k = Some(t);
+                eprintln!(
+                    "note: {}: no Temperatures; each particle's is its material's EOS at its (ρ, u)",
+                    path.display()
+                );
+            }
+            Err(e) => eprintln!(
+                "warning: {}: no Temperatures, and none computed: {e}",
+                path.display()
+            ),
+        }
     }
     Ok(snap)
 }

@@ -2,6 +2,7 @@
 
 use super::{Eos, EosState, PressureDerivatives, Region, TabulatedEos, TillotsonEos};
 use gi_analysis::material::{Material, MaterialError};
+use rayon::prelude::*;
 
 /// The EOS of one material. An enum rather than a trait object: the engine calls it once per
 /// particle per step, and a match lets each arm inline.
@@ -122,5 +123,71 @@ impl Eos for MaterialEos {
 
     fn isentrope_slope(&self, rho_kg_m3: f64, u_j_kg: f64) -> Option<f64> {
         forward!(self, e => e.isentrope_slope(rho_kg_m3, u_j_kg))
+    }
+}
+
+/// Each particle's temperature (K) at its density and internal energy, by its material's EOS
+/// in `materials`: what a snapshot without `Temperatures` (SWIFT's planetary output, or a gi
+/// run whose `output_fields` left them out) would have held. A table is loaded once per
+/// material, and the Tillotson cold curve tabulated once.
+pub fn temperatures_of(
+    p: &gi_analysis::snapshot::Particles,
+    materials: &gi_analysis::material::MaterialTable,
+) -> Result<Vec<f64>, MaterialError> {
+    let mut ids = p.material_ids.clone();
+    ids.sort_unstable();
+    ids.dedup();
+    let eos = ids
+        .iter()
+        .map(|&id| Ok((id, MaterialEos::new(materials.by_id(id)?)?)))
+        .collect::<Result<Vec<_>, MaterialError>>()?;
+    let of = |id: i32| {
+        let k = ids
+            .binary_search(&id)
+            .expect("every particle's material was listed");
+        &eos[k].1
+    };
+    Ok((0..p.len())
+        .into_par_iter()
+        .map(|i| {
+            of(p.material_ids[i]).temperature(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eos::Eos;
+    use gi_analysis::material::MaterialTable;
+    use gi_analysis::snapshot::Particles;
+
+    #[test]
+    fn each_particle_takes_its_own_materials_temperature() {
+        let table = MaterialTable::builtin();
+        let (granite, iron) = (
+            table.by_name("granite").unwrap(),
+            table.by_name("iron").unwrap(),
+        );
+        let mut p = Particles {
+            masses_kg: vec![1.0; 3],
+            material_ids: vec![granite.id(), iron.id(), granite.id()],
+            densities_kg_m3: vec![3000.0, 9000.0, 2000.0],
+            internal_energies_j_kg: vec![2e6, 2e6, 5e5],
+            ..Default::default()
+        };
+        let t = temperatures_of(&p, &table).unwrap();
+        for (i, m) in [granite, iron, granite].into_iter().enumerate() {
+            let eos = MaterialEos::new(m).unwrap();
+            let expected = eos.temperature(p.densities_kg_m3[i], p.internal_energies_j_kg[i]);
+            assert_eq!(t[i], expected, "particle {i}");
+            assert!(t[i] > 0.0, "particle {i} at {} K", t[i]);
+        }
+        // At one (ρ, u) the two materials differ: each particle was given its own.
+        let at_iron = MaterialEos::new(granite).unwrap().temperature(9000.0, 2e6);
+        assert_ne!(t[1], at_iron);
+        p.material_ids[1] = 9999;
+        let e = temperatures_of(&p, &table).unwrap_err().to_string();
+        assert!(e.contains("9999"), "{e}");
     }
 }

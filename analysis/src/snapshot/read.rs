@@ -248,6 +248,12 @@ fn read_unguarded(path: &Path) -> Result<Snapshot, SnapshotError> {
             message: "no such file".into(),
         });
     }
+    if path.is_dir() {
+        return Err(SnapshotError::Io {
+            path: path.to_path_buf(),
+            message: "a directory, not a snapshot file (give one of its snap_*.h5)".into(),
+        });
+    }
     let file = hdf5::File::open(path)
         .map_err(ctx.hdf5("not a readable HDF5 file (truncated or corrupted?)"))?;
     let header = ctx.group(&file, "Header")?;
