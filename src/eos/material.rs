@@ -184,8 +184,8 @@ mod tests {
             assert!(t[i] > 0.0, "particle {i} at {} K", t[i]);
         }
         // At one (ρ, u) the two materials differ: each particle was given its own.
-        let at_iron = MaterialEos::new(granite).unwrap().temperature(9000.0, 2e6);
-        assert_ne!(t[1], at_iron);
+        let granite_there = MaterialEos::new(granite).unwrap().temperature(9000.0, 2e6);
+        assert_ne!(t[1], granite_there);
         p.material_ids[1] = 9999;
         let e = temperatures_of(&p, &table).unwrap_err().to_string();
         assert!(e.contains("9999"), "{e}");
