@@ -336,8 +336,7 @@ fn timelines(
     let dirs: Vec<&PathBuf> = std::iter::once(&common.snapshot).chain(compare).collect();
     let mut runs = Vec::new();
     for dir in &dirs {
-        let rows =
-            gi_analysis::impact::timeline_read_by(dir, &opts, disc, super::read_with_temperatures)?;
+        let rows = gi_analysis::impact::timeline_read_by(dir, &opts, disc, super::read_snapshot)?;
         if !common.json {
             print_timeline(dir, &rows, report);
         }

@@ -115,17 +115,10 @@ impl From<RegionArg> for gi_analysis::regions::Region {
 
 /// Reads a snapshot and prints what the reader had to interpret; temperatures the file lacks
 /// (SWIFT's planetary snapshots have none) are computed from each particle's (ρ, u) with
-/// its material's EOS, and said so.
+/// its material's EOS, and said so. A material whose EOS cannot be built (a table not
+/// installed) leaves the temperatures out, with a warning, rather than the whole analysis.
+/// The reader's own error, so that `gi_analysis::impact::timeline_read_by` takes it too.
 pub(crate) fn read_snapshot(
-    path: &std::path::Path,
-) -> anyhow::Result<gi_analysis::snapshot::Snapshot> {
-    Ok(read_with_temperatures(path)?)
-}
-
-/// [`read_snapshot`] with the reader's own error, as `gi_analysis::impact::timeline_read_by`
-/// takes it. A material whose EOS cannot be built (a table not installed) leaves the
-/// temperatures out, with a warning, rather than the whole analysis.
-pub(crate) fn read_with_temperatures(
     path: &std::path::Path,
 ) -> Result<gi_analysis::snapshot::Snapshot, gi_analysis::snapshot::SnapshotError> {
     let mut snap = gi_analysis::snapshot::Snapshot::read(path)?;
