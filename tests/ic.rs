@@ -2,7 +2,7 @@
 //! shell radii tuned within their bounds, and the conventional generators.
 
 use gi::eos::MaterialTable;
-use gi::ic::{generate, IcOptions, Method};
+use gi::ic::{generate, Centre, IcOptions, Method, LATTICE_CENTRE_MAX_SHELL};
 use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use gi_analysis::profile::RadialProfile;
 
@@ -105,6 +105,64 @@ fn central_particle_is_optional() {
     assert_eq!(p.positions_m.iter().filter(|x| **x == [0.0; 3]).count(), 1);
     let total: f64 = p.masses_kg.iter().sum();
     assert!((total / prof.mass_kg() - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn a_lattice_centre_replaces_only_the_coarsest_shells_of_the_innermost_material() {
+    for layers in [
+        vec![("granite", 1.0)],
+        vec![("iron", 0.3), ("granite", 0.7)],
+    ] {
+        let prof = profile(&layers);
+        let (shells, report) = generate(&prof, &opts(Method::Ballic, 20_000)).unwrap();
+        let lattice_opts = IcOptions {
+            centre: Centre::Lattice,
+            ..opts(Method::Ballic, 20_000)
+        };
+        let (lattice, _) = generate(&prof, &lattice_opts).unwrap();
+        // The centre's shells are the last particles; all else is the shells' planet.
+        let innermost = report.shells.last().unwrap().material_id;
+        let centre: Vec<_> = report
+            .shells
+            .iter()
+            .rev()
+            .take_while(|s| s.count() <= LATTICE_CENTRE_MAX_SHELL && s.material_id == innermost)
+            .collect();
+        let n: usize = centre.iter().map(|s| s.count()).sum();
+        let edge = centre.last().unwrap().r_out_m;
+        let rest = shells.len() - n;
+        assert!(n >= 100, "{layers:?}: {n} particles in the centre");
+        assert_eq!(lattice.len(), shells.len());
+        assert_eq!(lattice.masses_kg, shells.masses_kg);
+        assert_eq!(lattice.ids, shells.ids);
+        assert_eq!(lattice.material_ids, shells.material_ids);
+        assert_eq!(lattice.positions_m[..rest], shells.positions_m[..rest]);
+        assert_ne!(lattice.positions_m[rest..], shells.positions_m[rest..]);
+        // The ball fills the centre's shells' volume and has a particle at the centre.
+        let r = |x: &[f64; 3]| x.iter().map(|c| c * c).sum::<f64>().sqrt();
+        let spacing = (4.0 / 3.0 * std::f64::consts::PI * edge.powi(3) / n as f64).cbrt();
+        let radii: Vec<f64> = lattice.positions_m[rest..].iter().map(r).collect();
+        assert!(
+            radii.contains(&0.0),
+            "{layers:?}: no particle at the centre"
+        );
+        let largest = radii.iter().copied().fold(0.0, f64::max);
+        assert!(
+            (largest - edge).abs() < spacing,
+            "{layers:?}: the ball reaches {largest} m, the shells {edge} m"
+        );
+        // Each particle takes the profile's state at its own radius.
+        for (k, &x) in radii.iter().enumerate() {
+            let state = prof.state_in_layer(x, innermost);
+            assert_eq!(lattice.densities_kg_m3[rest + k], state.rho_kg_m3);
+        }
+    }
+    let refused = IcOptions {
+        centre: Centre::Lattice,
+        ..opts(Method::RandomShells, 5000)
+    };
+    let err = generate(&profile(&[("granite", 1.0)]), &refused).unwrap_err();
+    assert!(err.to_string().contains("lattice centre"), "{err}");
 }
 
 #[test]
@@ -326,6 +384,40 @@ fn settling_takes_out_the_breathing_mode_a_balanced_planet_falls_into() {
     assert!(
         q.abs() < 0.3 * b.abs(),
         "settled {q} against balanced {b} m/s"
+    );
+}
+
+#[test]
+fn a_settled_lattice_centre_holds_where_the_centres_shells_fall_in() {
+    // The innermost HEALPix shells (12 to 192 particles) are too coarse to be spheres; even
+    // settled, they fall into the centre within minutes. A close-packed ball does not.
+    let prof = profile(&[("granite", 1.0)]);
+    let table = MaterialTable::builtin();
+    let physics = gi::physics::Physics::default();
+    let inner_speed = |centre: Centre| {
+        let o = IcOptions {
+            centre,
+            ..opts(Method::Ballic, 10_000)
+        };
+        let mut p = generate(&prof, &o).unwrap().0;
+        gi::ic::settle(&prof, &mut p, &table, physics, gi::ic::SETTLE_ITERATIONS).unwrap();
+        let r = |x: &[f64; 3]| x.iter().map(|c| c * c).sum::<f64>().sqrt();
+        let mut order: Vec<usize> = (0..p.len()).collect();
+        order.sort_by(|&a, &b| r(&p.positions_m[a]).total_cmp(&r(&p.positions_m[b])));
+        let inner: std::collections::HashSet<u64> =
+            order[..250].iter().map(|&i| p.ids[i]).collect();
+        let q = evolve(p, 300.0, |_| ()).state.particles;
+        let v2: Vec<f64> = (0..q.len())
+            .filter(|&i| inner.contains(&q.ids[i]))
+            .map(|i| q.velocities_m_s[i].iter().map(|v| v * v).sum())
+            .collect();
+        (v2.iter().sum::<f64>() / v2.len() as f64).sqrt()
+    };
+    let (shells, lattice) = (inner_speed(Centre::Shells), inner_speed(Centre::Lattice));
+    println!("RMS speed of the innermost 250 particles at 300 s: shells {shells:.1} m/s, lattice {lattice:.1} m/s");
+    assert!(
+        lattice < 0.6 * shells,
+        "lattice {lattice} against shells {shells} m/s"
     );
 }
 

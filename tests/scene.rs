@@ -91,6 +91,25 @@ fn balance_forces_is_a_ballic_body_key() {
 }
 
 #[test]
+fn centre_is_a_ballic_body_key() {
+    let lattice = SMALL.replace("particles = 500", "particles = 500\ncentre = \"lattice\"");
+    assert_eq!(
+        load(&lattice).unwrap().scene.bodies[0].centre,
+        Some(gi::ic::Centre::Lattice)
+    );
+    assert_eq!(load(SMALL).unwrap().scene.bodies[0].centre, None);
+    let e = err(&SMALL.replace(
+        "particles = 500",
+        "particles = 500\nmethod = \"random_shells\"\ncentre = \"lattice\"",
+    ));
+    assert!(e.contains("centre") && e.contains("RandomShells"), "{e}");
+    let e = err(&SMALL.replace("particles = 500", "particles = 500\ncentre = \"cube\""));
+    assert!(e.contains("cube"), "{e}");
+    let e = err(&file_body("centre = \"lattice\""));
+    assert!(e.contains("centre") && e.contains("from a file"), "{e}");
+}
+
+#[test]
 fn relax_s_is_a_positive_duration_of_a_planet_body() {
     let relaxed = SMALL.replace("particles = 500", "particles = 500\nrelax_s = 300.0");
     assert_eq!(load(&relaxed).unwrap().scene.bodies[0].relax_s, Some(300.0));

@@ -2,7 +2,7 @@
 
 use crate::eos::MaterialTable;
 use crate::ic::{
-    realise, write_initial_conditions, Format, IcOptions, Method, Realisation, Refinement,
+    realise, write_initial_conditions, Centre, Format, IcOptions, Method, Realisation, Refinement,
     RelaxFor, SettleFor, Stage, MATCH_ITERATIONS,
 };
 use crate::physics::{DensityEstimate, Physics};
@@ -61,6 +61,10 @@ pub struct PlanetArgs {
     /// Put one particle at the centre.
     #[arg(long)]
     central_particle: bool,
+    /// BALLIC only: how the centre inside the finer shells is filled; `lattice` puts a
+    /// close-packed ball in place of the shells of at most 192 particles (`src/ic/centre.rs`).
+    #[arg(long, value_enum, default_value_t = Centre::Shells)]
+    centre: Centre,
     /// BALLIC only: move each shell outside the core (by at most 0.45 of its gap to the shells
     /// beside it) so that its mean SPH density (Wendland C2, 80 neighbours) matches the model:
     /// no shell-to-shell density oscillation, but a larger first kick in an equilibrium run.
@@ -221,6 +225,7 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
         particles: args.particles,
         seed: args.seed,
         central_particle: args.central_particle,
+        centre: args.centre,
         lattice_uniform_energy: args.lattice_uniform_energy,
         tune_radii: args.tune_radii,
         first_id: 0,

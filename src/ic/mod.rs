@@ -11,6 +11,7 @@
 //!   profile (isentropic) or the profile's mass-weighted mean (uniform); the paper's Fig. 2.
 
 mod balance;
+mod centre;
 mod core;
 mod density_match;
 mod pipeline;
@@ -20,6 +21,7 @@ mod relax;
 mod settle;
 
 pub use balance::{balance_forces, ForceBalance};
+pub use centre::{Centre, LATTICE_CENTRE_MAX_SHELL};
 pub use density_match::{match_density, DensityMatch, ITERATIONS as MATCH_ITERATIONS};
 pub use pipeline::{
     realise, write_initial_conditions, Format, Realisation, Refinement, RelaxFor, SettleFor, Stage,
@@ -73,6 +75,8 @@ pub struct IcOptions {
     /// equilibrium run starts with a larger kick (`examples/equilibrium/README.md`), so it is
     /// off by default.
     pub tune_radii: bool,
+    /// BALLIC only: how the centre inside the finer shells is filled.
+    pub centre: Centre,
     /// First particle ID.
     pub first_id: u64,
 }
@@ -88,6 +92,7 @@ impl IcOptions {
             central_particle: false,
             lattice_uniform_energy: false,
             tune_radii: false,
+            centre: Centre::Shells,
             first_id: 0,
         }
     }
@@ -158,6 +163,12 @@ pub fn generate(
     if profile.len() < 2 || profile.mass_kg() <= 0.0 {
         return Err(IcError::Invalid("the profile is empty".into()));
     }
+    if opts.centre == Centre::Lattice && opts.method != Method::Ballic {
+        return Err(IcError::Invalid(format!(
+            "a lattice centre replaces BALLIC's innermost shells; the {:?} method has none",
+            opts.method
+        )));
+    }
     let (positions, states, shells, m_p, radii) = match opts.method {
         Method::Ballic | Method::RandomShells => {
             let mut shells = shell_layout(profile, opts)?;
@@ -175,7 +186,10 @@ pub fn generate(
                     radii = radii::tune(profile, &mut shells, &directions, m_p);
                 }
             }
-            let (x, s) = place_on_shells(profile, &shells, &directions);
+            let (mut x, mut s) = place_on_shells(profile, &shells, &directions);
+            if opts.method == Method::Ballic && opts.centre == Centre::Lattice {
+                centre::fill_with_lattice(profile, &shells, opts.seed, &mut x, &mut s);
+            }
             (x, s, shells, m_p, radii)
         }
         Method::Lattice => {

@@ -150,6 +150,7 @@ fn body_from_planet(
     );
     let opts = IcOptions {
         seed: spec.seed,
+        centre: spec.centre.unwrap_or_default(),
         ..IcOptions::new(
             spec.method,
             spec.particles.expect("checked when the scene was read"),

@@ -13,7 +13,7 @@ pub mod impact;
 pub mod keys;
 pub mod slabs;
 
-use crate::ic::Method;
+use crate::ic::{Centre, Method};
 use crate::physics::Physics;
 use crate::planet::Thermal;
 use serde::{Deserialize, Serialize};
@@ -122,6 +122,10 @@ pub struct BodySpec {
     pub method: Method,
     #[serde(default = "default_seed")]
     pub seed: u64,
+    /// BALLIC planets only: how the centre inside the finer shells is filled (`gi planet
+    /// --centre`; `src/ic/centre.rs`); absent = shells.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub centre: Option<Centre>,
     /// BALLIC planets only: move the shells until the engine's net radial force on each
     /// vanishes (`gi planet --balance-forces`; up to 30 force evaluations).
     #[serde(default)]
@@ -424,14 +428,15 @@ impl LoadedScene {
             || b.balance_forces
             || b.match_density
             || b.relax_s.is_some()
-            || b.settle_iterations.is_some();
+            || b.settle_iterations.is_some()
+            || b.centre.is_some();
         if b.file.is_some() {
             if planet_keys || b.lattice.is_some() {
                 return Err(self.value_error(
                     "body",
                     k,
                     "file",
-                    "a body from a file takes no mass_earth, layers, particles, balance_forces, match_density, relax_s, settle_iterations or lattice".into(),
+                    "a body from a file takes no mass_earth, layers, particles, balance_forces, match_density, relax_s, settle_iterations, centre or lattice".into(),
                 ));
             }
             return self.check_read_ids_as(k, b);
@@ -450,7 +455,7 @@ impl LoadedScene {
                     "body",
                     k,
                     "lattice",
-                    "a lattice body takes no mass_earth, layers, particles, balance_forces, match_density, relax_s or settle_iterations"
+                    "a lattice body takes no mass_earth, layers, particles, balance_forces, match_density, relax_s, settle_iterations or centre"
                         .into(),
                 ));
             }
@@ -504,6 +509,17 @@ impl LoadedScene {
                 "balance_forces",
                 format!(
                     "balances BALLIC shells; body '{}' uses method {:?}",
+                    b.name, b.method
+                ),
+            ));
+        }
+        if b.centre == Some(Centre::Lattice) && b.method != Method::Ballic {
+            return Err(self.value_error(
+                "body",
+                k,
+                "centre",
+                format!(
+                    "a lattice centre replaces BALLIC's innermost shells; body '{}' uses method {:?}",
                     b.name, b.method
                 ),
             ));

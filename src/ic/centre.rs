@@ -1,0 +1,143 @@
+//! How a BALLIC planet's centre is filled (`centre = "shells" | "lattice"`, `gi planet
+//! --centre`).
+//!
+//! HEALPix shells cannot tile the innermost few hundred particles: a shell of 12, 48 or 192
+//! particles is too coarse to be a sphere. Left as shells, the centre of a 1e5 granite Earth
+//! falls into an arrangement whose shells sit 4–10 % off the model's density (the 12-, 48- and
+//! 192-particle shells at 5,407, 5,135 and 5,893 kg/m³ against ~5,650 after settling), and that
+//! arrangement is unstable: the innermost shell falls in at up to 500 m/s within its first
+//! 3 minutes, whether the planet was settled or not (`examples/equilibrium/README.md`).
+//! A face-centred cubic ball, the densest packing, has no such shells: its sites are
+//! equivalent, so it holds under pressure. [`Centre::Lattice`] puts one in place of those
+//! shells, with as many particles.
+
+use super::{random_rotation, Shell};
+use gi_analysis::profile::{ProfileState, RadialProfile};
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// How the centre inside the finer shells is filled.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Centre {
+    /// HEALPix shells down to 12-particle ones (the paper's BALLIC).
+    #[default]
+    Shells,
+    /// The innermost shells of at most [`LATTICE_CENTRE_MAX_SHELL`] particles, of the
+    /// innermost layer's material, replaced by as many sites of a face-centred cubic lattice
+    /// (a site at the centre, randomly rotated) at those shells' mean density.
+    Lattice,
+}
+
+/// The largest shell (particles) a lattice centre replaces: n_side ≤ 4.
+pub const LATTICE_CENTRE_MAX_SHELL: usize = 192;
+
+/// The four sites of an fcc cube of unit side.
+const FCC_BASIS: [[f64; 3]; 4] = [
+    [0.0, 0.0, 0.0],
+    [0.5, 0.5, 0.0],
+    [0.5, 0.0, 0.5],
+    [0.0, 0.5, 0.5],
+];
+
+/// Replaces the particles of the centre's shells (the last entries of `x` and `s`, which hold
+/// `shells` in order, outermost first) by an fcc ball of as many sites, each given the
+/// profile's state at its radius in its shell's material.
+pub(super) fn fill_with_lattice(
+    profile: &RadialProfile,
+    shells: &[Shell],
+    seed: u64,
+    x: &mut [[f64; 3]],
+    s: &mut [(ProfileState, i32)],
+) {
+    let Some(material) = shells.last().map(|sh| sh.material_id) else {
+        return;
+    };
+    let centre: Vec<&Shell> = shells
+        .iter()
+        .rev()
+        .take_while(|sh| sh.count() <= LATTICE_CENTRE_MAX_SHELL && sh.material_id == material)
+        .collect();
+    let (Some(outer), n) = (
+        centre.last(),
+        centre.iter().map(|sh| sh.count()).sum::<usize>(),
+    ) else {
+        return;
+    };
+    let sites = fcc_ball(n, outer.r_out_m);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    // A stream of its own: the shells' rotations use streams 0, 1, 2, … by shell.
+    rng.set_stream(u64::MAX);
+    let rotation = random_rotation(&mut rng);
+    let start = x.len() - n;
+    for (i, site) in sites.iter().enumerate() {
+        let p = rotation * site;
+        x[start + i] = p.into();
+        s[start + i] = (profile.state_in_layer(p.norm(), material), material);
+    }
+}
+
+/// The `n` sites nearest a site of the fcc lattice whose number density puts `n` sites in a
+/// ball of radius `radius` (m), that site at the origin.
+fn fcc_ball(n: usize, radius: f64) -> Vec<Vector3<f64>> {
+    let volume = 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
+    let side = (FCC_BASIS.len() as f64 * volume / n as f64).cbrt();
+    // Cubes out to two sides beyond the ball hold its n nearest sites with room to spare.
+    let k = (radius / side).ceil() as i64 + 2;
+    let mut sites = Vec::with_capacity(FCC_BASIS.len() * (2 * k as usize + 1).pow(3));
+    for i in -k..=k {
+        for j in -k..=k {
+            for l in -k..=k {
+                for b in &FCC_BASIS {
+                    let cell = Vector3::new(i as f64 + b[0], j as f64 + b[1], l as f64 + b[2]);
+                    sites.push(cell * side);
+                }
+            }
+        }
+    }
+    sites.sort_by(|p, q| p.norm_squared().total_cmp(&q.norm_squared()));
+    sites.truncate(n);
+    sites
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_fcc_ball_holds_its_sites_at_the_density_asked_for() {
+        let (n, radius) = (252, 1.0e6);
+        let sites = fcc_ball(n, radius);
+        assert_eq!(sites.len(), n);
+        assert_eq!(sites[0].norm(), 0.0, "a site at the centre");
+        // The nearest-neighbour distance of fcc is side/√2, and twelve sites sit there.
+        let side = (4.0 * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3) / n as f64).cbrt();
+        let nearest = side / 2f64.sqrt();
+        let first_shell = sites[1..]
+            .iter()
+            .filter(|p| (p.norm() - nearest).abs() < 1e-9 * radius)
+            .count();
+        assert_eq!(first_shell, 12);
+        // The ball's edge lies at the radius asked for, to within one neighbour distance.
+        let edge = sites.last().unwrap().norm();
+        assert!(
+            (edge - radius).abs() < nearest,
+            "edge {edge} m against {radius} m"
+        );
+        // Its centre of mass is near the origin (a cut shell of equal-distance sites leaves
+        // the ball a little lopsided).
+        let com: Vector3<f64> = sites.iter().sum::<Vector3<f64>>() / n as f64;
+        assert!(com.norm() < 0.1 * nearest, "centre of mass {com:?}");
+    }
+}
