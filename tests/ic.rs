@@ -119,7 +119,8 @@ fn a_lattice_centre_replaces_only_the_coarsest_shells_of_the_innermost_material(
             centre: Centre::Lattice,
             ..opts(Method::Ballic, 20_000)
         };
-        let (lattice, _) = generate(&prof, &lattice_opts).unwrap();
+        let (lattice, lattice_report) = generate(&prof, &lattice_opts).unwrap();
+        assert_eq!(report.lattice_centre, None);
         // The centre's shells are the last particles; all else is the shells' planet.
         let innermost = report.shells.last().unwrap().material_id;
         let centre: Vec<_> = report
@@ -132,6 +133,7 @@ fn a_lattice_centre_replaces_only_the_coarsest_shells_of_the_innermost_material(
         let edge = centre.last().unwrap().r_out_m;
         let rest = shells.len() - n;
         assert!(n >= 100, "{layers:?}: {n} particles in the centre");
+        assert_eq!(lattice_report.lattice_centre.map(|c| c.particles), Some(n));
         assert_eq!(lattice.len(), shells.len());
         assert_eq!(lattice.masses_kg, shells.masses_kg);
         assert_eq!(lattice.ids, shells.ids);

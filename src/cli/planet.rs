@@ -277,6 +277,13 @@ pub fn run(args: PlanetArgs) -> anyhow::Result<()> {
         report.shells.len(),
         out.display()
     );
+    if let Some(c) = &report.lattice_centre {
+        println!(
+            "  centre: {} particles on a face-centred cubic lattice, {:.1} km between neighbours",
+            c.particles,
+            c.cube_side_m / std::f64::consts::SQRT_2 / 1e3
+        );
+    }
     if let Some(t) = &report.radii {
         println!(
             "  shell radii tuned on the SPH density: {} shells, spread of their mean ρ_SPH/ρ_model {:.3} % → {:.3} %{}",

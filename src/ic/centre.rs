@@ -40,6 +40,15 @@ pub enum Centre {
     Lattice,
 }
 
+/// What a lattice centre replaced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LatticeCentre {
+    /// Particles in the ball (those of the shells it replaced).
+    pub particles: usize,
+    /// The lattice's cube side (m); neighbours sit 1/√2 of it apart.
+    pub cube_side_m: f64,
+}
+
 /// The largest shell (particles) a lattice centre replaces: n_side ≤ 4.
 pub const LATTICE_CENTRE_MAX_SHELL: usize = 192;
 
@@ -53,29 +62,22 @@ const FCC_BASIS: [[f64; 3]; 4] = [
 
 /// Replaces the particles of the centre's shells (the last entries of `x` and `s`, which hold
 /// `shells` in order, outermost first) by an fcc ball of as many sites, each given the
-/// profile's state at its radius in its shell's material.
+/// profile's state at its radius in its shell's material. `None` where no shell qualifies.
 pub(super) fn fill_with_lattice(
     profile: &RadialProfile,
     shells: &[Shell],
     seed: u64,
     x: &mut [[f64; 3]],
     s: &mut [(ProfileState, i32)],
-) {
-    let Some(material) = shells.last().map(|sh| sh.material_id) else {
-        return;
-    };
+) -> Option<LatticeCentre> {
+    let material = shells.last()?.material_id;
     let centre: Vec<&Shell> = shells
         .iter()
         .rev()
         .take_while(|sh| sh.count() <= LATTICE_CENTRE_MAX_SHELL && sh.material_id == material)
         .collect();
-    let (Some(outer), n) = (
-        centre.last(),
-        centre.iter().map(|sh| sh.count()).sum::<usize>(),
-    ) else {
-        return;
-    };
-    let sites = fcc_ball(n, outer.r_out_m);
+    let n = centre.iter().map(|sh| sh.count()).sum::<usize>();
+    let (sites, cube_side_m) = fcc_ball(n, centre.last()?.r_out_m);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     // A stream of its own: the shells' rotations use streams 0, 1, 2, … by shell.
     rng.set_stream(u64::MAX);
@@ -86,11 +88,15 @@ pub(super) fn fill_with_lattice(
         x[start + i] = p.into();
         s[start + i] = (profile.state_in_layer(p.norm(), material), material);
     }
+    Some(LatticeCentre {
+        particles: n,
+        cube_side_m,
+    })
 }
 
 /// The `n` sites nearest a site of the fcc lattice whose number density puts `n` sites in a
-/// ball of radius `radius` (m), that site at the origin.
-fn fcc_ball(n: usize, radius: f64) -> Vec<Vector3<f64>> {
+/// ball of radius `radius` (m), that site at the origin; with the lattice's cube side (m).
+fn fcc_ball(n: usize, radius: f64) -> (Vec<Vector3<f64>>, f64) {
     let volume = 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
     let side = (FCC_BASIS.len() as f64 * volume / n as f64).cbrt();
     // Cubes out to two sides beyond the ball hold its n nearest sites with room to spare.
@@ -108,7 +114,7 @@ fn fcc_ball(n: usize, radius: f64) -> Vec<Vector3<f64>> {
     }
     sites.sort_by(|p, q| p.norm_squared().total_cmp(&q.norm_squared()));
     sites.truncate(n);
-    sites
+    (sites, side)
 }
 
 #[cfg(test)]
@@ -118,11 +124,13 @@ mod tests {
     #[test]
     fn an_fcc_ball_holds_its_sites_at_the_density_asked_for() {
         let (n, radius) = (252, 1.0e6);
-        let sites = fcc_ball(n, radius);
+        let (sites, side) = fcc_ball(n, radius);
         assert_eq!(sites.len(), n);
         assert_eq!(sites[0].norm(), 0.0, "a site at the centre");
+        // Four sites a cube: the side holds n sites in the ball's volume.
+        let volume = 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
+        assert!((4.0 * volume / side.powi(3) / n as f64 - 1.0).abs() < 1e-12);
         // The nearest-neighbour distance of fcc is side/√2, and twelve sites sit there.
-        let side = (4.0 * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3) / n as f64).cbrt();
         let nearest = side / 2f64.sqrt();
         let first_shell = sites[1..]
             .iter()

@@ -21,7 +21,7 @@ mod relax;
 mod settle;
 
 pub use balance::{balance_forces, ForceBalance};
-pub use centre::{Centre, LATTICE_CENTRE_MAX_SHELL};
+pub use centre::{Centre, LatticeCentre, LATTICE_CENTRE_MAX_SHELL};
 pub use density_match::{match_density, DensityMatch, ITERATIONS as MATCH_ITERATIONS};
 pub use pipeline::{
     realise, write_initial_conditions, Format, Realisation, Refinement, RelaxFor, SettleFor, Stage,
@@ -138,6 +138,8 @@ pub struct IcReport {
     /// How the BALLIC shell radii were tuned on the density estimator (`None` unless asked
     /// for, or when no shell could be tuned).
     pub radii: Option<RadiiTuning>,
+    /// The close-packed ball at the centre (`None` with shells there).
+    pub lattice_centre: Option<LatticeCentre>,
 }
 
 /// Errors of particle generation.
@@ -169,7 +171,7 @@ pub fn generate(
             opts.method
         )));
     }
-    let (positions, states, shells, m_p, radii) = match opts.method {
+    let (positions, states, shells, m_p, radii, lattice_centre) = match opts.method {
         Method::Ballic | Method::RandomShells => {
             let mut shells = shell_layout(profile, opts)?;
             let m_p = profile.mass_kg() / shells.iter().map(Shell::count).sum::<usize>() as f64;
@@ -187,14 +189,14 @@ pub fn generate(
                 }
             }
             let (mut x, mut s) = place_on_shells(profile, &shells, &directions);
-            if opts.method == Method::Ballic && opts.centre == Centre::Lattice {
-                centre::fill_with_lattice(profile, &shells, opts.seed, &mut x, &mut s);
-            }
-            (x, s, shells, m_p, radii)
+            let ball = (opts.method == Method::Ballic && opts.centre == Centre::Lattice)
+                .then(|| centre::fill_with_lattice(profile, &shells, opts.seed, &mut x, &mut s))
+                .flatten();
+            (x, s, shells, m_p, radii, ball)
         }
         Method::Lattice => {
             let (x, s, m_p) = lattice(profile, opts);
-            (x, s, Vec::new(), m_p, None)
+            (x, s, Vec::new(), m_p, None, None)
         }
     };
     let particles = to_particles(&positions, &states, m_p, opts.first_id);
@@ -206,6 +208,7 @@ pub fn generate(
             layer_mass_error_kg,
             particle_mass_kg: m_p,
             radii,
+            lattice_centre,
         },
     ))
 }
