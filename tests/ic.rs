@@ -2,7 +2,9 @@
 //! shell radii tuned within their bounds, and the conventional generators.
 
 use gi::eos::MaterialTable;
-use gi::ic::{generate, Centre, IcOptions, Method, LATTICE_CENTRE_MAX_SHELL};
+use gi::ic::{
+    generate, Centre, IcOptions, Method, LATTICE_CENTRE_MAX_FRACTION, LATTICE_CENTRE_MAX_SHELL,
+};
 use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use gi_analysis::profile::RadialProfile;
 
@@ -129,6 +131,11 @@ fn a_lattice_centre_replaces_only_the_coarsest_shells_of_the_innermost_material(
             .rev()
             .take_while(|s| s.count() <= LATTICE_CENTRE_MAX_SHELL && s.material_id == innermost)
             .collect();
+        // At 2e4 the share of all particles does not bind.
+        assert!(
+            (centre.iter().map(|s| s.count()).sum::<usize>() as f64)
+                < LATTICE_CENTRE_MAX_FRACTION * shells.len() as f64
+        );
         let n: usize = centre.iter().map(|s| s.count()).sum();
         let edge = centre.last().unwrap().r_out_m;
         let rest = shells.len() - n;
@@ -159,6 +166,18 @@ fn a_lattice_centre_replaces_only_the_coarsest_shells_of_the_innermost_material(
             assert_eq!(lattice.densities_kg_m3[rest + k], state.rho_kg_m3);
         }
     }
+    // In a small planet every shell is coarse; the ball takes at most its share.
+    let small = IcOptions {
+        centre: Centre::Lattice,
+        ..opts(Method::Ballic, 1000)
+    };
+    let (p, report) = generate(&profile(&[("granite", 1.0)]), &small).unwrap();
+    let ball = report.lattice_centre.unwrap().particles;
+    assert!(
+        ball > 0 && ball as f64 <= LATTICE_CENTRE_MAX_FRACTION * p.len() as f64,
+        "{ball} of {} particles",
+        p.len()
+    );
     let refused = IcOptions {
         centre: Centre::Lattice,
         ..opts(Method::RandomShells, 5000)

@@ -2,14 +2,11 @@
 //! --centre`).
 //!
 //! HEALPix shells cannot tile the innermost few hundred particles: a shell of 12, 48 or 192
-//! particles is too coarse to be a sphere. Left as shells, the centre of a 1e5 granite Earth
-//! falls into an arrangement whose shells sit 4–10 % off the model's density (the 12-, 48- and
-//! 192-particle shells at 5,407, 5,135 and 5,893 kg/m³ against ~5,650 after settling), and that
-//! arrangement is unstable: the innermost shell falls in at up to 500 m/s within its first
-//! 3 minutes, whether the planet was settled or not (`examples/equilibrium/README.md`).
-//! A face-centred cubic ball, the densest packing, has no such shells: its sites are
-//! equivalent, so it holds under pressure. [`Centre::Lattice`] puts one in place of those
-//! shells, with as many particles.
+//! particles is too coarse to be a sphere. Left as shells, the centre of a planet settles into
+//! shells well off the model's density, an arrangement that then falls in within minutes,
+//! settled or not (`examples/equilibrium/README.md`). A face-centred cubic ball, the densest
+//! packing, has no such shells: its sites are alike, so it holds under pressure.
+//! [`Centre::Lattice`] puts one in place of those shells, with as many particles.
 
 use super::{random_rotation, Shell};
 use gi_analysis::profile::{ProfileState, RadialProfile};
@@ -34,9 +31,10 @@ pub enum Centre {
     /// HEALPix shells down to 12-particle ones (the paper's BALLIC).
     #[default]
     Shells,
-    /// The innermost shells of at most [`LATTICE_CENTRE_MAX_SHELL`] particles, of the
-    /// innermost layer's material, replaced by as many sites of a face-centred cubic lattice
-    /// (a site at the centre, randomly rotated) at those shells' mean density.
+    /// The innermost shells of at most [`LATTICE_CENTRE_MAX_SHELL`] particles each, of the
+    /// innermost layer's material and together at most [`LATTICE_CENTRE_MAX_FRACTION`] of the
+    /// planet's particles, replaced by as many sites of a face-centred cubic lattice (a site
+    /// at the centre, randomly rotated) at those shells' mean density.
     Lattice,
 }
 
@@ -51,6 +49,10 @@ pub struct LatticeCentre {
 
 /// The largest shell (particles) a lattice centre replaces: n_side ≤ 4.
 pub const LATTICE_CENTRE_MAX_SHELL: usize = 192;
+/// The largest share of a planet's particles a lattice centre takes: its density is uniform,
+/// so in a small planet, whose shells are all coarse, it would flatten the profile (the
+/// centre is 0.4 % of a 1e5 Earth's particles and 4.8 % of a 1e4 one's).
+pub const LATTICE_CENTRE_MAX_FRACTION: f64 = 0.1;
 
 /// The four sites of an fcc cube of unit side.
 const FCC_BASIS: [[f64; 3]; 4] = [
@@ -71,13 +73,17 @@ pub(super) fn fill_with_lattice(
     s: &mut [(ProfileState, i32)],
 ) -> Option<LatticeCentre> {
     let material = shells.last()?.material_id;
-    let centre: Vec<&Shell> = shells
-        .iter()
-        .rev()
-        .take_while(|sh| sh.count() <= LATTICE_CENTRE_MAX_SHELL && sh.material_id == material)
-        .collect();
-    let n = centre.iter().map(|sh| sh.count()).sum::<usize>();
-    let (sites, cube_side_m) = fcc_ball(n, centre.last()?.r_out_m);
+    let most = (LATTICE_CENTRE_MAX_FRACTION * x.len() as f64) as usize;
+    let (mut n, mut edge_m) = (0, None);
+    for shell in shells.iter().rev() {
+        let coarse = shell.count() <= LATTICE_CENTRE_MAX_SHELL && shell.material_id == material;
+        if !coarse || n + shell.count() > most {
+            break;
+        }
+        n += shell.count();
+        edge_m = Some(shell.r_out_m);
+    }
+    let (sites, cube_side_m) = fcc_ball(n, edge_m?);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     // A stream of its own: the shells' rotations use streams 0, 1, 2, … by shell.
     rng.set_stream(u64::MAX);

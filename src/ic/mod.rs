@@ -21,7 +21,7 @@ mod relax;
 mod settle;
 
 pub use balance::{balance_forces, ForceBalance};
-pub use centre::{Centre, LatticeCentre, LATTICE_CENTRE_MAX_SHELL};
+pub use centre::{Centre, LatticeCentre, LATTICE_CENTRE_MAX_FRACTION, LATTICE_CENTRE_MAX_SHELL};
 pub use density_match::{match_density, DensityMatch, ITERATIONS as MATCH_ITERATIONS};
 pub use pipeline::{
     realise, write_initial_conditions, Format, Realisation, Refinement, RelaxFor, SettleFor, Stage,
@@ -189,7 +189,7 @@ pub fn generate(
                 }
             }
             let (mut x, mut s) = place_on_shells(profile, &shells, &directions);
-            let ball = (opts.method == Method::Ballic && opts.centre == Centre::Lattice)
+            let ball = (opts.centre == Centre::Lattice)
                 .then(|| centre::fill_with_lattice(profile, &shells, opts.seed, &mut x, &mut s))
                 .flatten();
             (x, s, shells, m_p, radii, ball)
