@@ -718,7 +718,32 @@ fn linear_surface_estimator_puts_the_outermost_shell_at_the_model_density() {
 }
 
 #[test]
+fn planet_names_its_lattice_centre() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.h5");
+    let o = small_granite_planet(out.to_str().unwrap(), &["--centre", "lattice"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.contains("centre:"))
+        .unwrap_or_else(|| panic!("no centre line in {text}"));
+    // Of the 2000 particles' coarse shells, at most a tenth.
+    let n: usize = line.split_whitespace().nth(1).unwrap().parse().unwrap();
+    assert!((50..=200).contains(&n), "{line}");
+    let snap = gi_analysis::snapshot::Snapshot::read(&out).unwrap();
+    let at_centre = snap
+        .particles
+        .positions_m
+        .iter()
+        .filter(|x| **x == [0.0; 3])
+        .count();
+    assert_eq!(at_centre, 1, "the lattice has a site at the centre");
+}
+
+#[test]
 fn planet_input_errors_are_clear() {
+    let dir = tempfile::tempdir().unwrap();
     let o = gi(&["planet", "--layer", "granit:1.0", "--mass", "1"]);
     assert!(
         stderr(&o).contains("unknown material 'granit'"),
@@ -751,6 +776,29 @@ fn planet_input_errors_are_clear() {
     );
     let o = gi(&["planet", "--layer", "granite:1", "--mass", "-1"]);
     assert_eq!(o.status.code(), Some(2));
+    let o = small_granite_planet(
+        dir.path().join("r.h5").to_str().unwrap(),
+        &["--method", "random", "--centre", "lattice"],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("lattice centre replaces BALLIC's innermost shells"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.path().join("r.h5").exists());
+    // Placement options without a file to place into are refused, not ignored.
+    let o = gi(&[
+        "planet",
+        "--layer",
+        "granite:1",
+        "--mass",
+        "0.1",
+        "--settle-iterations",
+        "8",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--out"), "{}", stderr(&o));
 }
 
 fn fixture(name: &str) -> std::path::PathBuf {

@@ -38,7 +38,7 @@ pub struct PlanetArgs {
     #[arg(long, value_name = "EARTH_MASSES")]
     mass: f64,
     /// Requested particle number (the exact number follows from the tessellation).
-    #[arg(long, default_value_t = 100_000)]
+    #[arg(long, default_value_t = 100_000, requires = "out")]
     particles: usize,
     /// Surface pressure (Pa).
     #[arg(long, value_name = "PA", default_value_t = 1e5)]
@@ -53,28 +53,28 @@ pub struct PlanetArgs {
     #[arg(long, value_name = "J_KG", requires = "surface_density")]
     surface_energy: Option<f64>,
     /// Particle placement.
-    #[arg(long, value_enum, default_value_t = Method::Ballic)]
+    #[arg(long, value_enum, default_value_t = Method::Ballic, requires = "out")]
     method: Method,
     /// Lattice only: uniform u (the profile's mass-weighted mean) instead of u(r).
-    #[arg(long)]
+    #[arg(long, requires = "out")]
     lattice_uniform_energy: bool,
     /// Put one particle at the centre.
-    #[arg(long)]
+    #[arg(long, requires = "out")]
     central_particle: bool,
     /// BALLIC only: how the centre inside the finer shells is filled; `lattice` puts a
     /// close-packed ball in place of the shells of at most 192 particles (`src/ic/centre.rs`).
-    #[arg(long, value_enum, default_value_t = Centre::Shells)]
+    #[arg(long, value_enum, default_value_t = Centre::Shells, requires = "out")]
     centre: Centre,
     /// BALLIC only: move each shell outside the core (by at most 0.45 of its gap to the shells
     /// beside it) so that its mean SPH density (Wendland C2, 80 neighbours) matches the model:
     /// no shell-to-shell density oscillation, but a larger first kick in an equilibrium run.
-    #[arg(long, conflicts_with = "balance_forces")]
+    #[arg(long, conflicts_with = "balance_forces", requires = "out")]
     tune_radii: bool,
     /// BALLIC only: move each shell below the outermost three radially until the engine's
     /// net radial force on it (tree gravity, SPH pressure with the free-surface correction,
     /// or the interface scheme's with --density evolved) vanishes: a quieter start for an
     /// equilibrium run. Up to 30 force evaluations.
-    #[arg(long)]
+    #[arg(long, requires = "out")]
     balance_forces: bool,
     /// The density the run will use, whose forces --balance-forces balances and --relax-s
     /// relaxes under: summation (eq. 7) or evolved (the interface scheme).
@@ -83,7 +83,7 @@ pub struct PlanetArgs {
     /// Move every particle (those at the surface only along it, none out of its layer) until
     /// the interior's SPH density (Wendland C2, 80 neighbours) matches the model: the
     /// quietest density, at one density evaluation an iteration, up to 40. Any --method.
-    #[arg(long, conflicts_with_all = ["balance_forces", "tune_radii"])]
+    #[arg(long, conflicts_with_all = ["balance_forces", "tune_radii"], requires = "out")]
     match_density: bool,
     /// Last, run the particles for this long (s) under the engine's forces (those of
     /// --density), damped on the shortest kernel sound-crossing time H/c, in rounds of two
@@ -91,17 +91,17 @@ pub struct PlanetArgs {
     /// at its radius. The arrangement settles into equilibrium with the profile's state: an
     /// evolved density that then stays on the profile at the centre (1e5 Earth: 1200 s,
     /// about 4 min on two cores).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", requires = "out")]
     relax_s: Option<f64>,
     /// After balancing or matching, move every particle towards where the engine's force on
     /// it vanishes (those of --density), for this many force evaluations: a coarse radial
     /// step from the linearised hydrostatic equation (the planet's breathing mode) and a
     /// particle-scale step, with u on each layer's isentrope at the particle's density
     /// (`src/ic/settle.rs`; 8 on a 1e5 Earth, ~5.5 s on two cores).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), requires = "out")]
     settle_iterations: Option<u64>,
     /// Seed of the shell rotations and random placements.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, requires = "out")]
     seed: u64,
     /// Radial integration steps of the hydrostatic solver.
     #[arg(long, default_value_t = 4000)]
@@ -110,7 +110,7 @@ pub struct PlanetArgs {
     #[arg(long, value_name = "FILE.h5")]
     out: Option<PathBuf>,
     /// Layout of --out.
-    #[arg(long, value_enum, default_value_t = Format::Gi)]
+    #[arg(long, value_enum, default_value_t = Format::Gi, requires = "out")]
     format: Format,
     /// Write the profile table (r_m, m_kg, rho_kg_m3, P_Pa, u_J_kg, T_K, material) as CSV.
     #[arg(long, value_name = "FILE.csv")]
