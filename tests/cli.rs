@@ -1139,6 +1139,20 @@ fn ballic_planet_stays_quieter_than_a_lattice_planet() {
         v[1]["v_rms_max_m_s"].as_f64().unwrap(),
     );
     println!("max v_RMS over 30 min: BALLIC {ballic:.1} m/s, lattice {lattice:.1} m/s");
+    // A planet at rest keeps its centre of mass nearly at rest, and the log says how nearly:
+    // measured 5.6e-4 (BALLIC) and 7.9e-4 (lattice) of the run's largest v_RMS.
+    for r in v.as_array().unwrap() {
+        let dv = r["com_velocity_change_max_m_s"].as_f64().unwrap();
+        let v_max = r["v_rms_max_m_s"].as_f64().unwrap();
+        println!(
+            "{}: centre-of-mass velocity moved by at most {dv:.3e} m/s",
+            r["run"]
+        );
+        assert!(
+            dv > 0.0 && dv < 2.5e-3 * v_max,
+            "{dv} m/s against v_RMS {v_max} m/s"
+        );
+    }
     assert!(
         ballic < 0.5 * lattice,
         "BALLIC {ballic} m/s vs lattice {lattice} m/s"

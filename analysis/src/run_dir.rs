@@ -26,6 +26,10 @@ pub struct RunSummary {
     pub v_rms_end_m_s: f64,
     /// (E − E_0)/|E_0| at the last row.
     pub energy_drift_end: f64,
+    /// The largest change of the centre of mass's velocity over the rows, |p − p_0|/M (m/s).
+    pub com_velocity_change_max_m_s: f64,
+    /// The same at the last row (m/s).
+    pub com_velocity_change_end_m_s: f64,
     /// (t in hours, v_RMS in m/s) at every row.
     pub v_rms_m_s: Vec<(f64, f64)>,
 }
@@ -86,12 +90,15 @@ impl RunDir {
             .iter()
             .sum();
         let v = log.v_rms_m_s(mass);
+        let com = log.centre_of_mass_velocity_change_m_s(mass);
         Ok(RunSummary {
             end_time_s: log.time_s.last().copied().unwrap_or(0.0),
             steps: log.time_s.len().saturating_sub(1),
             v_rms_max_m_s: v.iter().copied().fold(0.0, f64::max),
             v_rms_end_m_s: v.last().copied().unwrap_or(0.0),
             energy_drift_end: log.energy_drift().last().copied().unwrap_or(0.0),
+            com_velocity_change_max_m_s: com.iter().copied().fold(0.0, f64::max),
+            com_velocity_change_end_m_s: com.last().copied().unwrap_or(0.0),
             v_rms_m_s: log.time_s.iter().map(|t| t / 3600.0).zip(v).collect(),
         })
     }

@@ -80,6 +80,8 @@ pub struct RunLog {
     pub total_j: Vec<f64>,
     /// z component of the angular momentum about the origin (kg m²/s).
     pub angular_momentum_z_kg_m2_s: Vec<f64>,
+    /// Total linear momentum (kg m/s).
+    pub momentum_kg_m_s: Vec<[f64; 3]>,
 }
 
 /// Errors reading a log, naming the file and row.
@@ -114,6 +116,9 @@ impl RunLog {
             col("e_pot_j")?,
             col("e_tot_j")?,
             col("l_z_kg_m2_s")?,
+            col("p_x_kg_m_s")?,
+            col("p_y_kg_m_s")?,
+            col("p_z_kg_m_s")?,
         ];
         let mut log = RunLog {
             step: Vec::new(),
@@ -123,6 +128,7 @@ impl RunLog {
             potential_j: Vec::new(),
             total_j: Vec::new(),
             angular_momentum_z_kg_m2_s: Vec::new(),
+            momentum_kg_m_s: Vec::new(),
         };
         for (row, line) in lines.enumerate() {
             let f: Vec<&str> = line.split(',').collect();
@@ -143,6 +149,7 @@ impl RunLog {
             log.potential_j.push(v[4]);
             log.total_j.push(v[5]);
             log.angular_momentum_z_kg_m2_s.push(v[6]);
+            log.momentum_kg_m_s.push([v[7], v[8], v[9]]);
         }
         Ok(log)
     }
@@ -155,9 +162,72 @@ impl RunLog {
             .collect()
     }
 
+    /// How far the centre of mass's velocity has moved from its start, |p − p_0|/M (m/s), at
+    /// every row, for a run of total mass `mass_kg`. Momentum is conserved exactly only by
+    /// equal and opposite pair forces applied at one time, so this measures what the tree
+    /// walk and block steps do not conserve. Rows within a block step hold velocities of
+    /// different times; at the block's end all are synchronised.
+    pub fn centre_of_mass_velocity_change_m_s(&self, mass_kg: f64) -> Vec<f64> {
+        let p0 = self.momentum_kg_m_s.first().copied().unwrap_or([0.0; 3]);
+        self.momentum_kg_m_s
+            .iter()
+            .map(|p| {
+                let d: [f64; 3] = std::array::from_fn(|k| p[k] - p0[k]);
+                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() / mass_kg
+            })
+            .collect()
+    }
+
     /// (E − E_0)/|E_0| at every row.
     pub fn energy_drift(&self) -> Vec<f64> {
         let e0 = self.total_j.first().copied().unwrap_or(0.0);
         self.total_j.iter().map(|e| (e - e0) / e0.abs()).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A log of rows (time, p) with every other column zero.
+    fn write_log(dir: &Path, rows: &[(f64, [f64; 3])]) -> std::path::PathBuf {
+        let head = header(0);
+        let columns = head.split(',').count();
+        let mut text = head.clone() + "\n";
+        for (k, (t, p)) in rows.iter().enumerate() {
+            let mut f = vec!["0".to_string(); columns];
+            f[0] = k.to_string();
+            f[1] = t.to_string();
+            for (c, v) in p.iter().enumerate() {
+                f[7 + c] = v.to_string();
+            }
+            text += &(f.join(",") + "\n");
+        }
+        let path = dir.join("log.csv");
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    #[test]
+    fn the_centre_of_mass_velocity_change_is_the_momentum_change_over_the_mass() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = write_log(
+            dir.path(),
+            &[
+                (0.0, [1e20, 0.0, -2e20]),
+                (10.0, [4e20, 4e20, -2e20]),
+                (20.0, [1e20, 0.0, -2e20]),
+            ],
+        );
+        let log = RunLog::read(&path).unwrap();
+        let dv = log.centre_of_mass_velocity_change_m_s(1e20);
+        assert_eq!(dv, [0.0, 5.0, 0.0]);
+        // A log without the momentum names the missing column.
+        let text = std::fs::read_to_string(&path)
+            .unwrap()
+            .replace("p_y_kg_m_s", "q");
+        std::fs::write(&path, text).unwrap();
+        let e = RunLog::read(&path).unwrap_err().to_string();
+        assert!(e.contains("no column p_y_kg_m_s"), "{e}");
     }
 }

@@ -74,8 +74,9 @@ enum What {
         #[arg(long, value_name = "SNAPSHOT|DIR", requires = "plot")]
         compare: Vec<PathBuf>,
     },
-    /// The conserved quantities of runs: v_RMS = √(2 E_kin/M) and the energy drift against
-    /// time, from each run's log.csv (M from its first snapshot); with --plot, v_RMS(t) of
+    /// The conserved quantities of runs: v_RMS = √(2 E_kin/M), the energy drift against
+    /// time and how far the centre of mass's velocity |p − p_0|/M (m/s) moved, from each
+    /// run's log.csv (M from its first snapshot); with --plot, v_RMS(t) of
     /// every run in one figure against the 50 m/s "relaxed" bound (the paper's Fig. 2).
     Log {
         /// Run directories (log.csv and snap_*.h5).
@@ -184,6 +185,8 @@ fn run_logs(runs: &[PathBuf], plot: Option<&Path>, json: bool) -> anyhow::Result
             "v_rms_max_m_s": summary.v_rms_max_m_s,
             "v_rms_end_m_s": summary.v_rms_end_m_s,
             "energy_drift_end": summary.energy_drift_end,
+            "com_velocity_change_max_m_s": summary.com_velocity_change_max_m_s,
+            "com_velocity_change_end_m_s": summary.com_velocity_change_end_m_s,
         }));
         series.push(gi_analysis::plot::series::Series {
             label: dir.display().to_string(),
@@ -195,13 +198,15 @@ fn run_logs(runs: &[PathBuf], plot: Option<&Path>, json: bool) -> anyhow::Result
     } else {
         for r in &rows {
             println!(
-                "{}: t = {:.1} h after {} steps, v_RMS max {:.2} m/s, at the end {:.2} m/s, energy drift {:+.3e}",
+                "{}: t = {:.1} h after {} steps, v_RMS max {:.2} m/s, at the end {:.2} m/s, energy drift {:+.3e}, centre-of-mass velocity moved {:.3} m/s (largest {:.3} m/s)",
                 r["run"].as_str().unwrap_or(""),
                 r["end_time_s"].as_f64().unwrap_or(0.0) / 3600.0,
                 r["steps"],
                 r["v_rms_max_m_s"].as_f64().unwrap_or(0.0),
                 r["v_rms_end_m_s"].as_f64().unwrap_or(0.0),
-                r["energy_drift_end"].as_f64().unwrap_or(0.0)
+                r["energy_drift_end"].as_f64().unwrap_or(0.0),
+                r["com_velocity_change_end_m_s"].as_f64().unwrap_or(0.0),
+                r["com_velocity_change_max_m_s"].as_f64().unwrap_or(0.0)
             );
         }
     }
