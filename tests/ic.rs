@@ -131,12 +131,9 @@ fn a_lattice_centre_replaces_only_the_coarsest_shells_of_the_innermost_material(
             .rev()
             .take_while(|s| s.count() <= LATTICE_CENTRE_MAX_SHELL && s.material_id == innermost)
             .collect();
-        // At 2e4 the share of all particles does not bind.
-        assert!(
-            (centre.iter().map(|s| s.count()).sum::<usize>() as f64)
-                < LATTICE_CENTRE_MAX_FRACTION * shells.len() as f64
-        );
         let n: usize = centre.iter().map(|s| s.count()).sum();
+        // At 2e4 the share of all particles does not bind.
+        assert!((n as f64) < LATTICE_CENTRE_MAX_FRACTION * shells.len() as f64);
         let edge = centre.last().unwrap().r_out_m;
         let rest = shells.len() - n;
         assert!(n >= 100, "{layers:?}: {n} particles in the centre");

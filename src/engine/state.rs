@@ -12,7 +12,7 @@ use crate::physics::{EnergyFloor, Physics};
 use crate::sph::evolved::EvolvedDensity;
 use crate::sph::surface::SurfaceCorrection;
 use crate::tree::{permute, Tree};
-use gi_analysis::material::MaterialTable;
+use gi_analysis::material::{MaterialError, MaterialTable};
 use gi_analysis::snapshot::Particles;
 use rayon::prelude::*;
 
@@ -54,22 +54,10 @@ fn eos_of(
     particles: &Particles,
     table: &MaterialTable,
 ) -> Result<(Vec<MaterialEos>, Vec<usize>), RunError> {
-    let mut ids: Vec<i32> = particles.material_ids.clone();
-    ids.sort_unstable();
-    ids.dedup();
-    let eos = ids
-        .iter()
-        .map(|&id| {
-            let m = table.by_id(id).map_err(|_| RunError::UnknownMaterial(id))?;
-            MaterialEos::new(m).map_err(RunError::Material)
-        })
-        .collect::<Result<Vec<_>, RunError>>()?;
-    let eos_index = particles
-        .material_ids
-        .iter()
-        .map(|id| ids.binary_search(id).expect("collected above"))
-        .collect();
-    Ok((eos, eos_index))
+    crate::eos::eos_per_particle(&particles.material_ids, table).map_err(|e| match e {
+        MaterialError::UnknownId { id, .. } => RunError::UnknownMaterial(id),
+        e => RunError::Material(e),
+    })
 }
 
 /// Kinetic, internal and potential energy (J) of `p`, the potential from its stored

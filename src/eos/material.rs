@@ -126,32 +126,41 @@ impl Eos for MaterialEos {
     }
 }
 
-/// Each particle's temperature (K) at its density and internal energy, by its material's EOS
-/// in `materials`: what a snapshot without `Temperatures` (SWIFT's planetary output, or a gi
-/// run whose `output_fields` left them out) would have held. A table is loaded once per
-/// material, and the Tillotson cold curve tabulated once.
-pub fn temperatures_of(
-    p: &gi_analysis::snapshot::Particles,
+/// One EOS per material among `material_ids`, and each particle's index into them: a table
+/// is loaded, and a Tillotson cold curve tabulated, once per material however many particles
+/// hold it.
+pub fn eos_per_particle(
+    material_ids: &[i32],
     materials: &gi_analysis::material::MaterialTable,
-) -> Result<Vec<f64>, MaterialError> {
-    let mut ids = p.material_ids.clone();
+) -> Result<(Vec<MaterialEos>, Vec<usize>), MaterialError> {
+    let mut ids = material_ids.to_vec();
     ids.sort_unstable();
     ids.dedup();
     let eos = ids
         .iter()
-        .map(|&id| Ok((id, MaterialEos::new(materials.by_id(id)?)?)))
+        .map(|&id| MaterialEos::new(materials.by_id(id)?))
         .collect::<Result<Vec<_>, MaterialError>>()?;
-    let of = |id: i32| {
-        let k = ids
-            .binary_search(&id)
-            .expect("every particle's material was listed");
-        &eos[k].1
-    };
+    let index = material_ids
+        .iter()
+        .map(|id| {
+            ids.binary_search(id)
+                .expect("every particle's material was listed")
+        })
+        .collect();
+    Ok((eos, index))
+}
+
+/// Each particle's temperature (K) at its density and internal energy, by its material's EOS
+/// in `materials`: what a snapshot without `Temperatures` (SWIFT's planetary output, or a gi
+/// run whose `output_fields` left them out) would have held.
+pub fn temperatures_of(
+    p: &gi_analysis::snapshot::Particles,
+    materials: &gi_analysis::material::MaterialTable,
+) -> Result<Vec<f64>, MaterialError> {
+    let (eos, index) = eos_per_particle(&p.material_ids, materials)?;
     Ok((0..p.len())
         .into_par_iter()
-        .map(|i| {
-            of(p.material_ids[i]).temperature(p.densities_kg_m3[i], p.internal_energies_j_kg[i])
-        })
+        .map(|i| eos[index[i]].temperature(p.densities_kg_m3[i], p.internal_energies_j_kg[i]))
         .collect())
 }
 

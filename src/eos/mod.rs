@@ -18,7 +18,7 @@ pub use cold_curve::{integrate_isentrope, ColdCurve};
 pub use gi_analysis::material::{Material, MaterialError, MaterialTable, Region, Tillotson};
 pub use ideal_gas::IdealGas;
 pub use isentrope::IsentropeTable;
-pub use material::{temperatures_of, MaterialEos};
+pub use material::{eos_per_particle, temperatures_of, MaterialEos};
 pub use table::TabulatedEos;
 pub use tillotson::{PressureDerivatives, TillotsonEos, DEFAULT_MIN_SOUND_SPEED_M_S};
 
