@@ -23,13 +23,8 @@ fn torque_over_lz(s: &Snapshot, acc: &[[f64; 3]]) -> f64 {
         }
     }
     let (mut torque, mut lz) = (0.0, 0.0);
-    for (((x, v), a), m) in p
-        .positions_m
-        .iter()
-        .zip(&p.velocities_m_s)
-        .zip(acc)
-        .zip(&p.masses_kg)
-    {
+    for i in 0..p.len() {
+        let (x, v, a, m) = (p.positions_m[i], p.velocities_m_s[i], acc[i], p.masses_kg[i]);
         torque += m * ((x[0] - c[0]) * a[1] - (x[1] - c[1]) * a[0]);
         lz += m * (x[0] * v[1] - x[1] * v[0]);
     }
