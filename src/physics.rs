@@ -27,37 +27,12 @@ pub enum Gravity {
     None,
 }
 
-/// What becomes of the net force the tree leaves on the system as a whole. Each walk group
-/// takes its own view of the rest of the tree, so the force the tree puts on A from B is
-/// not minus the one it puts on B from A, and the accelerations of an isolated system sum
-/// to a net force: ~2e-5 of the mean |a| on the remnant of simulation 2 at θ = 0.7, which
-/// moves its centre of mass by 15 m/s in 4.5 days, and, at the remnant's 6.5e4 km from the
-/// system's centre of mass, swings L_z by ±1.6 % (`examples/sim2/README.md`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum TreeNetForce {
-    /// The mass-weighted mean of the tree's accelerations over every particle is subtracted
-    /// from each: a uniform acceleration, which leaves every relative motion as it was and
-    /// conserves the total momentum. It is measured at each evaluation of every particle
-    /// and, on block-step substeps, the last such measurement is subtracted from the
-    /// particles evaluated, so that over a base step every particle takes the same
-    /// correction.
-    Removed,
-    /// The tree's accelerations as they are.
-    Kept,
-}
-
 /// The gravity solver the engine runs, with its parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum GravitySolver {
-    /// Barnes–Hut tree at opening angle θ, with a relative force error ε where the
-    /// error-controlled criterion is on ([`crate::gravity::RelativeError`]), and what
-    /// becomes of its net force.
-    Tree {
-        theta: f64,
-        tolerance: Option<f64>,
-        net_force: TreeNetForce,
-    },
+    /// Barnes–Hut tree at opening angle θ, and with a relative force error ε where the
+    /// error-controlled criterion is on ([`crate::gravity::RelativeError`]).
+    Tree { theta: f64, tolerance: Option<f64> },
     /// Direct summation.
     Direct,
 }
@@ -177,8 +152,6 @@ pub struct Physics {
     /// `gravity::RelativeError`); absent = θ alone.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gravity_tolerance: Option<f64>,
-    /// Tree gravity: "removed" or "kept", the net force of its walk ([`TreeNetForce`]).
-    pub tree_net_force: TreeNetForce,
     /// Softening support as a fraction of each particle's kernel support H ...
     pub softening_fraction_of_h: f64,
     /// ... or one fixed softening support for all particles (m), overriding the fraction.
@@ -244,7 +217,6 @@ impl Default for Physics {
             gravity: Gravity::Tree,
             opening_angle: DEFAULT_OPENING_ANGLE,
             gravity_tolerance: None,
-            tree_net_force: TreeNetForce::Removed,
             softening_fraction_of_h: 0.5,
             softening_m: None,
             hydro: true,
@@ -288,7 +260,6 @@ impl Physics {
             Gravity::Tree => Some(GravitySolver::Tree {
                 theta: self.opening_angle,
                 tolerance: self.gravity_tolerance,
-                net_force: self.tree_net_force,
             }),
             Gravity::Direct => Some(GravitySolver::Direct),
             Gravity::None => None,

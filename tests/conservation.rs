@@ -1,12 +1,11 @@
 //! Conservation in the engine (release mode, CI-sized): momentum and angular momentum to
 //! round-off with symmetric (direct) gravity (for eq. 7's density and the interface
-//! scheme's), momentum to round-off with tree gravity's net force removed, and the energy
-//! drift of an isolated planet in equilibrium with tree gravity.
+//! scheme's), and the energy drift of an isolated planet in equilibrium with tree gravity.
 
 use gi::engine::Simulation;
 use gi::eos::MaterialTable;
 use gi::ic::{generate, IcOptions, Method};
-use gi::physics::{DensityEstimate, Gravity, Physics, TreeNetForce};
+use gi::physics::{DensityEstimate, Gravity, Physics};
 use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
 use gi_analysis::snapshot::Particles;
 
@@ -32,48 +31,11 @@ fn total_energy(sim: &Simulation) -> f64 {
 #[test]
 fn momentum_and_angular_momentum_are_conserved_to_round_off() {
     for density in [DensityEstimate::Summation, DensityEstimate::Evolved] {
-        let physics = Physics {
-            gravity: Gravity::Direct,
-            density,
-            ..Physics::default()
-        };
-        let (dp, dl) = momentum_changes_over_ten_steps(physics);
-        for k in 0..3 {
-            assert!(
-                dp[k] < 1e-12,
-                "{density:?}: momentum {k} changed by {}",
-                dp[k]
-            );
-            assert!(
-                dl[k] < 1e-12,
-                "{density:?}: angular momentum {k} changed by {}",
-                dl[k]
-            );
-        }
+        momenta_are_conserved_with(density);
     }
 }
 
-#[test]
-fn tree_gravity_conserves_momentum_to_round_off_with_its_net_force_removed() {
-    let tree = |tree_net_force| Physics {
-        tree_net_force,
-        ..Physics::default()
-    };
-    let removed = momentum_changes_over_ten_steps(tree(TreeNetForce::Removed)).0;
-    let kept = momentum_changes_over_ten_steps(tree(TreeNetForce::Kept)).0;
-    eprintln!("momentum change over Σ m|v|: removed {removed:?}, kept {kept:?}");
-    let largest = |d: [f64; 3]| d.into_iter().fold(0.0, f64::max);
-    assert!(largest(removed) < 1e-12, "removed: {removed:?}");
-    assert!(
-        largest(kept) > 1e-9,
-        "the tree's net force should show when kept: {kept:?}"
-    );
-}
-
-/// The changes of momentum and angular momentum, each component over Σ m|v| and Σ m|x||v|
-/// at the start, over ten global steps of a spun and stirred 2000-particle planet with
-/// `physics`.
-fn momentum_changes_over_ten_steps(physics: Physics) -> ([f64; 3], [f64; 3]) {
+fn momenta_are_conserved_with(density: DensityEstimate) {
     let mut p = granite_planet(2000);
     // Spin the planet and stir it, so both momenta and the viscosity are exercised.
     let omega = 2e-4;
@@ -94,6 +56,11 @@ fn momentum_changes_over_ten_steps(physics: Physics) -> ([f64; 3], [f64; 3]) {
             30.0 * wobble[2],
         ];
     }
+    let physics = Physics {
+        gravity: Gravity::Direct,
+        density,
+        ..Physics::default()
+    };
     let mut sim = Simulation::new(p, &MaterialTable::builtin(), physics).unwrap();
     let (p0, l0) = sim.state.momenta();
     let scale_p: f64 = sim
@@ -120,12 +87,22 @@ fn momentum_changes_over_ten_steps(physics: Physics) -> ([f64; 3], [f64; 3]) {
         sim.step(dt).unwrap();
     }
     let (p1, l1) = sim.state.momenta();
+    for k in 0..3 {
+        assert!(
+            (p1[k] - p0[k]).abs() < 1e-12 * scale_p,
+            "{density:?}: momentum {k}: {} → {}",
+            p0[k],
+            p1[k]
+        );
+        assert!(
+            (l1[k] - l0[k]).abs() < 1e-12 * scale_l,
+            "{density:?}: angular momentum {k}: {} → {}",
+            l0[k],
+            l1[k]
+        );
+    }
     // The stirring was damped: viscosity turned kinetic into internal energy.
     assert!(sim.state.du_dt.iter().any(|&d| d > 0.0));
-    (
-        [0, 1, 2].map(|k| (p1[k] - p0[k]).abs() / scale_p),
-        [0, 1, 2].map(|k| (l1[k] - l0[k]).abs() / scale_l),
-    )
 }
 
 #[test]
@@ -185,39 +162,4 @@ fn block_time_steps_conserve_energy_and_span_several_rungs() {
         "block {longest} vs smallest step {}",
         sim.time_step()
     );
-}
-
-#[test]
-fn removing_the_tree_net_force_keeps_most_of_the_momentum_on_block_steps() {
-    let drift = |tree_net_force| {
-        let mut p = granite_planet(2000);
-        let omega = 2e-4;
-        for (x, v) in p.positions_m.iter().zip(p.velocities_m_s.iter_mut()) {
-            *v = [-omega * x[1], omega * x[0], 0.0];
-        }
-        let physics = Physics {
-            tree_net_force,
-            ..Physics::default()
-        };
-        let mut sim = Simulation::new(p, &MaterialTable::builtin(), physics).unwrap();
-        let (p0, _) = sim.state.momenta();
-        let p = &sim.state.particles;
-        let scale: f64 = (0..p.len())
-            .map(|i| {
-                let v = p.velocities_m_s[i];
-                p.masses_kg[i] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
-            })
-            .sum();
-        let end_s = 3600.0;
-        while sim.time_s < end_s {
-            sim.step_block_within(8, end_s - sim.time_s).unwrap();
-        }
-        let (p1, _) = sim.state.momenta();
-        (0..3).map(|k| (p1[k] - p0[k]).abs()).fold(0.0, f64::max) / scale
-    };
-    let (removed, kept) = (drift(TreeNetForce::Removed), drift(TreeNetForce::Kept));
-    println!("momentum change over Σ m|v| in 1 h: removed {removed:.2e}, kept {kept:.2e}");
-    // Measured: 2.9e-5 against 2.5e-4. The evaluations of every particle sum to no net
-    // force; a substep's share of the tree's net force is only estimated by its mass.
-    assert!(removed < 0.3 * kept, "removed {removed:e}, kept {kept:e}");
 }

@@ -139,9 +139,7 @@ pub(super) fn measure_run(
     };
     let p = &snap.particles;
     let gravity_force_error = match physics.gravity_solver() {
-        Some(crate::physics::GravitySolver::Tree {
-            theta, tolerance, ..
-        }) => {
+        Some(crate::physics::GravitySolver::Tree { theta, tolerance }) => {
             let soft: Vec<f64> = p
                 .smoothing_lengths_m
                 .iter()

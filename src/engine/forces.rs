@@ -10,8 +10,8 @@ use super::scheme::StepEnd;
 use super::state::{norm, ParticleState};
 use super::{FloorCounts, RunError};
 use crate::eos::Eos;
-use crate::gravity::{direct, mean_acceleration, GravityTree, Opening, RelativeError};
-use crate::physics::{CourantCondition, GravitySolver, Physics, Softening, TreeNetForce};
+use crate::gravity::{direct, GravityTree, Opening, RelativeError};
+use crate::physics::{CourantCondition, GravitySolver, Physics, Softening};
 use crate::sph::forces::{
     balsara_factor, hydro_forces, HydroInput, HydroOutput, Limiter, PressureForm,
 };
@@ -454,11 +454,7 @@ impl ParticleState {
             .map(|&h| softening.length(h))
             .collect();
         let (a, phi) = match solver {
-            GravitySolver::Tree {
-                theta,
-                tolerance,
-                net_force,
-            } => {
+            GravitySolver::Tree { theta, tolerance } => {
                 let started = Instant::now();
                 let opening = Opening {
                     theta,
@@ -474,19 +470,6 @@ impl ParticleState {
                 self.ranks.count_busy(started);
                 self.ranks.sum_vectors(&mut a);
                 self.ranks.sum(&mut phi);
-                if net_force == TreeNetForce::Removed {
-                    // Measured where every particle is evaluated; a substep's particles take
-                    // the last measurement, so each takes the same over a base step.
-                    if mask.iter().all(|&m| m) {
-                        self.tree_net_m_s2 = mean_acceleration(&a, &p.masses_kg);
-                    }
-                    let net = self.tree_net_m_s2;
-                    for i in (0..n).filter(|&i| mask[i]) {
-                        for k in 0..3 {
-                            a[i][k] -= net[k];
-                        }
-                    }
-                }
                 (a, phi)
             }
             GravitySolver::Direct => direct(&p.positions_m, &p.masses_kg, &soft),

@@ -117,10 +117,6 @@ pub struct IntegratorState {
     /// |a| from gravity at its last evaluation (m/s²), which its next walk is accurate
     /// against; `None` otherwise, and at a fresh start.
     pub gravity_m_s2: Option<Vec<f64>>,
-    /// With the tree's net force removed: the mean acceleration (m/s²) of its last
-    /// evaluation of every particle, which the substeps until the next one subtract; zero at
-    /// a fresh start.
-    pub tree_net_acceleration_m_s2: [f64; 3],
     /// With the Balsara switch: each particle's factor from its last evaluation, which its
     /// pairs read while it is inactive; `None` otherwise, and at a fresh start.
     pub balsara_factors: Option<Vec<f64>>,
@@ -139,7 +135,6 @@ impl IntegratorState {
             evolved_density: None,
             step_work_j_kg_s: None,
             gravity_m_s2: None,
-            tree_net_acceleration_m_s2: [0.0; 3],
             balsara_factors: None,
             floors: FloorCounts::default(),
         }
@@ -206,7 +201,6 @@ impl Simulation {
             evolved_density: st.evolved_density.clone(),
             step_work_j_kg_s: st.scheme.step_work().map(<[f64]>::to_vec),
             gravity_m_s2: st.gravity_m_s2.clone(),
-            tree_net_acceleration_m_s2: st.tree_net_m_s2,
             balsara_factors: st.balsara_factors.clone(),
             floors: st.floors,
         }

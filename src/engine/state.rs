@@ -40,10 +40,6 @@ pub struct ParticleState {
     /// With the relative opening criterion: |a| from gravity at each particle's last
     /// evaluation (m/s²; 0 before the first); `None` with θ alone.
     pub(crate) gravity_m_s2: Option<Vec<f64>>,
-    /// With the tree's net force removed (`physics.tree_net_force`): the mean acceleration
-    /// (m/s²) of the tree's last evaluation of every particle, which the particles of a
-    /// substep subtract; zero before it.
-    pub(crate) tree_net_m_s2: [f64; 3],
     /// With the Balsara switch: each particle's factor from its last evaluation, which the
     /// pairs of later substeps read while it is inactive; `None` before the first
     /// evaluation (and from a checkpoint without them), which computes every particle's.
@@ -142,7 +138,6 @@ impl ParticleState {
             courant_signal_m_s: state.courant_signal_m_s,
             evolved_density,
             gravity_m_s2,
-            tree_net_m_s2: state.tree_net_acceleration_m_s2,
             balsara_factors: state.balsara_factors.filter(|_| physics.balsara_switch()),
             floors: state.floors,
             ranks: Ranks::joined(),

@@ -780,20 +780,6 @@ fn norm(a: [f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
-/// The mass-weighted mean of accelerations `acc_m_s2` (m/s²) of particles of `masses_kg`:
-/// the net force on them over their total mass. Summed in order, so that it does not depend
-/// on the number of threads.
-pub fn mean_acceleration(acc_m_s2: &[[f64; 3]], masses_kg: &[f64]) -> [f64; 3] {
-    let mut force = [0.0; 3];
-    for (a, m) in acc_m_s2.iter().zip(masses_kg) {
-        for k in 0..3 {
-            force[k] += m * a[k];
-        }
-    }
-    let mass: f64 = masses_kg.iter().sum();
-    force.map(|f| f / mass)
-}
-
 /// Direct summation with the same softening: the reference for tests.
 pub fn direct(
     positions: &[[f64; 3]],

@@ -22,8 +22,6 @@ const STEP_WORK: &str = "StepWork";
 const GRAVITY_ACCELERATIONS: &str = "GravityAccelerations";
 /// Each particle's Balsara factor from its last evaluation.
 const BALSARA_FACTORS: &str = "BalsaraFactors";
-/// The mean acceleration the tree's substeps subtract (m/s², three components).
-const TREE_NET_ACCELERATION: &str = "TreeNetAcceleration";
 
 /// Where the loop stands.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -117,37 +115,12 @@ pub fn write(
         let real = |name: &str, v: f64| -> hdf5::Result<()> {
             g.new_attr::<f64>().create(name)?.write_scalar(&v)
         };
-        g.new_attr::<f64>()
-            .shape(3)
-            .create(TREE_NET_ACCELERATION)?
-            .write(&Array1::from(state.tree_net_acceleration_m_s2.to_vec()))?;
         real("EnergyFloorAddedEnergy", state.floors.energy_floor_added_j)?;
         real("WallSeconds", progress.wall_s)?;
         real("CpuSeconds", progress.cpu_s)?;
         real("Time", state.time_s)
     })?;
     Ok(())
-}
-
-/// The tree's net acceleration; zero where an older checkpoint has none (its substeps up
-/// to the next evaluation of every particle then keep the tree's net force).
-fn tree_net_acceleration(g: &Group) -> hdf5::Result<[f64; 3]> {
-    if !g.attr_names()?.iter().any(|a| a == TREE_NET_ACCELERATION) {
-        return Ok([0.0; 3]);
-    }
-    let a = g.attr(TREE_NET_ACCELERATION)?;
-    if a.size() != 3 {
-        return Err(format!(
-            "/Checkpoint attribute {TREE_NET_ACCELERATION} has {} values, not 3",
-            a.size()
-        )
-        .into());
-    }
-    let v = a.read_raw::<f64>()?;
-    match v.iter().all(|x| x.is_finite()) {
-        true => Ok([v[0], v[1], v[2]]),
-        false => Err(format!("/Checkpoint attribute {TREE_NET_ACCELERATION} is {v:?}").into()),
-    }
 }
 
 /// The scalar attribute `name` of `g`, or zero where an older checkpoint has none.
@@ -205,7 +178,6 @@ fn read_group(g: &Group, n: usize) -> hdf5::Result<(IntegratorState, Progress)> 
                 true => Some(vec(BALSARA_FACTORS)?),
                 false => None,
             },
-            tree_net_acceleration_m_s2: tree_net_acceleration(g)?,
             floors: FloorCounts {
                 pressure_floor: scalar("PressureFloorEvents")?,
                 min_sound_speed: scalar("MinSoundSpeedEvents")?,
@@ -252,38 +224,4 @@ pub fn read(path: &Path) -> anyhow::Result<Checkpoint> {
         state,
         progress,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_damaged_tree_net_acceleration_is_refused_by_name() {
-        let dir = tempfile::tempdir().unwrap();
-        let file = hdf5::File::create(dir.path().join("checkpoint.h5")).unwrap();
-        let older = file.create_group("Older").unwrap();
-        assert_eq!(tree_net_acceleration(&older).unwrap(), [0.0; 3]);
-        for (name, values, says) in [
-            ("Short", vec![1.0, 2.0], "2 values"),
-            ("NotFinite", vec![1.0, f64::NAN, 0.0], "NaN"),
-            ("Good", vec![1.0, -2.0, 3e-5], ""),
-        ] {
-            let g = file.create_group(name).unwrap();
-            g.new_attr::<f64>()
-                .shape(values.len())
-                .create(TREE_NET_ACCELERATION)
-                .unwrap()
-                .write(&Array1::from(values.clone()))
-                .unwrap();
-            match tree_net_acceleration(&g) {
-                Ok(a) => assert!(says.is_empty() && a.to_vec() == values, "{name}: {a:?}"),
-                Err(e) => {
-                    let e = e.to_string();
-                    assert!(!says.is_empty(), "{name} refused: {e}");
-                    assert!(e.contains(TREE_NET_ACCELERATION) && e.contains(says), "{e}");
-                }
-            }
-        }
-    }
 }
