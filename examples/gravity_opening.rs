@@ -1,10 +1,12 @@
 //! What the tree's opening criteria cost against the force error they leave:
 //! `cargo run --release --example gravity_opening -- [N]` (default 1e5) prints, for a 1 M⊕
-//! iron/granite BALLIC planet softened at half the kernel support BALLIC gives it, the wall time of one tree
-//! walk (moments built once; the best of five) and the relative force error (RMS, 99th
-//! percentile, worst) of θ alone and of the relative-error criterion (`gravity_tolerance`)
-//! under two caps on θ. The reference field is the tree's at θ = 0.2; the criterion's last
-//! field is its own (one walk earlier, from θ alone before it), as in a run.
+//! iron/granite BALLIC planet softened at half the kernel support BALLIC gives it, the wall
+//! time of one tree walk (moments built once; the best of five), the relative force error
+//! (RMS, 99th percentile, worst) and the net force |Σ m a| / Σ m|a| of θ alone, of the fast
+//! multipole method (`gravity = "fmm"`) and of the relative-error criterion
+//! (`gravity_tolerance`) under two caps on θ. The reference field is the tree's at θ = 0.2;
+//! the criterion's last field is its own (one walk earlier, from θ alone before it), as in a
+//! run.
 
 use gi::eos::MaterialTable;
 use gi::gravity::{GravityTree, Opening, RelativeError};
@@ -44,12 +46,12 @@ fn main() -> anyhow::Result<()> {
     let soft: Vec<f64> = p.smoothing_lengths_m.iter().map(|h| 0.5 * h).collect();
     let g = GravityTree::new(&tree, &p.masses_kg, &soft);
     let reference = g.accelerations(0.2, None).0;
-    let timed = |opening: Opening| {
+    let timed = |walk: &dyn Fn() -> Vec<[f64; 3]>| {
         let mut best = f64::INFINITY;
         let mut a = Vec::new();
         for _ in 0..5 {
             let started = Instant::now();
-            a = g.accelerations(opening, None).0;
+            a = walk();
             best = best.min(started.elapsed().as_secs_f64());
         }
         let mut e: Vec<f64> = a
@@ -59,22 +61,41 @@ fn main() -> anyhow::Result<()> {
             .collect();
         let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
         e.sort_by(f64::total_cmp);
+        let mut net = [0.0; 3];
+        for (x, m) in a.iter().zip(&p.masses_kg) {
+            for k in 0..3 {
+                net[k] += m * x[k];
+            }
+        }
+        let scale: f64 = a
+            .iter()
+            .zip(&p.masses_kg)
+            .map(|(x, m)| m * magnitude(x))
+            .sum();
         (
             a,
             format!(
-                "{:.3} s | {rms:.2e} | {:.2e} | {:.2e}",
+                "{:.3} s | {rms:.2e} | {:.2e} | {:.2e} | {:.1e}",
                 best,
                 e[e.len() * 99 / 100],
-                e[e.len() - 1]
+                e[e.len() - 1],
+                magnitude(&net) / scale
             ),
         )
     };
     println!(
-        "N = {}\n\n| criterion | walk | RMS | 99th pct | worst |\n|---|---|---|---|---|",
+        "N = {}\n\n| criterion | walk | RMS | 99th pct | worst | net force |\n|---|---|---|---|---|---|",
         p.len()
     );
     for theta in [0.5, 0.6, 0.7, 0.8] {
-        println!("| θ = {theta} | {} |", timed(theta.into()).1);
+        println!(
+            "| θ = {theta} | {} |",
+            timed(&|| g.accelerations(theta, None).0).1
+        );
+    }
+    for theta in [0.3, 0.4, 0.5] {
+        let row = timed(&|| g.mutual_accelerations(theta, None).0).1;
+        println!("| FMM, θ = {theta} | {row} |");
     }
     for theta in [0.7, 0.9] {
         let mut previous: Vec<f64> = g
@@ -90,7 +111,10 @@ fn main() -> anyhow::Result<()> {
                 .iter()
                 .map(magnitude)
                 .collect();
-            let (_, row) = timed(relative(theta, tolerance, &previous));
+            let (_, row) = timed(&|| {
+                g.accelerations(relative(theta, tolerance, &previous), None)
+                    .0
+            });
             println!("| ε = {tolerance:e}, θ ≤ {theta} | {row} |");
         }
     }

@@ -21,6 +21,9 @@ use serde::{Deserialize, Serialize};
 pub enum Gravity {
     /// Barnes–Hut tree with quadrupoles at the opening angle `opening_angle`.
     Tree,
+    /// The fast multipole method on the same tree (`gravity::mutual`): node pairs under
+    /// `opening_angle` interact mutually, so momentum is conserved to round-off.
+    Fmm,
     /// Direct summation: exact and symmetric (momentum to round-off), O(N²).
     Direct,
     /// No self-gravity.
@@ -33,6 +36,9 @@ pub enum GravitySolver {
     /// Barnes–Hut tree at opening angle θ, and with a relative force error ε where the
     /// error-controlled criterion is on ([`crate::gravity::RelativeError`]).
     Tree { theta: f64, tolerance: Option<f64> },
+    /// The fast multipole method at opening angle θ (of the two nodes' summed extents over
+    /// their distance).
+    Fmm { theta: f64 },
     /// Direct summation.
     Direct,
 }
@@ -141,7 +147,7 @@ impl Softening {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Physics {
-    /// "tree", "direct" or "none".
+    /// "tree", "fmm", "direct" or "none".
     pub gravity: Gravity,
     /// Tree opening angle θ (radians of the cell's size over its distance); with
     /// `gravity_tolerance`, the cap on a node's size beside the error criterion.
@@ -260,6 +266,9 @@ impl Physics {
             Gravity::Tree => Some(GravitySolver::Tree {
                 theta: self.opening_angle,
                 tolerance: self.gravity_tolerance,
+            }),
+            Gravity::Fmm => Some(GravitySolver::Fmm {
+                theta: self.opening_angle,
             }),
             Gravity::Direct => Some(GravitySolver::Direct),
             Gravity::None => None,

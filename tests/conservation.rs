@@ -1,6 +1,7 @@
 //! Conservation in the engine (release mode, CI-sized): momentum and angular momentum to
 //! round-off with symmetric (direct) gravity (for eq. 7's density and the interface
-//! scheme's), and the energy drift of an isolated planet in equilibrium with tree gravity.
+//! scheme's), momentum to round-off with the fast multipole method, and the energy drift of
+//! an isolated planet in equilibrium with tree gravity.
 
 use gi::engine::Simulation;
 use gi::eos::MaterialTable;
@@ -31,11 +32,14 @@ fn total_energy(sim: &Simulation) -> f64 {
 #[test]
 fn momentum_and_angular_momentum_are_conserved_to_round_off() {
     for density in [DensityEstimate::Summation, DensityEstimate::Evolved] {
-        momenta_are_conserved_with(density);
+        momenta_are_conserved_with(density, Gravity::Direct);
     }
+    // The fast multipole method's interactions are mutual: momentum to round-off, but not
+    // angular momentum (its multipole pairs are not central forces).
+    momenta_are_conserved_with(DensityEstimate::Summation, Gravity::Fmm);
 }
 
-fn momenta_are_conserved_with(density: DensityEstimate) {
+fn momenta_are_conserved_with(density: DensityEstimate, gravity: Gravity) {
     let mut p = granite_planet(2000);
     // Spin the planet and stir it, so both momenta and the viscosity are exercised.
     let omega = 2e-4;
@@ -57,7 +61,7 @@ fn momenta_are_conserved_with(density: DensityEstimate) {
         ];
     }
     let physics = Physics {
-        gravity: Gravity::Direct,
+        gravity,
         density,
         ..Physics::default()
     };
@@ -90,10 +94,18 @@ fn momenta_are_conserved_with(density: DensityEstimate) {
     for k in 0..3 {
         assert!(
             (p1[k] - p0[k]).abs() < 1e-12 * scale_p,
-            "{density:?}: momentum {k}: {} → {}",
+            "{gravity:?}, {density:?}: momentum {k}: {} → {}",
             p0[k],
             p1[k]
         );
+        println!(
+            "{gravity:?}, {density:?}: Δp_{k} {:.1e}, ΔL_{k} {:.1e}",
+            (p1[k] - p0[k]).abs() / scale_p,
+            (l1[k] - l0[k]).abs() / scale_l
+        );
+        if gravity == Gravity::Fmm {
+            continue;
+        }
         assert!(
             (l1[k] - l0[k]).abs() < 1e-12 * scale_l,
             "{density:?}: angular momentum {k}: {} → {}",

@@ -205,3 +205,67 @@ fn neighbour_search_matches_brute_force() {
     order.sort_unstable();
     assert!(order.iter().enumerate().all(|(i, &j)| i == j));
 }
+
+/// Σ m a over Σ m |a|: the net force of an evaluation against the forces it sums.
+fn net_force(a: &[[f64; 3]], masses: &[f64]) -> f64 {
+    let mut net = [0.0; 3];
+    let mut scale = 0.0;
+    for (x, m) in a.iter().zip(masses) {
+        for k in 0..3 {
+            net[k] += m * x[k];
+        }
+        scale += m * magnitude(x);
+    }
+    magnitude(&net) / scale
+}
+
+#[test]
+fn the_fast_multipole_method_matches_direct_summation_and_conserves_momentum() {
+    // A planet with a moonlet of its own particles moved out beside it, so that the field
+    // is lumpy and the one-sided walk's net force shows.
+    let mut p = planet(10_000);
+    for x in p.positions_m.iter_mut().take(500) {
+        x[0] += 2.0e7;
+    }
+    let soft: Vec<f64> = p.smoothing_lengths_m.iter().map(|h| 0.5 * h).collect();
+    let (a_ref, phi_ref) = direct(&p.positions_m, &p.masses_kg, &soft);
+    let tree = Tree::build(&p.positions_m);
+    let g = GravityTree::new(&tree, &p.masses_kg, &soft);
+    let mut last = f64::INFINITY;
+    for theta in [0.7, 0.5, 0.3] {
+        let (a, phi) = g.mutual_accelerations(theta, None);
+        let (a_walk, _) = g.accelerations(theta, None);
+        let err = rms_relative_error(&a, &a_ref);
+        let phi_err = rms_relative_error(
+            &phi.iter().map(|&x| [x, 0.0, 0.0]).collect::<Vec<_>>(),
+            &phi_ref.iter().map(|&x| [x, 0.0, 0.0]).collect::<Vec<_>>(),
+        );
+        let (net, net_walk) = (
+            net_force(&a, &p.masses_kg),
+            net_force(&a_walk, &p.masses_kg),
+        );
+        println!(
+            "θ = {theta}: RMS force error {:.4} % (walk {:.4} %), potential {:.5} %, net force {net:.1e} (walk {net_walk:.1e})",
+            100.0 * err,
+            100.0 * rms_relative_error(&a_walk, &a_ref),
+            100.0 * phi_err
+        );
+        assert!(err < last, "the error must fall as θ falls");
+        last = err;
+        assert!(net < 1e-14, "θ = {theta}: net force {net:e}");
+        assert!(
+            net_walk > 1e3 * net,
+            "θ = {theta}: the walk's net force {net_walk:e}"
+        );
+    }
+    // Active particles get the fields of a full evaluation, to the bit.
+    let (all, _) = g.mutual_accelerations(0.7, None);
+    let active: Vec<bool> = (0..p.len()).map(|i| i % 7 == 0).collect();
+    let (some, _) = g.mutual_accelerations(0.7, Some(&active));
+    for i in 0..p.len() {
+        match active[i] {
+            true => assert_eq!(some[i], all[i], "particle {i}"),
+            false => assert_eq!(some[i], [0.0; 3], "particle {i}"),
+        }
+    }
+}

@@ -6,6 +6,7 @@
 //! and u.
 
 use super::phases::{Phase, PhaseTimes};
+use super::ranks::Ranks;
 use super::scheme::StepEnd;
 use super::state::{norm, ParticleState};
 use super::{FloorCounts, RunError};
@@ -446,16 +447,15 @@ impl ParticleState {
         acc: &mut [[f64; 3]],
     ) {
         let softening = self.physics.softening();
-        let p = &mut self.particles;
-        let n = p.len();
-        let soft: Vec<f64> = p
+        let n = self.particles.len();
+        let soft: Vec<f64> = self
+            .particles
             .smoothing_lengths_m
             .iter()
             .map(|&h| softening.length(h))
             .collect();
         let (a, phi) = match solver {
             GravitySolver::Tree { theta, tolerance } => {
-                let started = Instant::now();
                 let opening = Opening {
                     theta,
                     relative: tolerance.zip(self.gravity_m_s2.as_deref()).map(
@@ -465,15 +465,23 @@ impl ParticleState {
                         },
                     ),
                 };
-                let (mut a, mut phi) =
-                    GravityTree::new(tree, &p.masses_kg, &soft).accelerations(opening, active);
-                self.ranks.count_busy(started);
-                self.ranks.sum_vectors(&mut a);
-                self.ranks.sum(&mut phi);
-                (a, phi)
+                let p = &self.particles;
+                walk_tree(&mut self.ranks, tree, (&p.masses_kg, &soft), |g| {
+                    g.accelerations(opening, active)
+                })
             }
-            GravitySolver::Direct => direct(&p.positions_m, &p.masses_kg, &soft),
+            GravitySolver::Fmm { theta } => {
+                let p = &self.particles;
+                walk_tree(&mut self.ranks, tree, (&p.masses_kg, &soft), |g| {
+                    g.mutual_accelerations(theta, active)
+                })
+            }
+            GravitySolver::Direct => {
+                let p = &self.particles;
+                direct(&p.positions_m, &p.masses_kg, &soft)
+            }
         };
+        let p = &mut self.particles;
         let pot = p.potentials_j_kg.get_or_insert_with(|| vec![0.0; n]);
         for i in (0..n).filter(|&i| mask[i]) {
             for k in 0..3 {
@@ -487,6 +495,22 @@ impl ParticleState {
             }
         }
     }
+}
+
+/// The field `walk` computes on `tree` with the particles' masses and softening lengths
+/// (this rank's rows), summed over the ranks.
+fn walk_tree(
+    ranks: &mut Ranks,
+    tree: &Tree,
+    (masses_kg, soft_m): (&[f64], &[f64]),
+    walk: impl FnOnce(&GravityTree) -> (Vec<[f64; 3]>, Vec<f64>),
+) -> (Vec<[f64; 3]>, Vec<f64>) {
+    let started = Instant::now();
+    let (mut a, mut phi) = walk(&GravityTree::new(tree, masses_kg, soft_m));
+    ranks.count_busy(started);
+    ranks.sum_vectors(&mut a);
+    ranks.sum(&mut phi);
+    (a, phi)
 }
 
 /// The signal speed particle `i`'s Courant condition divides by (m/s): with the viscous

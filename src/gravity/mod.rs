@@ -16,6 +16,11 @@
 //! max(ε_i, ε_j) (the form Gadget-2 uses): exactly Newtonian beyond ε, so a node is only
 //! accepted as a multipole when all its particles lie beyond the softening, and tree and direct
 //! summation then agree to the multipole error alone. Pairs are symmetric.
+//!
+//! The walk is one-sided, so an isolated body's accelerations sum to a net force; the fast
+//! multipole method of [`mutual`] decides each interaction once for both sides instead.
+
+pub mod mutual;
 
 use crate::tree::Tree;
 use multiversion::multiversion;
