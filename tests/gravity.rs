@@ -3,7 +3,9 @@
 
 use gi::engine::Simulation;
 use gi::eos::MaterialTable;
-use gi::gravity::{direct, GravityTree, Opening, RelativeError, DEFAULT_OPENING_ANGLE};
+use gi::gravity::{
+    direct, fmm_force_error, GravityTree, Opening, RelativeError, DEFAULT_OPENING_ANGLE,
+};
 use gi::ic::{generate, IcOptions, Method};
 use gi::physics::Physics;
 use gi::planet::{solve, PlanetSpec, EARTH_MASS_KG};
@@ -252,6 +254,12 @@ fn the_fast_multipole_method_matches_direct_summation_and_conserves_momentum() {
         );
         assert!(err < last, "the error must fall as θ falls");
         last = err;
+        // `gi cost`'s figure, over every fifth particle.
+        let sampled = fmm_force_error(&p.positions_m, &p.masses_kg, &soft, theta, 2000);
+        assert!(
+            (sampled / err - 1.0).abs() < 0.3,
+            "sampled {sampled:e}, all {err:e}"
+        );
         assert!(net < 1e-14, "θ = {theta}: net force {net:e}");
         assert!(
             net_walk > 1e3 * net,

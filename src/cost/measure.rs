@@ -3,6 +3,8 @@
 //! equilibrium planet's density error, colliding slabs' Rankine–Hugoniot error).
 
 use super::Cost;
+use crate::gravity;
+use crate::physics::GravitySolver;
 use crate::run::{start, RunOptions};
 use crate::scene::slabs::{SlabCollision, SlabRun};
 use crate::scene::LoadedScene;
@@ -138,22 +140,28 @@ pub(super) fn measure_run(
         None => (None, None),
     };
     let p = &snap.particles;
+    let soft = || -> Vec<f64> {
+        p.smoothing_lengths_m
+            .iter()
+            .map(|&h| physics.softening().length(h))
+            .collect()
+    };
     let gravity_force_error = match physics.gravity_solver() {
-        Some(crate::physics::GravitySolver::Tree { theta, tolerance }) => {
-            let soft: Vec<f64> = p
-                .smoothing_lengths_m
-                .iter()
-                .map(|&h| physics.softening().length(h))
-                .collect();
-            Some(crate::gravity::tree_force_error(
-                &p.positions_m,
-                &p.masses_kg,
-                &soft,
-                theta,
-                tolerance,
-                FORCE_ERROR_SAMPLES,
-            ))
-        }
+        Some(GravitySolver::Tree { theta, tolerance }) => Some(gravity::tree_force_error(
+            &p.positions_m,
+            &p.masses_kg,
+            &soft(),
+            theta,
+            tolerance,
+            FORCE_ERROR_SAMPLES,
+        )),
+        Some(GravitySolver::Fmm { theta }) => Some(gravity::fmm_force_error(
+            &p.positions_m,
+            &p.masses_kg,
+            &soft(),
+            theta,
+            FORCE_ERROR_SAMPLES,
+        )),
         _ => None,
     };
     let density_error = snap

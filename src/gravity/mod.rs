@@ -828,20 +828,46 @@ pub fn tree_force_error(
     tolerance: Option<f64>,
     samples: usize,
 ) -> f64 {
+    force_error((positions, masses, softening), samples, |g| {
+        let mut approx = g.accelerations(theta, None).0;
+        if let Some(tolerance) = tolerance {
+            let previous_m_s2: Vec<f64> = approx.iter().map(|&a| norm(a)).collect();
+            let relative = Some(RelativeError {
+                tolerance,
+                previous_m_s2: &previous_m_s2,
+            });
+            approx = g.accelerations(Opening { theta, relative }, None).0;
+        }
+        approx
+    })
+}
+
+/// As [`tree_force_error`], for the fast multipole method ([`mutual`]) at opening angle
+/// `theta`.
+pub fn fmm_force_error(
+    positions: &[[f64; 3]],
+    masses: &[f64],
+    softening: &[f64],
+    theta: f64,
+    samples: usize,
+) -> f64 {
+    force_error((positions, masses, softening), samples, |g| {
+        g.mutual_accelerations(theta, None).0
+    })
+}
+
+/// The RMS relative error against direct summation, over at most `samples` particles, of the
+/// field `approx` computes on the tree of the particles (positions, masses, softening).
+fn force_error(
+    (positions, masses, softening): (&[[f64; 3]], &[f64], &[f64]),
+    samples: usize,
+    approx: impl FnOnce(&GravityTree) -> Vec<[f64; 3]>,
+) -> f64 {
     let n = positions.len();
     let stride = n.div_ceil(samples.max(1)).max(1);
     let sampled: Vec<usize> = (0..n).step_by(stride).collect();
     let tree = Tree::build(positions);
-    let g = GravityTree::new(&tree, masses, softening);
-    let mut approx = g.accelerations(theta, None).0;
-    if let Some(tolerance) = tolerance {
-        let previous_m_s2: Vec<f64> = approx.iter().map(|&a| norm(a)).collect();
-        let relative = Some(RelativeError {
-            tolerance,
-            previous_m_s2: &previous_m_s2,
-        });
-        approx = g.accelerations(Opening { theta, relative }, None).0;
-    }
+    let approx = approx(&GravityTree::new(&tree, masses, softening));
     let sum: f64 = sampled
         .par_iter()
         .map(|&i| {
