@@ -3,7 +3,7 @@
 //!
 //! The one-sided walk gives each group its own view of the rest of the tree, so the force it
 //! puts on A from B is not minus the one on B from A, and an isolated body's accelerations sum
-//! to a net force (2e-5 of the mean |a| on simulation 2's remnant at θ = 0.7,
+//! to a net force (up to 5e-5 of the mean |a| on simulation 2's remnant at θ = 0.7,
 //! `examples/gravity_net_force.rs`). Here one walk of node pairs decides every interaction
 //! once for both sides:
 //! - a pair of nodes A, B whose extents about their centres of mass b_A + b_B are under θ
