@@ -221,6 +221,13 @@ fn a_restart_with_the_relative_opening_criterion_is_bit_for_bit() {
 }
 
 #[test]
+fn a_restart_with_mutual_gravity_is_bit_for_bit() {
+    // The fast multipole method keeps no state between evaluations: its pairs and expansions
+    // come from the positions alone.
+    restart_mid_collision_is_bit_for_bit("gravity = \"fmm\"\nopening_angle = 0.5\n", "", 90.0);
+}
+
+#[test]
 fn a_restart_with_the_balsara_switch_is_bit_for_bit() {
     // Each particle's Balsara factor from its last evaluation, which its pairs read while it
     // is inactive, is in the checkpoint (/Checkpoint/BalsaraFactors).
