@@ -447,9 +447,9 @@ impl ParticleState {
         acc: &mut [[f64; 3]],
     ) {
         let softening = self.physics.softening();
-        let n = self.particles.len();
-        let soft: Vec<f64> = self
-            .particles
+        let p = &self.particles;
+        let n = p.len();
+        let soft: Vec<f64> = p
             .smoothing_lengths_m
             .iter()
             .map(|&h| softening.length(h))
@@ -465,21 +465,16 @@ impl ParticleState {
                         },
                     ),
                 };
-                let p = &self.particles;
                 walk_tree(&mut self.ranks, tree, (&p.masses_kg, &soft), |g| {
                     g.accelerations(opening, active)
                 })
             }
             GravitySolver::Fmm { theta } => {
-                let p = &self.particles;
                 walk_tree(&mut self.ranks, tree, (&p.masses_kg, &soft), |g| {
                     g.mutual_accelerations(theta, active)
                 })
             }
-            GravitySolver::Direct => {
-                let p = &self.particles;
-                direct(&p.positions_m, &p.masses_kg, &soft)
-            }
+            GravitySolver::Direct => direct(&p.positions_m, &p.masses_kg, &soft),
         };
         let p = &mut self.particles;
         let pot = p.potentials_j_kg.get_or_insert_with(|| vec![0.0; n]);

@@ -10,8 +10,8 @@
 //!   times their distance r, with every particle pair beyond the softening, interacts as
 //!   multipoles (M2L): each node's field enters the other's local expansion about its
 //!   centre of mass;
-//! - a pair of leaves otherwise close is summed particle by particle, each pair's softened
-//!   force antisymmetric;
+//! - a pair of walk groups (`Tree::groups`, up to 64 particles) otherwise close is summed
+//!   particle by particle, each pair's softened force antisymmetric;
 //! - otherwise the larger node is opened.
 //!
 //! The local expansions are then passed down the tree (L2L, exact for the polynomial they
@@ -24,7 +24,7 @@
 //! change of an evaluation of every particle (`tests/gravity.rs`).
 //!
 //! With `active`, only the nodes above active particles take local expansions, and only
-//! their leaves are evaluated; the walk of pairs is the same, so a particle's force does not
+//! the groups holding one are evaluated; the walk of pairs is the same, so a particle's force does not
 //! depend on which others are active.
 
 use super::{GravityTree, Local, Multipoles, NearParticles, G};
@@ -150,10 +150,11 @@ impl GravityTree<'_> {
         let mut locals: Vec<Local> = (0..n_nodes)
             .into_par_iter()
             .map_init(Multipoles::default, |list, a| {
-                list.clear();
-                if !wanted(a) {
+                // Nodes below the groups, and those without an active particle, take none.
+                if !wanted(a) || far.row(a).is_empty() {
                     return Local::default();
                 }
+                list.clear();
                 for &b in far.row(a) {
                     list.push(&self.moments[b as usize]);
                 }
